@@ -1,4 +1,5 @@
-# Example programs: examples/<name>.cpp → roel_example_<name> (the `roel` command comes later).
+# Example programs: examples/<name>.cpp → roel_example_<name>; examples/roel/ → the `roel`
+# command (CLI11 + toml++ for its config files).
 file(GLOB _roel_example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(source IN LISTS _roel_example_sources)
   get_filename_component(name ${source} NAME_WE)
@@ -8,3 +9,13 @@ foreach(source IN LISTS _roel_example_sources)
     target_link_libraries(roel_example_${name} PRIVATE roel_cairo)
   endif()
 endforeach()
+
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+add_executable(roel_command roel/main.cpp)
+set_target_properties(roel_command PROPERTIES OUTPUT_NAME roel)
+target_link_libraries(roel_command PRIVATE roel::roel roel_build_flags CLI11::CLI11 tomlplusplus::tomlplusplus)
+if(TARGET roel_cairo)
+  target_link_libraries(roel_command PRIVATE roel_cairo)
+endif()
+install(TARGETS roel_command RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

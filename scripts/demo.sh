@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The main job: installs missing packages, builds, and runs a short ROEL run on BipedalWalker
-# with the default (paper) configuration — POET with DADS agents (20 skills, (512, 512)
-# networks), PATA-EC novelty, minimal criterion [0.05, 100] — shortened to 4 iterations of 3
-# training steps per pair so that it finishes in a few minutes. Reproduction is attempted at
-# iteration 3; after so little training the children usually fail the paper's minimal criterion
-# (intrinsic reward ≥ 0.05), which metrics.jsonl records with their scores. Extra arguments go to
-# the program (e.g. --iterations 24 --steps 40 for the paper's full run, ≈2.3 h here). Outputs: runs/demo-<time>/{config.json, metrics.jsonl, checkpoints/}.
+# The main job: installs missing packages, builds the `roel` command, and runs a short ROEL run
+# on BipedalWalker with the default (paper) configuration — POET with DADS agents (20 skills,
+# (512, 512) networks), PATA-EC novelty, minimal criterion [0.05, 100] — shortened to 4
+# iterations of 3 training steps per pair so that it finishes in a few minutes. Reproduction is
+# attempted at iteration 3; after so little training the children usually fail the paper's
+# minimal criterion (intrinsic reward ≥ 0.05), which metrics.jsonl records with their scores.
+# Extra arguments go to `roel train` (e.g. --config configs/paper.toml for the paper's full
+# run, ≈2.3 h here). Outputs: runs/demo-<time>/{config.json, metrics.jsonl, checkpoints/}.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$here"
@@ -13,6 +14,6 @@ scripts/install-deps.sh
 build_dir=${ROEL_BUILD_DIR:-build-demo}
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROEL_USE_BLAS=ON -DROEL_BUILD_TESTS=OFF \
   -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build_dir" -j "$(nproc)" --target roel_example_train
+cmake --build "$build_dir" -j "$(nproc)" --target roel_command
 run_dir="runs/demo-$(date +%Y%m%d-%H%M%S)"
-"$build_dir"/examples/roel_example_train --iterations 4 --steps 3 --run-dir "$run_dir" "$@"
+"$build_dir"/examples/roel train --poet.iterations 4 --poet.training_steps_per_iteration 3 --run-dir "$run_dir" "$@"

@@ -17,6 +17,19 @@ foreach(source IN LISTS _roel_test_sources)
   add_test(NAME ${area} COMMAND roel_test_${area})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
+# The roel command's TOML reader (include/roel/io/toml_config.hpp) is tested in test_eval.
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+target_link_libraries(roel_test_eval PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
+
+# The roel command end to end: train → dads → eval → render → select on tiny settings, and
+# bad inputs that must exit with code 2 and one error line.
+if(TARGET roel_command)
+  add_test(NAME command_end_to_end
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/command/end_to_end.sh $<TARGET_FILE:roel_command>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/command)
+  set_tests_properties(command_end_to_end PROPERTIES LABELS "command" TIMEOUT 900)
+endif()
 
 # The package as our users consume it: install into a temporary prefix, then configure,
 # build and run a tiny project that does find_package(roel) and #include <roel/poet.hpp>.

@@ -77,11 +77,19 @@ class POET {
 
   /// Runs iterations until `config.iterations`, logging and checkpointing into `run_dir`
   /// when given. A new run refuses a directory that already holds one (use resume).
-  void run(const std::optional<std::filesystem::path>& run_dir = std::nullopt) {
+  /// `extra_config` (an object) is stored in the new run's config.json beside the POET
+  /// settings: what a program needs to rebuild its agents from the run (e.g. learner settings).
+  void run(const std::optional<std::filesystem::path>& run_dir = std::nullopt,
+           const nlohmann::json& extra_config = nlohmann::json::object()) {
     std::optional<RunDirectory> dir;
     if (run_dir) {
       dir.emplace(*run_dir);
-      if (iteration_ == 0 && !resumed_) dir->create({{"poet", config_.to_json()}, {"novelty", Novelty::name}});
+      if (iteration_ == 0 && !resumed_) {
+        nlohmann::json stored = extra_config.is_object() ? extra_config : nlohmann::json::object();
+        stored["poet"] = config_.to_json();
+        stored["novelty"] = Novelty::name;
+        dir->create(stored);
+      }
     }
     Progress progress(config_.iterations, iteration_);
     while (iteration_ < config_.iterations) {

@@ -1,0 +1,70 @@
+// roel — the command: train ROEL, the DADS baselines, evaluate them as the paper does, draw
+// and use the skills. `roel <subcommand> --help` tells each one's options; every option can
+// also come from a TOML file (`--config FILE`, keys = option names, flags override).
+//
+// Exit codes: 0 done, 2 bad input (one line on stderr naming file, key, value, expected).
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include <roel/version.hpp>
+
+#include "dads_baseline.hpp"
+#include "eval.hpp"
+#include "render.hpp"
+#include "select.hpp"
+#include "train.hpp"
+
+#ifdef EIGEN_USE_BLAS
+extern "C" void openblas_set_num_threads(int);
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"roel — rewardless open-ended learning (POET + DADS + SAC) on BipedalWalker"};
+  app.set_version_flag("--version", std::string("roel ") + roel::version);
+  app.require_subcommand(1);
+  app.footer("Examples:\n"
+             "  roel train --config configs/quick.toml --run-dir runs/quick\n"
+             "  roel dads --steps 200 --run-dir runs/dads\n"
+             "  roel eval --run-dir runs/quick\n"
+             "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
+             "  roel select --run-dir runs/quick --task extrinsic --encoding normal");
+#ifdef EIGEN_USE_BLAS
+  openblas_set_num_threads(1);  // parallelism lives in the executors; BLAS runs single-threaded
+#endif
+  roel::cli::TrainCommand train;
+  roel::cli::DadsCommand dads;
+  roel::cli::EvalCommand eval;
+  roel::cli::RenderCommand render;
+  roel::cli::SelectCommand select;
+  train.add(app);
+  dads.add(app);
+  eval.add(app);
+  render.add(app);
+  select.add(app);
+  try {
+    app.parse(argc, argv);
+    if (train.app()->parsed()) return train.run();
+    if (dads.app()->parsed()) return dads.run();
+    if (eval.app()->parsed()) return eval.run();
+    if (render.app()->parsed()) return render.run();
+    if (select.app()->parsed()) return select.run();
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // CLI11's own message names the option; usage errors are bad input too.
+    std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+    return 2;
+  } catch (const roel::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const nlohmann::json::exception& e) {
+    std::fprintf(stderr, "error: malformed run files: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "internal error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

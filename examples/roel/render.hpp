@@ -1,0 +1,136 @@
+#pragma once
+// `roel render` — a skill's rollout on any encoding, as a filmstrip PNG and/or an animated
+// GIF (the paper's figures 1 and 2): one row per (run, skill), the same terrain for all, so
+// ROEL's and DADS' behaviour on one out-of-sample terrain can be set side by side.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include <roel/envs/render_walker.hpp>
+#include <roel/envs/render_svg.hpp>
+#include <roel/eval/skill_rollouts.hpp>
+#include <roel/eval/skill_selection.hpp>
+#include <roel/io/atomic_file.hpp>
+#include <roel/io/toml_config.hpp>
+#ifdef ROEL_HAVE_CAIRO
+#include <roel/envs/render_png.hpp>
+#endif
+
+#include "runs.hpp"
+
+namespace roel::cli {
+
+class RenderCommand {
+ public:
+  void add(CLI::App& root) {
+    app_ = root.add_subcommand("render", "draw skills' rollouts as a filmstrip PNG (and GIF): paper figures 1 and 2");
+    io::add_toml_config(*app_);
+    app_->add_option("--run-dir", run_dirs_, "trained runs (one row per run and skill)")->required();
+    app_->add_option("--pair", pair_, "ROEL: the active pair whose agent acts (default: the oldest)");
+    app_->add_option("--skill", skills_, "skills to draw (default: 0)");
+    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON")->capture_default_str();
+    app_->add_option("--terrain-seed", terrain_seed_, "terrain seed (the same terrain for every row)")->capture_default_str();
+    app_->add_option("--steps", steps_, "steps to roll out at most")->capture_default_str();
+    app_->add_option("--frames", frames_, "filmstrip panels per row")->capture_default_str();
+    app_->add_option("--out", out_, "filmstrip image (.png with Cairo, else .svg)")->capture_default_str();
+    app_->add_option("--gif", gif_, "also an animated GIF of the rollouts (needs ffmpeg)");
+    app_->add_option("--save-observations", observations_,
+                     "write the first row's observations as CSV (a demonstration for `roel select --demo`)");
+    app_->add_option("--width", width_px_, "panel width in pixels")->capture_default_str();
+    app_->add_option("--height", height_px_, "panel height in pixels")->capture_default_str();
+  }
+  CLI::App* app() const noexcept { return app_; }
+
+  int run() {
+    io::apply_toml_config(*app_);
+    if (skills_.empty()) skills_ = {0};
+    if (steps_ <= 0) throw Error::invalid("roel render", "steps", steps_, "a positive number of steps");
+    if (frames_ <= 0) throw Error::invalid("roel render", "frames", frames_, "a positive number of panels");
+    const TerrainEncoding encoding = parse_encoding(encoding_, "roel render --encoding");
+    std::vector<render::Frame> panels, animation;
+    const int stride = std::max(1, steps_ / frames_);
+    int row = 0;
+    for (const auto& d : run_dirs_) {
+      const TrainedRun run = open_run(d);
+      std::uint64_t pair_used = 0;
+      const WalkerAgent agent = load_agent(run, pair_, &pair_used);
+      for (int k : skills_) {
+        const Vector z = eval::one_hot_skill(k, run.dads.skills);
+        BipedalWalker walker(encoding, terrain_seed_);
+        Rng rng = Rng::stream(terrain_seed_, {static_cast<std::uint64_t>(k)}, Purpose::evaluation);
+        walker.reset(rng);
+        nn::Mlp<float>::Workspace ws;
+        Matrix input, action;
+        std::vector<float> trace(walker.observation().data(), walker.observation().data() + BipedalWalker::observation_dim);
+        const render::Color color = render::skill_color(k);
+        const std::string label = run.label + (run.label == "ROEL" ? " pair " + std::to_string(pair_used) : "") +
+                                  ", skill " + std::to_string(k);
+        double episode_return = 0.0;
+        int t = 0, drawn = 0;
+        auto snapshot = [&] {
+          render::Frame f = render::walker_frame(walker, color, width_px_, height_px_);
+          if (drawn == 0) {
+            const auto& v = f.viewport.world;
+            f.shapes.push_back(render::Text{{v.x_min + 0.3, v.y_max - 0.8}, label, render::black, 14.0f});
+          }
+          ++drawn;
+          return f;
+        };
+        panels.push_back(snapshot());
+        if (!gif_.empty()) animation.push_back(panels.back());
+        bool ended = false;
+        for (t = 1; t <= steps_ && !ended; ++t) {
+          agent.agent().sac().act_deterministic(walker.observation(), z, ws, input, action);
+          const StepResult r = walker.step(action.col(0));
+          episode_return += r.reward;
+          trace.insert(trace.end(), walker.observation().data(), walker.observation().data() + BipedalWalker::observation_dim);
+          ended = r.terminated || r.truncated;
+          if (!gif_.empty() && t % 2 == 0) animation.push_back(render::walker_frame(walker, color, width_px_, height_px_));
+          if (t % stride == 0 && drawn < frames_) panels.push_back(snapshot());
+        }
+        while (drawn < frames_) panels.push_back(snapshot());  // an episode that ended early: hold the last pose
+        std::printf("  %-28s %4d steps, return %8.2f%s\n", label.c_str(), t - 1, episode_return, ended ? " (episode ended)" : "");
+        if (row == 0 && !observations_.empty()) {
+          const Eigen::Map<const Matrix> o(trace.data(), BipedalWalker::observation_dim,
+                                           static_cast<Eigen::Index>(trace.size() / BipedalWalker::observation_dim));
+          io::write_file_atomically(observations_, eval::demonstration_csv(o));
+        }
+        ++row;
+      }
+    }
+    const render::Frame strip = render::tile(panels, frames_);
+    std::filesystem::path out = out_;
+#ifdef ROEL_HAVE_CAIRO
+    if (out.extension() == ".svg") render::write_svg(strip, out);
+    else render::write_png(strip, out);
+    if (!gif_.empty()) render::write_gif(animation, gif_, 25.0);
+#else
+    if (out.extension() != ".svg") out.replace_extension(".svg");
+    render::write_svg(strip, out);
+    if (!gif_.empty()) throw Error("roel render --gif: this roel was built without Cairo (libcairo2-dev)");
+#endif
+    std::printf("outputs: %s%s%s%s%s\n", out.c_str(), gif_.empty() ? "" : ", ", gif_.c_str(),
+                observations_.empty() ? "" : ", ", observations_.c_str());
+    return 0;
+  }
+
+ private:
+  CLI::App* app_ = nullptr;
+  std::vector<std::string> run_dirs_;
+  std::optional<std::uint64_t> pair_;
+  std::vector<int> skills_;
+  std::string encoding_ = "normal";
+  std::uint64_t terrain_seed_ = 1;
+  int steps_ = 400;
+  int frames_ = 8;
+  std::string out_ = "skills.png";
+  std::string gif_;
+  std::string observations_;
+  int width_px_ = 300;
+  int height_px_ = 200;
+};
+
+}  // namespace roel::cli

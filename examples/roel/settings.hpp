@@ -1,0 +1,159 @@
+#pragma once
+// The `roel` command's settings: one aggregate per area, bound to CLI11 options (and so to
+// TOML keys through io::TomlConfig), stored in a run's config.json, and read back from it by
+// the commands that load a trained run (eval, render, select). Ranges are checked by the
+// library's own validate() functions, so there is one place per rule.
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <roel/core/error.hpp>
+#include <roel/core/rng.hpp>
+#include <roel/dads/learner.hpp>
+#include <roel/envs/bipedal_walker.hpp>
+#include <roel/poet/config.hpp>
+
+namespace roel::cli {
+
+/// The DADS learner of ROEL's inner loop and of the DADS baselines (paper appendix A.1).
+struct DadsSettings {
+  int skills = 20;                         ///< D one-hot skills, uniform prior
+  std::vector<int> hidden{512, 512};       ///< actor, critics and skill dynamics
+  int collect_steps = 500;                 ///< environment steps per DADS step
+  int gradient_steps = 64;                 ///< SAC updates per DADS step
+  int dynamics_steps = 8;                  ///< skill-dynamics Adam steps per DADS step
+  int batch_size = 256;
+  double learning_rate = 3e-4;             ///< actor, critics and dynamics
+  double alpha = 0.1;                      ///< fixed entropy temperature
+  int replay_capacity = 10000;
+  int evaluation_episodes = 5;             ///< episodes of a POET score
+  std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
+
+  void add_options(CLI::App& app) {
+    app.add_option("--dads.skills", skills, "number of one-hot skills (paper: 20)")->capture_default_str();
+    app.add_option("--dads.hidden", hidden, "hidden widths of actor, critics, skill dynamics (paper: 512 512)")
+        ->capture_default_str();
+    app.add_option("--dads.collect_steps", collect_steps, "environment steps per DADS step (paper: 500)")
+        ->capture_default_str();
+    app.add_option("--dads.gradient_steps", gradient_steps, "SAC updates per DADS step (paper: 64)")
+        ->capture_default_str();
+    app.add_option("--dads.dynamics_steps", dynamics_steps, "skill-dynamics steps per DADS step (reference: 8)")
+        ->capture_default_str();
+    app.add_option("--dads.batch_size", batch_size, "minibatch size (paper: 256)")->capture_default_str();
+    app.add_option("--dads.learning_rate", learning_rate, "Adam learning rate (paper: 3e-4)")->capture_default_str();
+    app.add_option("--dads.alpha", alpha, "SAC entropy temperature, fixed (paper: 0.1)")->capture_default_str();
+    app.add_option("--dads.replay_capacity", replay_capacity, "replay buffer transitions (reference: 10000)")
+        ->capture_default_str();
+    app.add_option("--dads.evaluation_episodes", evaluation_episodes, "episodes per POET score (paper: 5)")
+        ->capture_default_str();
+    app.add_option("--dads.variance", variance, "skill-dynamics variance: fixed (reference) or learned")
+        ->capture_default_str();
+  }
+
+  /// The learner configuration these settings describe; throws roel::Error naming the key.
+  dads::DadsLearnerConfig learner_config(const std::string& where = "dads settings") const {
+    if (skills < 2) throw Error::invalid(where, "dads.skills", skills, "at least 2");
+    if (variance != "fixed" && variance != "learned")
+      throw Error::invalid(where, "dads.variance", variance, "'fixed' or 'learned'");
+    if (dynamics_steps < 0) throw Error::invalid(where, "dads.dynamics_steps", dynamics_steps, "0 or more");
+    dads::DadsLearnerConfig c;
+    c.agent.collect_steps = collect_steps;
+    c.agent.gradient_steps = gradient_steps;
+    c.agent.replay_capacity = replay_capacity;
+    c.agent.evaluation_episodes = evaluation_episodes;
+    c.agent.sac.actor_hidden = hidden;
+    c.agent.sac.critic_hidden = hidden;
+    c.agent.sac.batch_size = batch_size;
+    c.agent.sac.actor_learning_rate = c.agent.sac.critic_learning_rate = learning_rate;
+    c.agent.sac.alpha = alpha;
+    c.dynamics.hidden = hidden;
+    c.dynamics.batch_size = batch_size;
+    c.dynamics.learning_rate = learning_rate;
+    c.dynamics.steps_per_iteration = dynamics_steps;
+    c.dynamics.variance = variance == "learned" ? nn::MixtureVariance::learned : nn::MixtureVariance::fixed_unit;
+    c.dynamics.observation_dim = BipedalWalker::observation_dim;
+    c.dynamics.skill_dim = skills;
+    try {
+      c.validate();
+      c.dynamics.validate();
+    } catch (const Error& e) {
+      throw Error(where + ": " + e.what());
+    }
+    return c;
+  }
+
+  /// A freshly initialized learner for environments of type Env.
+  template <class Env>
+  dads::DadsLearner<Env> make_learner(std::uint64_t seed, const std::string& where = "dads settings") const {
+    Rng init = Rng::stream(seed, {0}, Purpose::initialization);
+    return dads::DadsLearner<Env>(learner_config(where), dads::DiscreteUniformPrior(skills), init);
+  }
+
+  nlohmann::json to_json() const {
+    return {{"skills", skills},
+            {"hidden", hidden},
+            {"collect_steps", collect_steps},
+            {"gradient_steps", gradient_steps},
+            {"dynamics_steps", dynamics_steps},
+            {"batch_size", batch_size},
+            {"learning_rate", learning_rate},
+            {"alpha", alpha},
+            {"replay_capacity", replay_capacity},
+            {"evaluation_episodes", evaluation_episodes},
+            {"variance", variance}};
+  }
+  static DadsSettings from_json(const nlohmann::json& j, const std::string& where) {
+    DadsSettings s;
+    if (!j.is_object()) throw Error(where + ": 'dads' is not an object");
+    const nlohmann::json known = s.to_json();
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (!known.contains(it.key())) throw Error::invalid(where, "dads." + it.key(), it.value().dump(), "a DADS setting");
+    try {
+      s.skills = j.value("skills", s.skills);
+      s.hidden = j.value("hidden", s.hidden);
+      s.collect_steps = j.value("collect_steps", s.collect_steps);
+      s.gradient_steps = j.value("gradient_steps", s.gradient_steps);
+      s.dynamics_steps = j.value("dynamics_steps", s.dynamics_steps);
+      s.batch_size = j.value("batch_size", s.batch_size);
+      s.learning_rate = j.value("learning_rate", s.learning_rate);
+      s.alpha = j.value("alpha", s.alpha);
+      s.replay_capacity = j.value("replay_capacity", s.replay_capacity);
+      s.evaluation_episodes = j.value("evaluation_episodes", s.evaluation_episodes);
+      s.variance = j.value("variance", s.variance);
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(where + ": a DADS setting has the wrong type: " + e.what());
+    }
+    s.learner_config(where);
+    return s;
+  }
+};
+
+/// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
+inline void add_poet_options(CLI::App& app, PoetConfig& c) {
+  app.add_option("--poet.iterations", c.iterations, "POET iterations (paper: 24)")->capture_default_str();
+  app.add_option("--poet.capacity", c.capacity, "active ea-pairs at most (paper: 6)")->capture_default_str();
+  app.add_option("--poet.training_steps_per_iteration", c.training_steps_per_iteration,
+                 "learner training steps per pair per iteration (paper: 40)")->capture_default_str();
+  app.add_option("--poet.reproduce_every", c.reproduce_every, "iterations between reproductions (paper: 3)")
+      ->capture_default_str();
+  app.add_option("--poet.transfer_every", c.transfer_every, "iterations between transfers (paper: 8)")
+      ->capture_default_str();
+  app.add_option("--poet.children_per_parent", c.children_per_parent, "mutations tried per parent (paper: 3)")
+      ->capture_default_str();
+  app.add_option("--poet.max_admitted", c.max_admitted, "children admitted per reproduction (paper: 3)")
+      ->capture_default_str();
+  app.add_option("--poet.reproduction_threshold", c.reproduction_threshold,
+                 "score a parent needs to reproduce (paper: -0.1)")->capture_default_str();
+  app.add_option("--poet.mc_lower", c.mc_lower, "minimal criterion, lower bound (paper: 0.05)")->capture_default_str();
+  app.add_option("--poet.mc_upper", c.mc_upper, "minimal criterion, upper bound (paper: 100)")->capture_default_str();
+  app.add_option("--poet.novelty_k", c.novelty_k, "nearest neighbours of the novelty score (paper: 5)")
+      ->capture_default_str();
+  app.add_option("--poet.transfer_window", c.transfer_window, "self-scores the transfer threshold looks back on")
+      ->capture_default_str();
+  app.add_option("--poet.max_mutation_attempts", c.max_mutation_attempts, "mutations per child before giving up")
+      ->capture_default_str();
+}
+
+}  // namespace roel::cli

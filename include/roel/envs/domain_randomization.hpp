@@ -1,0 +1,175 @@
+#pragma once
+/// Domain randomization over POET terrains — the paper's DADS-DR baseline (§4, §5.2): DADS
+/// trained on a walker whose terrain encoding is drawn anew for every episode from the region
+/// of encodings a ROEL run visited.
+///
+/// `EncodingRegion` is that region: per field, the envelope of what the visited encodings held
+/// (roughness [min, max]; for a range field, [smallest low, largest high]), and per obstacle
+/// type the fraction of visited encodings that had it. A draw keeps each obstacle type with
+/// that probability and samples each of its ranges inside the envelope, so every field of a
+/// draw lies within what ROEL trained on, but combinations are random rather than directed.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "roel/core/error.hpp"
+#include "roel/core/rng.hpp"
+#include "roel/envs/bipedal_walker.hpp"
+#include "roel/envs/terrain_encoding.hpp"
+
+namespace roel {
+
+struct EncodingRegion {
+  TerrainEncoding low;   ///< per field the smallest value seen (a range's low: the smallest low)
+  TerrainEncoding high;  ///< per field the largest value seen (a range's high: the largest high)
+  double pit_fraction = 0.0;    ///< share of visited encodings with pits
+  double stump_fraction = 0.0;  ///< ... with stumps
+  double stair_fraction = 0.0;  ///< ... with stairs
+
+  /// The region spanned by `visited` (at least one encoding).
+  static EncodingRegion spanned_by(std::span<const TerrainEncoding> visited) {
+    if (visited.empty()) throw Error("EncodingRegion: no encodings to span");
+    EncodingRegion r;
+    bool first_pit = true, first_stump = true, first_stair = true;
+    r.low.ground_roughness = r.high.ground_roughness = visited.front().ground_roughness;
+    auto widen = [](TerrainRange& lo, TerrainRange& hi, const TerrainRange& v, bool& first) {
+      if (first) {
+        lo = hi = v;
+        first = false;
+        return;
+      }
+      lo.low = std::min(lo.low, v.low);
+      lo.high = std::min(lo.high, v.high);
+      hi.low = std::max(hi.low, v.low);
+      hi.high = std::max(hi.high, v.high);
+    };
+    for (const auto& e : visited) {
+      r.low.ground_roughness = std::min(r.low.ground_roughness, e.ground_roughness);
+      r.high.ground_roughness = std::max(r.high.ground_roughness, e.ground_roughness);
+      if (e.has_pits()) {
+        widen(r.low.pit_gap, r.high.pit_gap, e.pit_gap, first_pit);
+        r.pit_fraction += 1.0;
+      }
+      if (e.has_stumps()) {
+        bool f = first_stump;
+        widen(r.low.stump_width, r.high.stump_width, e.stump_width, f);
+        f = first_stump;
+        widen(r.low.stump_height, r.high.stump_height, e.stump_height, f);
+        widen(r.low.stump_float, r.high.stump_float, e.stump_float, first_stump);
+        r.stump_fraction += 1.0;
+      }
+      if (e.has_stairs()) {
+        bool f = first_stair;
+        widen(r.low.stair_height, r.high.stair_height, e.stair_height, f);
+        f = first_stair;
+        widen(r.low.stair_width, r.high.stair_width, e.stair_width, f);
+        widen(r.low.stair_steps, r.high.stair_steps, e.stair_steps, first_stair);
+        r.stair_fraction += 1.0;
+      }
+    }
+    const double n = static_cast<double>(visited.size());
+    r.pit_fraction /= n;
+    r.stump_fraction /= n;
+    r.stair_fraction /= n;
+    return r;
+  }
+
+  /// One encoding of the region, drawn from `rng`.
+  TerrainEncoding sample(Rng& rng) const {
+    TerrainEncoding e;
+    e.ground_roughness = std::nearbyint(rng.uniform(low.ground_roughness, high.ground_roughness) * 10.0) / 10.0;
+    e.ground_roughness = std::clamp(e.ground_roughness, low.ground_roughness, high.ground_roughness);
+    // A range inside the envelope [low.low, high.high]: two draws, sorted (integers rounded).
+    auto draw = [&](const TerrainRange& lo, const TerrainRange& hi, bool integer) {
+      double a = rng.uniform(lo.low, hi.high), b = rng.uniform(lo.low, hi.high);
+      if (integer) {
+        a = std::clamp(std::nearbyint(a), lo.low, hi.high);
+        b = std::clamp(std::nearbyint(b), lo.low, hi.high);
+      }
+      return TerrainRange{std::min(a, b), std::max(a, b)};
+    };
+    if (rng.uniform(0.0, 1.0) < pit_fraction) {
+      e.pit_gap = draw(low.pit_gap, high.pit_gap, false);
+      if (!e.pit_gap.configured()) e.pit_gap = high.pit_gap;
+    }
+    if (rng.uniform(0.0, 1.0) < stump_fraction) {
+      e.stump_width = draw(low.stump_width, high.stump_width, true);
+      e.stump_height = draw(low.stump_height, high.stump_height, false);
+      e.stump_float = draw(low.stump_float, high.stump_float, true);
+      if (!e.stump_height.configured()) e.stump_height = high.stump_height;
+      if (!e.stump_float.configured()) e.stump_float = high.stump_float;
+    }
+    if (rng.uniform(0.0, 1.0) < stair_fraction) {
+      e.stair_height = draw(low.stair_height, high.stair_height, false);
+      e.stair_width = draw(low.stair_width, high.stair_width, true);
+      e.stair_steps = draw(low.stair_steps, high.stair_steps, true);
+      if (!e.stair_height.configured()) e.stair_height = high.stair_height;
+    }
+    e.validate();
+    return e;
+  }
+
+  nlohmann::json to_json() const {
+    return {{"low", low.to_json_object()},
+            {"high", high.to_json_object()},
+            {"pit_fraction", pit_fraction},
+            {"stump_fraction", stump_fraction},
+            {"stair_fraction", stair_fraction}};
+  }
+  static EncodingRegion from_json(const nlohmann::json& j, const std::string& where) {
+    try {
+      EncodingRegion r;
+      r.low = TerrainEncoding::from_json_object(j.at("low"));
+      r.high = TerrainEncoding::from_json_object(j.at("high"));
+      r.pit_fraction = j.at("pit_fraction").get<double>();
+      r.stump_fraction = j.at("stump_fraction").get<double>();
+      r.stair_fraction = j.at("stair_fraction").get<double>();
+      return r;
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(where + ": malformed encoding region: " + e.what());
+    }
+  }
+};
+
+/// BipedalWalker whose terrain is redrawn from an `EncodingRegion` at every reset (a new
+/// encoding and a new terrain seed, both from the reset's rng stream).
+class DomainRandomizedWalker {
+ public:
+  static constexpr int observation_dim = BipedalWalker::observation_dim;
+  static constexpr int action_dim = BipedalWalker::action_dim;
+
+  explicit DomainRandomizedWalker(EncodingRegion region) : region_(std::move(region)) {}
+
+  void reset(Rng& rng) {
+    const TerrainEncoding encoding = region_.sample(rng);
+    walker_.emplace(encoding, rng.next());
+    walker_->reset(rng);
+  }
+  StepResult step(ConstVectorRef action) {
+    if (!walker_) throw Error("DomainRandomizedWalker: step before reset");
+    return walker_->step(action);
+  }
+  const BipedalWalker::Observation& observation() const {
+    if (!walker_) throw Error("DomainRandomizedWalker: observation before reset");
+    return walker_->observation();
+  }
+  const EncodingRegion& region() const noexcept { return region_; }
+  /// The encoding of the current episode (after a reset).
+  const TerrainEncoding& encoding() const {
+    if (!walker_) throw Error("DomainRandomizedWalker: encoding before reset");
+    return walker_->encoding();
+  }
+
+ private:
+  EncodingRegion region_;
+  std::optional<BipedalWalker> walker_;
+};
+
+}  // namespace roel

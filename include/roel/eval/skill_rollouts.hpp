@@ -1,0 +1,95 @@
+#pragma once
+/// Episodes of one skill, run in lockstep — what the paper's evaluations (§5.2) are made of.
+///
+/// The skill-conditioned policy acts deterministically (a = tanh μ(s, z)); all episodes of the
+/// skill step together, so each step is one batched policy forward over the episodes still
+/// running (features × episodes), not one small product per episode.
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "roel/concepts.hpp"
+#include "roel/core/error.hpp"
+#include "roel/core/rng.hpp"
+#include "roel/core/types.hpp"
+#include "roel/nn/mlp.hpp"
+
+namespace roel::eval {
+
+/// What a skill's episodes did.
+struct SkillEpisodes {
+  std::vector<double> returns;       ///< extrinsic (environment) return of each episode
+  std::vector<int> lengths;          ///< steps of each episode
+  std::vector<Matrix> observations;  ///< per episode observation_dim × (length + 1), if kept
+};
+
+/// `episodes` episodes of the deterministic policy of `sac` with skill `skill`. Episode e runs
+/// on `make_env(e)` (a freshly built environment, e.g. a new terrain seed) reset from its own
+/// stream of `rng`. `keep_observations` records every observation (for the dynamics error).
+/// `max_steps` (> 0) cuts episodes shorter than the environment's own time limit.
+template <class Policy, class MakeEnv>
+SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episodes, MakeEnv&& make_env, Rng& rng,
+                            bool keep_observations = false, int max_steps = 0) {
+  using Env = std::decay_t<decltype(make_env(0))>;
+  static_assert(Environment<Env>, "make_env must build an Environment");
+  if (episodes <= 0) throw Error::invalid("rollout_skill", "episodes", episodes, "a positive count");
+  if (skill.size() != sac.skill_dim())
+    throw Error::invalid("rollout_skill", "skill width", skill.size(), "the policy's skill_dim " + std::to_string(sac.skill_dim()));
+  constexpr int obs_dim = Env::observation_dim;
+  std::vector<Env> envs;
+  envs.reserve(static_cast<std::size_t>(episodes));
+  SkillEpisodes out;
+  out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
+  out.lengths.assign(static_cast<std::size_t>(episodes), 0);
+  std::vector<std::vector<float>> trace(keep_observations ? episodes : 0);
+  for (int e = 0; e < episodes; ++e) {
+    envs.push_back(make_env(e));
+    Rng episode_rng(rng.next());
+    envs.back().reset(episode_rng);
+    if (keep_observations) {
+      const ConstVectorRef o = envs.back().observation();
+      trace[e].assign(o.data(), o.data() + obs_dim);
+    }
+  }
+  std::vector<int> running(static_cast<std::size_t>(episodes));
+  for (int e = 0; e < episodes; ++e) running[e] = e;
+  Matrix observations(obs_dim, episodes), skills, input, actions;
+  nn::Mlp<float>::Workspace ws;
+  for (int t = 0; !running.empty() && (max_steps <= 0 || t < max_steps); ++t) {
+    const auto n = static_cast<Eigen::Index>(running.size());
+    observations.resize(obs_dim, n);
+    for (Eigen::Index i = 0; i < n; ++i) observations.col(i) = envs[running[i]].observation();
+    skills = skill.replicate(1, n);
+    sac.act_deterministic(observations, skills, ws, input, actions);
+    std::vector<int> still;
+    still.reserve(running.size());
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int e = running[i];
+      const StepResult r = envs[e].step(actions.col(i));
+      out.returns[e] += r.reward;
+      ++out.lengths[e];
+      if (keep_observations) {
+        const ConstVectorRef o = envs[e].observation();
+        trace[e].insert(trace[e].end(), o.data(), o.data() + obs_dim);
+      }
+      if (!(r.terminated || r.truncated)) still.push_back(e);
+    }
+    running = std::move(still);
+  }
+  if (keep_observations)
+    for (int e = 0; e < episodes; ++e)
+      out.observations.push_back(Eigen::Map<const Matrix>(trace[e].data(), obs_dim, out.lengths[e] + 1));
+  return out;
+}
+
+/// The one-hot skill vector e_k of a discrete prior with `count` skills.
+inline Vector one_hot_skill(int k, int count) {
+  if (k < 0 || k >= count) throw Error::invalid("skill", "skill", k, "an index in [0, " + std::to_string(count - 1) + "]");
+  Vector z = Vector::Zero(count);
+  z[k] = 1.0f;
+  return z;
+}
+
+}  // namespace roel::eval

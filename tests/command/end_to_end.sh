@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# The roel command end to end on tiny settings: train (ROEL) → resume → dads → dads
+# --domain-randomization → eval → render → select (demo, task, fine-tune); --help of every
+# subcommand; and bad inputs, each of which must exit with code 2 and print one error line.
+#   end_to_end.sh <roel binary> <source dir> <work dir>
+set -euo pipefail
+roel=$1; src=$2; work=$3
+rm -rf "$work"; mkdir -p "$work"; cd "$work"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
+      --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
+
+for sub in "" train dads eval render select; do
+  "$roel" $sub --help >/dev/null || fail "roel $sub --help"
+done
+
+"$roel" train --config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 3 --run-dir roel --threads 2 > train.log
+grep -q "3 iterations done" train.log || fail "train did not finish 3 iterations"
+[ "$(wc -l < roel/metrics.jsonl)" -eq 3 ] || fail "train: metrics.jsonl should have 3 lines"
+grep -q '"admitted"\|"reproduction"' roel/metrics.jsonl || fail "train: no reproduction step logged"
+"$roel" train --resume --run-dir roel --poet.iterations 4 > resume.log
+[ "$(wc -l < roel/metrics.jsonl)" -eq 4 ] || fail "resume did not extend the run to 4 iterations"
+
+"$roel" dads "${tiny[@]}" --steps 3 --checkpoint-every 2 --run-dir dads > dads.log
+grep -q '"steps_done":3' dads/metrics.jsonl || fail "dads did not reach 3 steps"
+"$roel" dads "${tiny[@]}" --steps 2 --checkpoint-every 1 --domain-randomization --from-run roel --run-dir dr > dr.log
+grep -q '"region"' dr/config.json || fail "dads-dr did not store its region"
+
+"$roel" eval --run-dir roel dads dr --episodes 2 --max-steps 60 --dynamics-skills 2 --out eval > eval.log
+for f in summary.json returns.csv skill_returns.csv dynamics_error.csv figure3.gp figure4.gp; do
+  [ -s "eval/$f" ] || fail "eval did not write $f"
+done
+grep -q '"DADS-DR"' eval/summary.json || fail "eval summary lacks DADS-DR"
+if command -v gnuplot >/dev/null; then
+  [ -s eval/figure3.png ] && [ -s eval/figure4.png ] || fail "eval did not draw the figures"
+fi
+
+"$roel" render --run-dir roel dads --skill 0 1 --steps 40 --frames 3 --out strip.svg --save-observations demo.csv > render.log
+[ -s strip.svg ] && [ -s demo.csv ] || fail "render did not write its outputs"
+"$roel" select --run-dir roel --demo demo.csv --out sel_demo > select_demo.log
+grep -q '"how": "demonstration"' sel_demo/selection.json || fail "select --demo"
+"$roel" select --run-dir dads --task extrinsic --encoding normal --episodes 2 --fine-tune 1 --out sel_task > select_task.log
+grep -q '"fine_tuning"' sel_task/selection.json || fail "select --task --fine-tune"
+[ -s sel_task/fine_tuned/sac.safetensors ] && [ -s sel_task/policy.safetensors ] || fail "select did not save policies"
+
+# Bad input: exit code 2, exactly one line on stderr that names the problem.
+expect_bad() {
+  local pattern=$1; shift
+  set +e
+  "$roel" "$@" > bad.out 2> bad.err
+  local rc=$?
+  set -e
+  [ "$rc" -eq 2 ] || fail "expected exit 2 from: roel $* (got $rc)"
+  [ "$(wc -l < bad.err)" -eq 1 ] || fail "expected one error line from: roel $* — got: $(cat bad.err)"
+  grep -q -- "$pattern" bad.err || fail "error of 'roel $*' lacks '$pattern': $(cat bad.err)"
+}
+printf '[poet]\niteratons = 3\n' > typo.toml
+expect_bad "did you mean 'poet.iterations'" train --config typo.toml --run-dir x1
+printf '[poet\n' > broken.toml
+expect_bad "malformed TOML" train --config broken.toml --run-dir x2
+printf '[dads]\nskills = "many"\n' > type.toml
+expect_bad "expected an integer" train --config type.toml --run-dir x3
+expect_bad "a readable TOML file" train --config missing.toml --run-dir x4
+expect_bad "key 'capacity' = 0" train --poet.capacity 0 --run-dir x5
+expect_bad "already holds a run" train --config "$src/configs/quick.toml" --run-dir roel
+expect_bad "ground_roughness" render --run-dir roel --encoding '{"ground_roughness": 50}'
+expect_bad "not valid JSON\|invalid JSON" render --run-dir roel --encoding '{"ground_roughness": '
+printf '1,2,3\n4,5,6\n' > narrow.csv
+expect_bad "24 numbers per line" select --run-dir roel --demo narrow.csv
+expect_bad "not a run directory" eval --run-dir nowhere
+expect_bad "exactly one of them" select --run-dir roel --skill 1 --task extrinsic
+expect_bad "dads.variance" dads --dads.variance wide --run-dir x6
+expect_bad "from-run" dads --domain-randomization --run-dir x7
+echo "roel command end to end: all checks passed"

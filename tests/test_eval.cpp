@@ -1,0 +1,299 @@
+// eval/: lockstep skill rollouts, the figure-3 normal fits, the figure-4 prediction error,
+// skill selection by demonstration, demonstration files, the DADS-DR encoding region, and the
+// TOML config reader of the roel command.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <roel/dads/learner.hpp>
+#include <roel/envs/domain_randomization.hpp>
+#include <roel/envs/point_mass.hpp>
+#include <roel/eval/dynamics_error.hpp>
+#include <roel/eval/skill_returns.hpp>
+#include <roel/eval/skill_rollouts.hpp>
+#include <roel/eval/skill_selection.hpp>
+#include <roel/io/toml_config.hpp>
+
+namespace {
+
+using Learner = roel::dads::DadsLearner<roel::PointMass>;
+
+roel::PointMassEncoding wide_box() {
+  roel::PointMassEncoding e;
+  e.box_size = 6.0;
+  return e;
+}
+
+// The PointMass skill-discovery learner of test_dads_learner (8 skills, learned σ), trained
+// once for every test case here that needs distinct skills.
+const Learner& trained_learner() {
+  static const Learner learner = [] {
+    roel::dads::DadsLearnerConfig c;
+    c.agent.sac.actor_hidden = c.agent.sac.critic_hidden = c.dynamics.hidden = {64, 64};
+    c.agent.sac.batch_size = c.dynamics.batch_size = 128;
+    c.agent.collect_steps = 200;
+    c.agent.gradient_steps = 32;
+    c.agent.replay_capacity = 5000;
+    c.agent.sac.actor_learning_rate = c.agent.sac.critic_learning_rate = c.dynamics.learning_rate = 1e-3;
+    c.dynamics.steps_per_iteration = 16;
+    c.dynamics.variance = roel::nn::MixtureVariance::learned;
+    roel::Rng init(7);
+    Learner l(c, roel::dads::DiscreteUniformPrior(8), init);
+    roel::PointMass env(wide_box(), 0);
+    roel::Rng rng(8);
+    for (int step = 0; step < 150; ++step) l.train_step(env, rng);
+    return l;
+  }();
+  return learner;
+}
+
+std::filesystem::path temp_file(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("roel_test_eval_" + std::to_string(::getpid()) + "_" + name);
+}
+
+}  // namespace
+
+TEST_CASE("lockstep rollouts of a skill equal episodes run one at a time") {
+  const Learner& learner = trained_learner();
+  const roel::Vector z = roel::eval::one_hot_skill(3, 8);
+  roel::Rng rng(11);
+  const auto batch = roel::eval::rollout_skill(learner.agent().sac(), z, 5,
+                                               [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+  roel::Rng again(11);
+  for (int e = 0; e < 5; ++e) {
+    roel::PointMass env(wide_box(), 0);
+    roel::Rng episode(again.next());
+    env.reset(episode);
+    roel::nn::Mlp<float>::Workspace ws;
+    roel::Matrix input, action;
+    double total = 0.0;
+    int steps = 0;
+    for (;;) {
+      CHECK(batch.observations[e].col(steps).isApprox(roel::Vector(env.observation()), 1e-6f));
+      learner.agent().sac().act_deterministic(env.observation(), z, ws, input, action);
+      const auto r = env.step(action.col(0));
+      total += r.reward;
+      ++steps;
+      if (r.terminated || r.truncated) break;
+    }
+    CHECK(batch.lengths[e] == steps);
+    CHECK(batch.returns[e] == doctest::Approx(total).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("the skill that explains a demonstration best is the skill that made it") {
+  const Learner& learner = trained_learner();
+  int recovered = 0;
+  for (int k = 0; k < 8; ++k) {
+    roel::Rng rng(200 + k);
+    const auto demo = roel::eval::rollout_skill(learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1,
+                                                [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+    const auto ll = roel::eval::demonstration_log_likelihoods(learner.skill_dynamics(), 8, demo.observations[0]);
+    recovered += roel::eval::best_index(ll) == k;
+  }
+  MESSAGE(recovered << " of 8 skills recovered from their own demonstrations");
+  CHECK(recovered >= 7);
+}
+
+TEST_CASE("the skill dynamics predicts a skill's own episodes better than another skill's") {
+  const Learner& learner = trained_learner();
+  roel::Rng rng(5);
+  const roel::Vector z0 = roel::eval::one_hot_skill(0, 8), z4 = roel::eval::one_hot_skill(4, 8);
+  const auto episodes = roel::eval::rollout_skill(learner.agent().sac(), z0, 4,
+                                                  [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+  std::vector<int> counts;
+  const auto own = roel::eval::skill_prediction_error(learner.skill_dynamics(), z0, episodes, {0, 1}, &counts);
+  const auto other = roel::eval::skill_prediction_error(learner.skill_dynamics(), z4, episodes, {0, 1});
+  REQUIRE(own[0].size() == std::size_t(episodes.lengths[0]));
+  CHECK(counts[0] == 4);
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return s / v.size();
+  };
+  MESSAGE("mean |error| own skill " << mean(own[0]) + mean(own[1]) << ", other skill " << mean(other[0]) + mean(other[1]));
+  CHECK(mean(own[0]) + mean(own[1]) < 0.5 * (mean(other[0]) + mean(other[1])));
+}
+
+TEST_CASE("combine_skill_errors averages the skills running at each step, with their SD") {
+  // Skill A: errors 1, 2 over two steps; skill B: 3 at step 0 only.
+  const std::vector<std::vector<std::vector<double>>> per_skill{{{1.0, 2.0}}, {{3.0, 0.0}}};
+  const std::vector<std::vector<int>> counts{{2, 1}, {1, 0}};
+  const auto c = roel::eval::combine_skill_errors(per_skill, counts, {2});
+  CHECK(c.mean[0][0] == doctest::Approx(2.0));
+  CHECK(c.sd[0][0] == doctest::Approx(std::sqrt(2.0)));
+  CHECK(c.mean[0][1] == doctest::Approx(2.0));
+  CHECK(c.sd[0][1] == 0.0);
+  CHECK(c.skills_at_step == std::vector<int>{2, 1});
+}
+
+TEST_CASE("fit_normal gives the empirical mean and n-1 standard deviation") {
+  const auto f = roel::eval::fit_normal({1.0, 2.0, 3.0, 4.0});
+  CHECK(f.mean == doctest::Approx(2.5));
+  CHECK(f.sd == doctest::Approx(std::sqrt(5.0 / 3.0)));
+  CHECK(f.density(2.5) == doctest::Approx(1.0 / (f.sd * std::sqrt(2 * M_PI))));
+  const std::vector<roel::eval::NormalFit> fits{{0.0, 1.0, 3}, {2.0, 1.0, 3}};
+  CHECK(roel::eval::dispersion_of_means(fits) == doctest::Approx(std::sqrt(2.0)));
+  CHECK(roel::eval::mean_shift(fits, {{1.0, 1.0, 3}, {2.0, 1.0, 3}}) == doctest::Approx(0.5));
+  CHECK_THROWS_AS(roel::eval::fit_normal({}), roel::Error);
+}
+
+TEST_CASE("a demonstration file of the wrong width or with a non-number is refused with its line") {
+  const auto path = temp_file("demo.csv");
+  {
+    std::ofstream out(path);
+    out << "# header\n0.1,0.2\n0.3,0.4,0.5\n";
+  }
+  CHECK_THROWS_WITH_AS(roel::eval::read_demonstration_csv(path.string(), 2),
+                       doctest::Contains("demo.csv:3: key 'width' = 3: expected 2 numbers per line"), roel::Error);
+  {
+    std::ofstream out(path);
+    out << "0.1,0.2\n0.3,abc\n";
+  }
+  CHECK_THROWS_WITH_AS(roel::eval::read_demonstration_csv(path.string(), 2), doctest::Contains("column 2"), roel::Error);
+  {
+    std::ofstream out(path);
+    out << roel::eval::demonstration_csv((roel::Matrix(2, 3) << 1, 2, 3, 4, 5, 6).finished());
+  }
+  const auto m = roel::eval::read_demonstration_csv(path.string(), 2);
+  CHECK(m.cols() == 3);
+  CHECK(m(1, 2) == 6.0f);
+  std::filesystem::remove(path);
+  CHECK_THROWS_WITH_AS(roel::eval::read_demonstration_csv(path.string(), 2), doctest::Contains("a readable CSV file"),
+                       roel::Error);
+}
+
+TEST_CASE("the DADS-DR region spans the visited encodings and every draw lies inside it") {
+  roel::TerrainEncoding a = roel::TerrainEncoding::flat(), b;
+  b.ground_roughness = 2.4;
+  b.pit_gap = {0.4, 1.6};
+  roel::TerrainEncoding c = b;
+  c.ground_roughness = 1.0;
+  c.stump_width = {1.0, 2.0};
+  c.stump_height = {0.2, 0.6};
+  c.stump_float = {0.0, 1.0};
+  const std::vector<roel::TerrainEncoding> visited{a, b, c};
+  const auto region = roel::EncodingRegion::spanned_by(visited);
+  CHECK(region.low.ground_roughness == 0.0);
+  CHECK(region.high.ground_roughness == 2.4);
+  CHECK(region.pit_fraction == doctest::Approx(2.0 / 3.0));
+  CHECK(region.stump_fraction == doctest::Approx(1.0 / 3.0));
+  CHECK(region.stair_fraction == 0.0);
+  roel::Rng rng(3);
+  int pits = 0, stumps = 0;
+  for (int i = 0; i < 300; ++i) {
+    const auto e = region.sample(rng);
+    CHECK(e.ground_roughness >= 0.0);
+    CHECK(e.ground_roughness <= 2.4);
+    if (e.has_pits()) {
+      ++pits;
+      CHECK(e.pit_gap.low >= 0.4);
+      CHECK(e.pit_gap.high <= 1.6);
+    }
+    if (e.has_stumps()) {
+      ++stumps;
+      CHECK(e.stump_height.high <= 0.6);
+    }
+    CHECK_FALSE(e.has_stairs());
+  }
+  CHECK(pits == doctest::Approx(200).epsilon(0.2));
+  CHECK(stumps == doctest::Approx(100).epsilon(0.3));
+  // One encoding spans itself: DADS on gym's walker is the region of {normal}.
+  const auto normal = roel::TerrainEncoding::normal();
+  const auto single = roel::EncodingRegion::spanned_by(std::span<const roel::TerrainEncoding>(&normal, 1));
+  CHECK(single.sample(rng) == normal);
+  CHECK(roel::EncodingRegion::from_json(region.to_json(), "test").high == region.high);
+}
+
+TEST_CASE("the DomainRandomizedWalker draws a new encoding from its region at every reset") {
+  roel::TerrainEncoding rough = roel::TerrainEncoding::normal();
+  rough.ground_roughness = 3.0;
+  const std::vector<roel::TerrainEncoding> visited{roel::TerrainEncoding::flat(), rough};
+  roel::DomainRandomizedWalker env(roel::EncodingRegion::spanned_by(visited));
+  CHECK_THROWS_AS(env.observation(), roel::Error);
+  roel::Rng rng(1);
+  std::vector<double> seen;
+  for (int i = 0; i < 5; ++i) {
+    env.reset(rng);
+    seen.push_back(env.encoding().ground_roughness);
+    CHECK(env.observation().allFinite());
+    CHECK_FALSE(env.step(roel::Vector::Zero(4)).terminated);
+  }
+  std::sort(seen.begin(), seen.end());
+  CHECK(seen.front() < seen.back());
+}
+
+namespace {
+
+struct TomlFixture {
+  CLI::App app{"test"};
+  int iterations = 24;
+  double rate = 3e-4;
+  std::vector<int> hidden{512, 512};
+  bool flag = false;
+  std::string name = "x";
+  TomlFixture() {
+    roel::io::add_toml_config(app);
+    app.add_option("--poet.iterations", iterations);
+    app.add_option("--dads.learning_rate", rate);
+    app.add_option("--dads.hidden", hidden);
+    app.add_flag("--resume", flag);
+    app.add_option("--name", name);
+  }
+  void parse(const std::string& toml, std::vector<std::string> args) {
+    const auto path = temp_file("config.toml");
+    {
+      std::ofstream out(path);
+      out << toml;
+    }
+    args.insert(args.begin(), {"test", "--config", path.string()});
+    std::vector<const char*> argv;
+    for (const auto& a : args) argv.push_back(a.c_str());
+    app.parse(static_cast<int>(argv.size()), argv.data());
+    roel::io::apply_toml_config(app);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a TOML config sets options by dotted keys, and the command line overrides it") {
+  TomlFixture f;
+  f.parse("name = \"run\"\nresume = true\n[poet]\niterations = 6\n[dads]\nlearning_rate = 1e-3\nhidden = [64, 32]\n",
+          {"--poet.iterations", "9"});
+  CHECK(f.iterations == 9);
+  CHECK(f.rate == doctest::Approx(1e-3));
+  CHECK(f.hidden == std::vector<int>{64, 32});
+  CHECK(f.flag);
+  CHECK(f.name == "run");
+}
+
+TEST_CASE("a TOML config with an unknown key names it and suggests the closest known one") {
+  TomlFixture f;
+  CHECK_THROWS_WITH_AS(f.parse("[poet]\niteratons = 6\n", {}),
+                       doctest::Contains("config.toml:2: key 'poet.iteratons' = 6: expected a setting of this command "
+                                         "(did you mean 'poet.iterations'?)"),
+                       roel::Error);
+  TomlFixture g;
+  CHECK_THROWS_WITH_AS(g.parse("learning_rate = 0.1\n", {}), doctest::Contains("did you mean 'dads.learning_rate'?"),
+                       roel::Error);
+}
+
+TEST_CASE("a TOML config refuses wrong types and malformed text with file and line") {
+  TomlFixture a;
+  CHECK_THROWS_WITH_AS(a.parse("[poet]\niterations = \"six\"\n", {}),
+                       doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"), roel::Error);
+  TomlFixture b;
+  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"), roel::Error);
+  TomlFixture c;
+  CHECK_THROWS_WITH_AS(c.parse("resume = 1\n", {}), doctest::Contains("expected true or false"), roel::Error);
+  TomlFixture d;
+  CHECK_THROWS_WITH_AS(d.parse("[poet\niterations = 3\n", {}), doctest::Contains("config.toml:1:"), roel::Error);
+  CHECK_THROWS_WITH_AS(TomlFixture().parse("[dads]\nlearning_rate = 1e-3\nlearning_rate = 2e-3\n", {}),
+                       doctest::Contains("malformed TOML"), roel::Error);
+}
