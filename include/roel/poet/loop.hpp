@@ -14,7 +14,8 @@
 /// @tparam Env      an EvolvableEnvironment (BipedalWalker, PointMass, or the user's own)
 /// @tparam Agent    a Learner<Env> (DadsLearner for ROEL, EsLearner for original POET)
 /// @tparam Novelty  PataEc (ROEL) or EncodingDistance (original POET)
-/// @tparam Exec     SerialExecutor, ThreadExecutor, ... (runs the independent jobs)
+/// @tparam Exec     SerialExecutor, ThreadExecutor, MpiExecutor, ... (runs the independent jobs,
+///                  given as data: PoetJob, see poet/jobs.hpp)
 ///
 /// Determinism: every job draws from its own stream Rng::stream(seed, {iteration, ids...},
 /// purpose), and decisions are made from complete job results in a fixed order, so the run is
@@ -38,6 +39,7 @@
 #include "roel/exec/threads.hpp"
 #include "roel/poet/config.hpp"
 #include "roel/poet/ea_pair.hpp"
+#include "roel/poet/jobs.hpp"
 #include "roel/poet/novelty.hpp"
 #include "roel/poet/run_directory.hpp"
 
@@ -149,18 +151,17 @@ class POET {
   // --- 2. Optimize ---------------------------------------------------------------------------
   void optimize() {
     const int iteration = iteration_;
-    auto scores = executor_.map(active_.size(), [&](std::size_t i) {
-      Pair& pair = active_[i];
-      Env env(pair.encoding, pair.terrain_seed);
-      Rng rng = Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::training);
-      pair.agent.train(env, config_.training_steps_per_iteration, rng);
-      Rng eval = Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::evaluation);
-      return static_cast<double>(pair.agent.score(env, eval));
-    });
-    for (std::size_t i = 0; i < active_.size(); ++i) active_[i].record_score(scores[i], config_.transfer_window);
+    std::vector<Job> jobs;
+    for (Pair& pair : active_)
+      jobs.push_back({&pair.agent, &pair.agent, pair.encoding, pair.terrain_seed, config_.training_steps_per_iteration,
+                      Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::training),
+                      Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::evaluation)});
+    const auto results = run_poet_jobs(executor_, jobs);
+    for (std::size_t i = 0; i < active_.size(); ++i) active_[i].record_score(results[i].score, config_.transfer_window);
   }
 
   // --- Evaluation cells ----------------------------------------------------------------------
+  using Job = PoetJob<Env, Agent>;
   struct Cell {
     const Agent* agent;
     std::uint64_t agent_id;
@@ -172,12 +173,15 @@ class POET {
   /// Scores each (agent, environment) cell in parallel, each from its own stream.
   std::vector<double> evaluate(const std::vector<Cell>& cells, Purpose purpose) {
     const int iteration = iteration_;
-    return executor_.map(cells.size(), [&](std::size_t i) {
-      const Cell& c = cells[i];
-      Env env(*c.encoding, c.terrain_seed);
-      Rng rng = Rng::stream(config_.seed, {std::uint64_t(iteration), c.env_key, c.agent_id}, purpose);
-      return static_cast<double>(c.agent->score(env, rng));
-    });
+    std::vector<Job> jobs;
+    jobs.reserve(cells.size());
+    for (const Cell& c : cells)
+      jobs.push_back({c.agent, nullptr, *c.encoding, c.terrain_seed, 0, Rng{},
+                      Rng::stream(config_.seed, {std::uint64_t(iteration), c.env_key, c.agent_id}, purpose)});
+    std::vector<double> scores;
+    scores.reserve(cells.size());
+    for (const auto& r : run_poet_jobs(executor_, jobs)) scores.push_back(r.score);
+    return scores;
   }
 
   /// Agents of the population: active then archived.
@@ -328,29 +332,21 @@ class POET {
   /// (b) the agent after one training step in the child environment.
   std::tuple<Agent, double, nlohmann::json> best_initial_agent(const Candidate& candidate) {
     const int iteration = iteration_;
-    struct Proposal {
-      std::optional<Agent> agent;  // set for fine-tuned proposals
-      double score;
-    };
-    auto proposals = executor_.map(2 * active_.size(), [&](std::size_t job) {
-      const Pair& source = active_[job / 2];
-      const bool fine_tune = job % 2 == 1;
-      Env env(candidate.encoding, candidate.terrain_seed);
-      Rng eval = Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, job % 2},
-                             Purpose::initial_agent);
-      if (!fine_tune) return Proposal{std::nullopt, static_cast<double>(source.agent.score(env, eval))};
-      Agent tuned = source.agent;
-      Rng train = Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id}, Purpose::training);
-      tuned.train(env, 1, train);
-      const double score = tuned.score(env, eval);
-      return Proposal{std::move(tuned), score};
-    });
+    // Job 2s: source s as it is; job 2s + 1: source s after one training step (fine-tuned).
+    std::vector<Job> jobs;
+    for (const Pair& source : active_)
+      for (std::uint64_t fine_tune = 0; fine_tune < 2; ++fine_tune)
+        jobs.push_back({&source.agent, nullptr, candidate.encoding, candidate.terrain_seed, static_cast<int>(fine_tune),
+                        Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id}, Purpose::training),
+                        Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, fine_tune},
+                                    Purpose::initial_agent)});
+    auto proposals = run_poet_jobs(executor_, jobs);
     std::size_t best = 0;
     for (std::size_t j = 1; j < proposals.size(); ++j)
       if (proposals[j].score > proposals[best].score) best = j;
     const Pair& source = active_[best / 2];
     nlohmann::json description{{"source", source.id}, {"fine_tuned", best % 2 == 1}};
-    Agent agent = proposals[best].agent ? std::move(*proposals[best].agent) : source.agent;
+    Agent agent = proposals[best].trained ? std::move(*proposals[best].trained) : source.agent;
     return {std::move(agent), proposals[best].score, description};
   }
 
@@ -372,20 +368,12 @@ class POET {
     std::vector<std::pair<std::size_t, std::size_t>> screened;
     for (std::size_t k = 0; k < index.size(); ++k)
       if (direct[k] > active_[index[k].first].recent_best()) screened.push_back(index[k]);
-    struct Proposal {
-      Agent agent;
-      double score;
-    };
-    auto tuned = executor_.map(screened.size(), [&](std::size_t k) {
-      const auto [t, s] = screened[k];
-      Env env(active_[t].encoding, active_[t].terrain_seed);
-      Agent agent = active_[s].agent;
-      Rng train = Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training);
-      agent.train(env, 1, train);
-      Rng eval = Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer);
-      const double score = agent.score(env, eval);
-      return Proposal{std::move(agent), score};
-    });
+    std::vector<Job> jobs;
+    for (const auto& [t, s] : screened)
+      jobs.push_back({&active_[s].agent, nullptr, active_[t].encoding, active_[t].terrain_seed, 1,
+                      Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training),
+                      Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer)});
+    auto tuned = run_poet_jobs(executor_, jobs);
     // Decide every target from the same snapshot, then adopt.
     nlohmann::json log = nlohmann::json::array();
     struct Adoption {
@@ -407,7 +395,7 @@ class POET {
       if (std::max(direct_score, tuned_score) <= threshold) continue;
       if (tuned_score >= direct_score) {
         const std::size_t s = screened[*best_tuned].second;
-        adoptions.push_back({t, tuned[*best_tuned].agent, tuned_score,
+        adoptions.push_back({t, *tuned[*best_tuned].trained, tuned_score,
                              {{"target", active_[t].id}, {"source", active_[s].id}, {"fine_tuned", true},
                               {"score", tuned_score}, {"threshold", threshold}}});
       } else {
