@@ -68,6 +68,17 @@ if(CAIRO_FOUND)
   target_compile_definitions(roel_cairo INTERFACE ROEL_HAVE_CAIRO)
 endif()
 
+# Optional MPI (Debian: libopenmpi-dev openmpi-bin) for roel::MpiExecutor (roel/exec/mpi.hpp).
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  # roel::mpi — link it (besides roel::roel) to run POET across processes and nodes.
+  add_library(roel_mpi INTERFACE)
+  add_library(roel::mpi ALIAS roel_mpi)
+  set_target_properties(roel_mpi PROPERTIES EXPORT_NAME mpi)
+  target_link_libraries(roel_mpi INTERFACE MPI::MPI_CXX)
+  target_compile_definitions(roel_mpi INTERFACE ROEL_HAVE_MPI)
+endif()
+
 if(ROEL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -86,10 +97,14 @@ set(_roel_exported roel)
 if(TARGET roel_cairo)
   list(APPEND _roel_exported roel_cairo)
 endif()
+if(TARGET roel_mpi)
+  list(APPEND _roel_exported roel_mpi)
+endif()
 install(TARGETS ${_roel_exported} EXPORT roelTargets)
 install(EXPORT roelTargets NAMESPACE roel:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roel)
 set(ROEL_CONFIG_USE_BLAS ${ROEL_USE_BLAS})
 set(ROEL_CONFIG_HAVE_CAIRO ${CAIRO_FOUND})
+set(ROEL_CONFIG_HAVE_MPI ${MPI_CXX_FOUND})
 configure_package_config_file(cmake/roelConfig.cmake.in
   ${PROJECT_BINARY_DIR}/roelConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/roel)

@@ -18,6 +18,11 @@ foreach(source IN LISTS _roel_test_sources)
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
 
+# Across processes: POET under mpiexec equals the serial run (only when MPI is found).
+if(TARGET roel_mpi)
+  add_subdirectory(mpi)
+endif()
+
 # The package as our users consume it: install into a temporary prefix, then configure,
 # build and run a tiny project that does find_package(roel) and #include <roel/poet.hpp>.
 add_test(NAME consumer_project

@@ -1,0 +1,208 @@
+// POET across MPI ranks: the same seed gives the same run as the serial (and thread) executor,
+// bit for bit: metrics lines and checkpoint files. Runs under mpiexec; rank 0 checks, the other
+// ranks serve jobs. Modes:
+//   --mode compare                 the MPI run (rank 0 running jobs too, or only coordinating
+//   [--coordinator-only]           with --coordinator-only) equals the serial and 2-thread runs
+//   --mode die --run-dir D         the worker kills itself (SIGKILL) after some jobs; the launcher
+//                                  must then end the run (checked by worker_death.sh)
+//   --mode resume --run-dir D      resumes D on however many ranks it is given and checks that
+//                                  the finished run equals the straight serial run
+// The learner is the real DADS learner (networks, Adam moments, replay, reward rng all travel),
+// made tiny on PointMass so the test takes seconds.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <roel/envs/point_mass.hpp>
+#include <roel/exec/mpi.hpp>
+#include <roel/poet.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Base = roel::dads::DadsLearner<roel::PointMass>;
+
+/// Jobs (scores) this process runs before it kills itself; 0: never.
+int scores_until_death = 0;
+
+/// The DADS learner, able to die mid-job like a crashed or killed node.
+struct Learner : Base {
+  using Base::Base;
+  double score(roel::PointMass& env, roel::Rng& rng) const {
+    if (scores_until_death > 0 && --scores_until_death == 0) ::raise(SIGKILL);
+    return Base::score(env, rng);
+  }
+};
+
+Learner tiny_agent(std::uint64_t seed) {
+  roel::dads::DadsLearnerConfig c;
+  c.agent.sac.actor_hidden = {16, 16};
+  c.agent.sac.critic_hidden = {16, 16};
+  c.agent.sac.batch_size = 32;
+  c.agent.collect_steps = 60;
+  c.agent.gradient_steps = 4;
+  c.agent.replay_capacity = 400;
+  c.agent.evaluation_episodes = 1;
+  c.dynamics.hidden = {16, 16};
+  c.dynamics.batch_size = 32;
+  c.dynamics.steps_per_iteration = 2;
+  roel::Rng init = roel::Rng::stream(seed, {0}, roel::Purpose::initialization);
+  return Learner(c, roel::dads::DiscreteUniformPrior(4), init);
+}
+
+roel::PoetConfig tiny_config() {
+  roel::PoetConfig c;
+  c.seed = 11;
+  c.iterations = 7;
+  c.capacity = 3;
+  c.training_steps_per_iteration = 2;
+  c.reproduce_every = 2;
+  c.transfer_every = 3;
+  c.children_per_parent = 2;
+  c.max_admitted = 2;
+  // Every child passes: reproduction, PATA-EC, fine-tuned initial agents and transfers all run.
+  c.reproduction_threshold = -1e9;
+  c.mc_lower = -1e9;
+  c.mc_upper = 1e9;
+  return c;
+}
+
+template <class Exec>
+using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, Exec>;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("roel_test_mpi_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+/// What a run leaves: metrics (without wall-clock timings) and the latest checkpoint's files.
+struct RunRecord {
+  std::vector<nlohmann::json> metrics;
+  std::string latest, state, agents;
+  bool operator==(const RunRecord&) const = default;
+};
+
+RunRecord record(const fs::path& dir) {
+  RunRecord r;
+  for (auto line : roel::RunDirectory(dir).read_metrics()) {
+    line.erase("timings_seconds");
+    r.metrics.push_back(line);
+  }
+  r.latest = roel::io::read_file(dir / "checkpoints" / "latest");
+  while (!r.latest.empty() && r.latest.back() == '\n') r.latest.pop_back();
+  r.state = roel::io::read_file(dir / "checkpoints" / r.latest / "state.json");
+  r.agents = roel::io::read_file(dir / "checkpoints" / r.latest / "agents.safetensors");
+  return r;
+}
+
+RunRecord serial_run(const std::string& name) {
+  roel::SerialExecutor serial;
+  const fs::path dir = fresh_dir(name);
+  Poet<roel::SerialExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), serial).run(dir);
+  RunRecord r = record(dir);
+  fs::remove_all(dir);
+  return r;
+}
+
+int failures = 0;
+void expect(bool condition, const std::string& what) {
+  std::printf("%s: %s\n", condition ? "ok" : "FAILED", what.c_str());
+  if (!condition) ++failures;
+}
+
+std::string describe(const RunRecord& r) {
+  return std::to_string(r.metrics.size()) + " iterations, checkpoint " + r.latest + ", " +
+         std::to_string(r.agents.size()) + " agent bytes";
+}
+
+void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std::string& label) {
+  const fs::path dir = fresh_dir("mpi_" + label);
+  Poet<roel::MpiExecutor> poet(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), executor);
+  poet.run(dir);
+  const RunRecord r = record(dir);
+  fs::remove_all(dir);
+  expect(r.metrics == reference.metrics, label + ": metrics lines equal the serial run's");
+  expect(r.latest == reference.latest && r.state == reference.state, label + ": checkpoint state equals the serial run's");
+  expect(r.agents == reference.agents, label + ": checkpoint agent tensors equal the serial run's, byte for byte");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string mode = "compare", run_dir;
+  bool coordinator_only = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string key = argv[i];
+    if (key == "--coordinator-only") coordinator_only = true;
+    else if (key == "--mode" && i + 1 < argc) mode = argv[++i];
+    else if (key == "--run-dir" && i + 1 < argc) run_dir = argv[++i];
+  }
+  try {
+    if (mode == "compare") {
+      const RunRecord reference = serial_run("serial");
+      {
+        roel::MpiExecutorConfig config;
+        config.coordinator_runs_jobs = !coordinator_only;
+        // A budget of a few agents per worker: evictions happen and must stay in step.
+        config.worker_cache_bytes = reference.agents.size() / 2;
+        roel::MpiExecutor executor(config);
+        if (!executor.is_coordinator()) {
+          executor.serve<roel::PointMass>(tiny_agent(1));
+          return 0;
+        }
+        const bool coordinator_runs_jobs = config.coordinator_runs_jobs;
+        const std::string label = coordinator_runs_jobs ? "rank 0 runs jobs too" : "rank 0 coordinates only";
+        if (coordinator_runs_jobs) {
+          std::printf("serial run: %s\n", describe(reference).c_str());
+          roel::ThreadExecutor threads(2);
+          const fs::path dir = fresh_dir("threads");
+          Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), threads).run(dir);
+          expect(record(dir) == reference, "2 threads: the run equals the serial run");
+          fs::remove_all(dir);
+        }
+        compare(executor, reference, label);
+        const auto& s = executor.statistics();
+        std::printf("%s: %zu jobs on workers, %zu on rank 0; agent states sent %zu, reused from worker caches %zu\n",
+                    label.c_str(), s.jobs_on_workers, s.jobs_on_coordinator, s.agent_states_sent, s.agent_states_reused);
+        expect(executor.ranks() < 2 || s.jobs_on_workers > 0, label + ": worker ranks ran jobs");
+        expect(executor.ranks() < 2 || s.agent_states_reused > 0, label + ": workers reused cached agent states");
+        if (!coordinator_runs_jobs) expect(s.jobs_on_coordinator == 0, label + ": rank 0 ran no job");
+      }
+    } else if (mode == "die" || mode == "resume") {
+      if (run_dir.empty()) throw roel::Error("test_mpi: --mode " + mode + " needs --run-dir");
+      roel::MpiExecutorConfig config;
+      config.coordinator_runs_jobs = mode == "resume";
+      roel::MpiExecutor executor(config);
+      if (!executor.is_coordinator()) {
+        if (mode == "die") scores_until_death = 40;
+        executor.serve<roel::PointMass>(tiny_agent(1));
+        return 0;
+      }
+      if (mode == "die") {
+        Poet<roel::MpiExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), executor).run(run_dir);
+        std::printf("the run finished: its worker never died\n");
+        return 0;
+      }
+      const RunRecord reference = serial_run("straight");
+      auto poet = Poet<roel::MpiExecutor>::resume(run_dir, tiny_agent(1), executor);
+      std::printf("resuming at iteration %d on %d ranks\n", poet.iteration(), executor.ranks());
+      expect(poet.iteration() > 0 && poet.iteration() < tiny_config().iterations,
+             "the dead run stopped mid-way with a checkpoint");
+      poet.run(run_dir);
+      expect(record(run_dir) == reference, "resumed on " + std::to_string(executor.ranks()) +
+                                               " ranks, the run equals the straight serial run");
+    } else {
+      throw roel::Error("test_mpi: key '--mode' = " + mode + ": expected compare, die or resume");
+    }
+  } catch (const roel::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  return failures == 0 ? 0 : 1;
+}
