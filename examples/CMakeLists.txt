@@ -8,3 +8,8 @@ foreach(source IN LISTS _roel_example_sources)
     target_link_libraries(roel_example_${name} PRIVATE roel_cairo)
   endif()
 endforeach()
+
+# Across processes and nodes (roel::mpi): only when MPI is found.
+if(TARGET roel_mpi)
+  add_subdirectory(mpi)
+endif()
