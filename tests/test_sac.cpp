@@ -556,6 +556,47 @@ TEST_CASE("SacLearner draws the skill at each episode start and stores it with e
   CHECK(learner.skills().draws == 7);
 }
 
+TEST_CASE("SacLearner with environment copies steps them in lockstep, each with its own episodes, deterministically") {
+  roel::rl::SacLearnerConfig config;
+  config.sac = small_config();
+  config.collect_steps = 450;
+  config.gradient_steps = 1;
+  config.warmup_steps = 100;  // rounds before step 100 act at random, later ones use the policy
+  config.replay_capacity = 1000;
+  config.environment_copies = 3;
+  auto make = [&] {
+    Rng init(1);
+    return roel::rl::SacLearner<Pendulum, roel::rl::ExtrinsicReward, CountingSkills>(config, init);
+  };
+  auto a = make(), b = make();
+  Pendulum env_a, env_b;
+  Rng rng_a(2), rng_b(2);
+  const auto first = a.train_step(env_a, rng_a);
+  b.train_step(env_b, rng_b);
+  CHECK(first.environment_steps == 450);
+  CHECK(first.episodes_finished == 0);  // 150 steps per copy, truncation at 200
+  CHECK(a.skills().draws == 3);         // one episode start per copy
+  const auto& st = a.replay().storage();
+  CHECK(a.replay().size() == 450);
+  // Round r holds copies 0, 1, 2 at columns 3r, 3r + 1, 3r + 2: each copy's transitions chain.
+  for (int c = 0; c < 3; ++c) CHECK(st.next_observations.col(300 + c) == st.observations.col(303 + c));
+  CHECK(st.observations.col(0) != st.observations.col(1));  // copies start from their own resets
+  // Same seed, same copies: the same transitions, in the same order.
+  CHECK(st.observations.leftCols(450) == b.replay().storage().observations.leftCols(450));
+  CHECK(st.actions.leftCols(450) == b.replay().storage().actions.leftCols(450));
+  // The next call continues every copy's episode: all three truncate at their step 200.
+  const auto second = a.train_step(env_a, rng_a);
+  CHECK(second.episodes_finished == 3);
+  CHECK(std::isfinite(second.mean_episode_return));
+  // A learner ends its copies with end_episode(): the next call starts fresh episodes.
+  a.end_episode();
+  a.collect(env_a, 3, rng_a);
+  CHECK(a.skills().draws == 6 + 3);
+
+  config.environment_copies = 0;
+  CHECK_THROWS_WITH_AS(config.validate(), doctest::Contains("environment_copies"), roel::Error);
+}
+
 TEST_CASE("SacLearnerConfig refuses a replay smaller than a batch") {
   roel::rl::SacLearnerConfig config;
   config.replay_capacity = 100;

@@ -2,7 +2,7 @@
 //
 //   mpiexec -n R roel_example_train_mpi [--iterations N] [--steps N] [--run-dir DIR] [--resume]
 //                                       [--seed N] [--reproduce-every M] [--capacity N] [--open-mc]
-//                                       [--coordinator-only] [--job-costs]
+//                                       [--coordinator-only] [--job-costs] [--environment-copies K]
 //
 // Rank 0 runs the POET loop and writes the run directory; every other rank serves jobs. The
 // run is the same, bit for bit, as roel_example_train's with the same settings, on any number of
@@ -42,12 +42,14 @@ void print_job_costs(const Learner& initial, std::uint64_t seed) {
     agent.train(env, 1, rng);
     std::printf("job cost: DADS training step %d: %.3f s\n", s + 1, seconds_since(t0));
   }
-  {
-    agent.agent().end_episode();
+  for (const int copies : {1, 4, 16}) {
+    roel::dads::DadsLearnerConfig c = agent.config();
+    c.agent.environment_copies = copies;
+    Learner collector(c, agent.prior(), rng);
     const auto t0 = std::chrono::steady_clock::now();
-    agent.agent().collect(env, agent.config().agent.collect_steps, rng);
-    std::printf("job cost: of which collection (%d environment steps): %.3f s\n", agent.config().agent.collect_steps,
-                seconds_since(t0));
+    collector.agent().collect(env, c.agent.collect_steps, rng);
+    std::printf("job cost: of which collection (%d environment steps, %d environment copies): %.3f s\n",
+                c.agent.collect_steps, copies, seconds_since(t0));
   }
   for (int e = 0; e < 2; ++e) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -83,6 +85,9 @@ int main(int argc, char** argv) {
   app.add_flag("--open-mc", open_mc, "every child passes the minimal criterion (scaling probe)");
   app.add_flag("--coordinator-only", coordinator_only, "rank 0 only coordinates, runs no jobs");
   app.add_flag("--job-costs", job_costs, "time one training step, one evaluation cell, one agent state first");
+  int environment_copies = 1;
+  app.add_option("--environment-copies", environment_copies,
+                 "environments each pair collects from in lockstep (1: the paper's single environment)");
   // Parse on every rank: all ranks must build the same template agent.
   CLI11_PARSE(app, argc, argv);
   if (open_mc) {
@@ -96,7 +101,9 @@ int main(int argc, char** argv) {
     options.coordinator_runs_jobs = !coordinator_only;
     roel::MpiExecutor executor(options);
     roel::Rng init = roel::Rng::stream(config.seed, {0}, roel::Purpose::initialization);
-    Learner agent(roel::dads::DadsLearnerConfig{}, roel::dads::DiscreteUniformPrior(20), init);
+    roel::dads::DadsLearnerConfig learner_config;
+    learner_config.agent.environment_copies = environment_copies;
+    Learner agent(learner_config, roel::dads::DiscreteUniformPrior(20), init);
     if (!executor.is_coordinator()) {
       executor.serve<roel::BipedalWalker>(agent);
       return 0;

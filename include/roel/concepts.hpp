@@ -105,6 +105,9 @@ concept Learner = std::copyable<L> && Environment<Env> &&
 ///
 /// Required: `std::vector<R> map(std::size_t count, F job)` where `job(i)` returns `R`;
 /// `workers()` — how many jobs may run at once.
+/// Optional: `run_jobs(std::vector<PoetJob<Env, Agent>>&)` (poet/jobs.hpp) — the POET loop's
+/// jobs as data rather than closures, for executors whose workers are other processes
+/// (MpiExecutor); without it the loop runs its jobs through `map`.
 template <class X>
 concept Executor = requires(X executor, std::size_t count, std::function<double(std::size_t)> job) {
   { executor.map(count, job) } -> std::same_as<std::vector<double>>;

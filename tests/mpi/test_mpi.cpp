@@ -132,6 +132,30 @@ void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std:
   expect(r.agents == reference.agents, label + ": checkpoint agent tensors equal the serial run's, byte for byte");
 }
 
+/// A job that throws on a worker comes back as a roel::Error naming the job, its rank and the
+/// cause; the executor stays usable.
+void failing_job_is_reported(roel::MpiExecutor& executor, bool coordinator_runs_jobs) {
+  const Learner agent = tiny_agent(1);
+  std::vector<roel::PoetJob<roel::PointMass, Learner>> jobs(
+      4, {&agent, nullptr, roel::PointMassEncoding{}, 0, 0, roel::Rng(1), roel::Rng(2)});
+  jobs[2].encoding.box_size = -1.0;  // PointMass refuses it when the job builds its environment
+  std::string message;
+  try {
+    executor.run_jobs(jobs);
+  } catch (const roel::Error& e) {
+    message = e.what();
+  }
+  expect(message.find("box_size") != std::string::npos, "a failing job is rethrown on rank 0: " + message);
+  if (!coordinator_runs_jobs)
+    expect(message.find("job 2 failed on rank 1") != std::string::npos, "the error names the job and the rank");
+  jobs[2].encoding.box_size = 2.0;
+  const auto results = executor.run_jobs(jobs);
+  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::Rng rng(2);
+  expect(results.size() == 4 && results[3].score == agent.score(env, rng),
+         "after a failed batch the executor runs the next one, equal to a local score");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -173,6 +197,7 @@ int main(int argc, char** argv) {
         expect(executor.ranks() < 2 || s.jobs_on_workers > 0, label + ": worker ranks ran jobs");
         expect(executor.ranks() < 2 || s.agent_states_reused > 0, label + ": workers reused cached agent states");
         if (!coordinator_runs_jobs) expect(s.jobs_on_coordinator == 0, label + ": rank 0 ran no job");
+        failing_job_is_reported(executor, coordinator_runs_jobs);
       }
     } else if (mode == "die" || mode == "resume") {
       if (run_dir.empty()) throw roel::Error("test_mpi: --mode " + mode + " needs --run-dir");

@@ -112,6 +112,9 @@ class BipedalWalker {
   BipedalWalker(BipedalWalker&&) noexcept = default;
   BipedalWalker& operator=(BipedalWalker&&) noexcept = default;
   BipedalWalker(const BipedalWalker&) = delete;
+  /// A fresh walker on the same terrain (the Box2D world cannot be copied): what collection over
+  /// several environment copies steps besides this one.
+  BipedalWalker replica() const { return BipedalWalker(terrain_, options_); }
   BipedalWalker& operator=(const BipedalWalker&) = delete;
   ~BipedalWalker() = default;
 

@@ -16,8 +16,9 @@
 /// decides all evictions (a byte budget per worker), so both sides always agree.
 ///
 /// Scheduling is dynamic, largest first: jobs are ordered by cost (training steps before
-/// evaluation cells), each idle worker gets the next one, and rank 0 itself runs jobs on a second
-/// thread while its main thread serves the workers. Results come back in job order, so a run
+/// evaluation cells), each idle worker gets the next one — among jobs of equal cost preferably
+/// one whose agent it already holds, so one agent's cells gather on few workers — and rank 0
+/// itself runs jobs on a second thread while its main thread serves the workers. Results come back in job order, so a run
 /// equals SerialExecutor's bit for bit, on any number of ranks.
 ///
 /// Failures: a job that throws on a worker is rethrown on rank 0 (the first in job order) as a
@@ -40,6 +41,7 @@
 #include <exception>
 #include <list>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -170,6 +172,7 @@ class Backoff {
 /// The agent states one worker holds, most recently used first.
 class CacheMirror {
  public:
+  bool contains(std::uint64_t key) const { return entries_.count(key) != 0; }
   bool touch(std::uint64_t key) {
     const auto it = entries_.find(key);
     if (it == entries_.end()) return false;
@@ -273,31 +276,25 @@ class MpiExecutor {
     const std::size_t n = jobs.size();
     std::vector<PoetJobResult<Agent>> results(n);
     std::vector<std::exception_ptr> errors(n);
-    // Largest first; ties keep job order.
-    std::vector<std::size_t> order(n);
-    for (std::size_t i = 0; i < n; ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return jobs[a].cost() > jobs[b].cost(); });
-    std::atomic<std::size_t> next{0};
+    Queue queue(n, [&](std::size_t i) { return jobs[i].cost(); });
     const bool local = config_.coordinator_runs_jobs || ranks_ == 1;
     std::atomic<std::size_t> local_count{0};
     std::thread runner;
     if (local)
       runner = std::thread([&] {
-        for (std::size_t k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
-          const std::size_t i = order[k];
+        for (auto i = queue.take([](std::size_t) { return false; }); i; i = queue.take([](std::size_t) { return false; })) {
           try {
-            results[i] = run_poet_job(jobs[i]);
+            results[*i] = run_poet_job(jobs[*i]);
           } catch (...) {
-            errors[i] = std::current_exception();
+            errors[*i] = std::current_exception();
           }
           ++local_count;
         }
       });
     try {
-      serve_workers(jobs, order, next, results, errors);
+      serve_workers(jobs, queue, results, errors);
     } catch (...) {
-      next.store(n);  // the job thread finishes its current job and stops
+      queue.close();  // the job thread finishes its current job and stops
       if (runner.joinable()) runner.join();
       throw;
     }
@@ -370,9 +367,51 @@ class MpiExecutor {
   }
 
  private:
+  /// The jobs not yet started, largest first (ties in job order), shared by rank 0's main thread
+  /// (dispatching to workers) and its job thread.
+  class Queue {
+   public:
+    template <class Cost>
+    Queue(std::size_t n, Cost cost) : taken_(n, false) {
+      order_.resize(n);
+      costs_.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        order_[i] = i;
+        costs_[i] = cost(i);
+      }
+      std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) { return costs_[a] > costs_[b]; });
+    }
+    /// The first job left, or among the jobs of its cost the first one that `preferred` accepts.
+    template <class Preferred>
+    std::optional<std::size_t> take(Preferred preferred) {
+      std::lock_guard lock(mutex_);
+      while (head_ < order_.size() && taken_[head_]) ++head_;
+      if (head_ >= order_.size()) return std::nullopt;
+      std::size_t pick = head_;
+      const std::int64_t cost = costs_[order_[head_]];
+      for (std::size_t p = head_; p < order_.size() && costs_[order_[p]] == cost; ++p)
+        if (!taken_[p] && preferred(order_[p])) {
+          pick = p;
+          break;
+        }
+      taken_[pick] = true;
+      return order_[pick];
+    }
+    void close() {
+      std::lock_guard lock(mutex_);
+      head_ = order_.size();
+    }
+
+   private:
+    std::mutex mutex_;
+    std::vector<std::size_t> order_;
+    std::vector<std::int64_t> costs_;
+    std::vector<bool> taken_;
+    std::size_t head_ = 0;
+  };
+
   template <class Env, class Agent>
-  void serve_workers(std::vector<PoetJob<Env, Agent>>& jobs, const std::vector<std::size_t>& order,
-                     std::atomic<std::size_t>& next, std::vector<PoetJobResult<Agent>>& results,
+  void serve_workers(std::vector<PoetJob<Env, Agent>>& jobs, Queue& queue, std::vector<PoetJobResult<Agent>>& results,
                      std::vector<std::exception_ptr>& errors) {
     const std::size_t n = jobs.size();
     if (ranks_ == 1) return;
@@ -398,12 +437,16 @@ class MpiExecutor {
     std::vector<std::size_t> running(static_cast<std::size_t>(ranks_), n);  // job index per worker
     std::size_t outstanding = 0;
     auto dispatch = [&](int worker) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= n) return;
-      const std::size_t i = order[k];
+      auto& cache = caches_[static_cast<std::size_t>(worker)];
+      // Among the largest jobs left, one whose agent this worker already holds, if any.
+      const auto next = queue.take([&](std::size_t j) {
+        const auto it = states.find(jobs[j].agent);
+        return it != states.end() && cache.contains(it->second.key);
+      });
+      if (!next) return;
+      const std::size_t i = *next;
       const auto& job = jobs[i];
       const State& state = state_of(job.agent);
-      auto& cache = caches_[static_cast<std::size_t>(worker)];
       auto& evict = pending_evictions_[static_cast<std::size_t>(worker)];
       std::string_view payload;
       if (cache.touch(state.key)) {

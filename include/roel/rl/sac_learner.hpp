@@ -3,12 +3,14 @@
 /// environment steps with the current policy (paper: 500), then make M gradient steps on
 /// batches sampled from the replay buffer (paper: 64); random actions during a warm-up; the
 /// skill is drawn from a skill source at each episode start and kept for the episode.
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -40,6 +42,14 @@ concept ResamplingSkillSource = SkillSource<S> && requires(const S& source, std:
   { source.resample_now(step, rng) } -> std::convertible_to<bool>;
 };
 
+/// An environment collection can run several copies of (`SacLearnerConfig::environment_copies`):
+/// copyable, or `replica()` returns a fresh environment on the same terrain (BipedalWalker, whose
+/// Box2D world cannot be copied).
+template <class E>
+concept ReplicableEnvironment = std::copy_constructible<E> || requires(const E& env) {
+  { env.replica() } -> std::same_as<E>;
+};
+
 /// The empty skill: SAC on the extrinsic reward alone.
 struct NoSkill {
   int skill_dim() const noexcept { return 0; }
@@ -54,6 +64,10 @@ struct SacLearnerConfig {
   int warmup_steps = 2000;      ///< uniform random actions for the first steps (DADS: 2000)
   int replay_capacity = 10000;  ///< transitions kept (DADS: 10k)
   int evaluation_episodes = 5;  ///< episodes of `score` (the POET number; paper A.2: 5)
+  /// Environment copies collection steps in lockstep, one batched policy forward per step
+  /// (features × copies), each copy with its own rng stream. 1 is the paper's single
+  /// environment; k > 1 gives another (deterministic for a fixed k) stream of transitions.
+  int environment_copies = 1;
 
   void validate() const {
     sac.validate();
@@ -63,6 +77,8 @@ struct SacLearnerConfig {
       throw Error::invalid("SacLearnerConfig", "gradient_steps", gradient_steps, "0 or more");
     if (warmup_steps < 0)
       throw Error::invalid("SacLearnerConfig", "warmup_steps", warmup_steps, "0 or more");
+    if (environment_copies <= 0)
+      throw Error::invalid("SacLearnerConfig", "environment_copies", environment_copies, "a positive count");
     if (evaluation_episodes <= 0)
       throw Error::invalid("SacLearnerConfig", "evaluation_episodes", evaluation_episodes, "a positive count");
     if (replay_capacity < sac.batch_size)
@@ -110,6 +126,7 @@ class SacLearner {
   /// Adds `steps` transitions from `env` to the replay buffer, continuing the current episode
   /// (random actions during the warm-up, then the stochastic policy).
   TrainStepReport collect(Env& env, int steps, Rng& rng) {
+    if (config_.environment_copies > 1) return collect_with_copies(env, steps, rng);
     TrainStepReport report;
     double finished_return_sum = 0.0;
     if (training_env_ != &env) episode_active_ = false;
@@ -186,6 +203,7 @@ class SacLearner {
   void end_episode() noexcept {
     episode_active_ = false;
     training_env_ = nullptr;
+    copies_.clear();
   }
 
   /// POET's score: mean extrinsic return of the deterministic policy over
@@ -235,6 +253,7 @@ class SacLearner {
     environment_steps_ = count;
     episode_active_ = false;
     training_env_ = nullptr;
+    copies_.clear();
   }
 
   /// Drops what only training needs (the replay buffer): POET calls it when a pair retires to
@@ -256,6 +275,81 @@ class SacLearner {
     if (d < 0) throw Error::invalid("SacLearner", "skill_dim", d, "0 or more");
     return d;
   }
+  /// `collect` over `environment_copies` environments in lockstep: copy 0 is `env`, the others
+  /// are replicas made when `env` first comes in. Each round steps every copy once (the last
+  /// round only as many as `steps` leaves), with one batched policy forward for all of them.
+  TrainStepReport collect_with_copies(Env& env, int steps, Rng& rng) {
+    const int k = config_.environment_copies;
+    if constexpr (!ReplicableEnvironment<Env>) {
+      throw Error::invalid("SacLearnerConfig", "environment_copies", k,
+                           "1 for an environment that is neither copyable nor has replica()");
+    } else {
+      TrainStepReport report;
+      double finished_return_sum = 0.0;
+      if (training_env_ != &env || copies_.states.size() != static_cast<std::size_t>(k)) {
+        copies_.clear();
+        for (int c = 1; c < k; ++c) {
+          if constexpr (std::copy_constructible<Env>) copies_.environments.push_back(env);
+          else copies_.environments.push_back(env.replica());
+        }
+        // Each copy's resets, skills and warm-up actions come from its own stream.
+        for (int c = 0; c < k; ++c)
+          copies_.states.push_back({Vector::Zero(skills_.skill_dim()), 0.0, 0, false,
+                                    Rng(mix64(rng.next() ^ (0xC0B1E5ull + static_cast<std::uint64_t>(c))))});
+        copies_.observations.resize(Env::observation_dim, k);
+        copies_.skills.resize(skills_.skill_dim(), k);
+        copies_.actions.resize(Env::action_dim, k);
+      }
+      training_env_ = &env;
+      Matrix& observations = copies_.observations;
+      Matrix& skills = copies_.skills;
+      Matrix& actions = copies_.actions;
+      for (int collected = 0; collected < steps;) {
+        const int m = std::min(k, steps - collected);
+        for (int c = 0; c < m; ++c) {
+          Env& e = c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
+          auto& copy = copies_.states[static_cast<std::size_t>(c)];
+          if (!copy.episode_active) {
+            e.reset(copy.rng);
+            skills_.sample(copy.rng, copy.skill);
+            copy.episode_return = 0.0;
+            copy.episode_step = 0;
+            copy.episode_active = true;
+          }
+          if constexpr (ResamplingSkillSource<Skills>)
+            if (skills_.resample_now(copy.episode_step, copy.rng)) skills_.sample(copy.rng, copy.skill);
+          observations.col(c) = e.observation();
+          skills.col(c) = copy.skill;
+        }
+        if (environment_steps_ + m > config_.warmup_steps)
+          actions.leftCols(m) = sac_.act(observations.leftCols(m), skills.leftCols(m), rng, /*deterministic=*/false);
+        for (int c = 0; c < m; ++c) {
+          Env& e = c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
+          auto& copy = copies_.states[static_cast<std::size_t>(c)];
+          if (environment_steps_ < config_.warmup_steps)
+            for (Eigen::Index i = 0; i < actions.rows(); ++i)
+              actions(i, c) = static_cast<float>(copy.rng.uniform(-1.0, 1.0));
+          const StepResult result = e.step(actions.col(c));
+          replay_.add(observations.col(c), skills.col(c), actions.col(c), result.reward, e.observation(),
+                      result.terminated);
+          copy.episode_return += result.reward;
+          ++environment_steps_;
+          ++copy.episode_step;
+          if (result.terminated || result.truncated) {
+            finished_return_sum += copy.episode_return;
+            ++report.episodes_finished;
+            copy.episode_active = false;
+          }
+        }
+        collected += m;
+      }
+      skill_ = copies_.states.front().skill;
+      report.environment_steps = environment_steps_;
+      if (report.episodes_finished > 0) report.mean_episode_return = finished_return_sum / report.episodes_finished;
+      return report;
+    }
+  }
+
   void begin_episode(Env& env, Rng& rng) {
     env.reset(rng);
     skills_.sample(rng, skill_);
@@ -275,6 +369,34 @@ class SacLearner {
   std::int64_t episode_step_ = 0;
   bool episode_active_ = false;
   const Env* training_env_ = nullptr;
+
+  /// Collection state of the environment copies (environment_copies > 1). Transient like the
+  /// running episode: a copied learner starts without it, as after end_episode().
+  struct CopyState {
+    Vector skill;
+    double episode_return = 0.0;
+    std::int64_t episode_step = 0;
+    bool episode_active = false;
+    Rng rng;
+  };
+  struct Copies {
+    std::vector<Env> environments;  ///< copies 1 … k−1 (copy 0 is the training environment)
+    std::vector<CopyState> states;
+    Matrix observations, skills, actions;  ///< features × copies
+    Copies() = default;
+    Copies(const Copies&) {}
+    Copies(Copies&&) noexcept = default;
+    Copies& operator=(const Copies&) {
+      clear();
+      return *this;
+    }
+    Copies& operator=(Copies&&) noexcept = default;
+    void clear() noexcept {
+      environments.clear();
+      states.clear();
+    }
+  };
+  Copies copies_;
 };
 
 }  // namespace roel::rl
