@@ -70,8 +70,9 @@ struct MpiExecutorConfig {
   /// coordinates (e.g. when rank 0 shares its node with a full set of workers).
   bool coordinator_runs_jobs = true;
   /// Agent states each worker keeps (bytes of their serialized form); least recently used go
-  /// first. A DADS agent with a full replay buffer is ≈ 20 MB, an archived one ≈ 5 MB.
-  std::size_t worker_cache_bytes = std::size_t(2) << 30;
+  /// first. The paper's DADS agent is 17 MB (≈ 14 MB archived, without replay): 512 MiB holds
+  /// a whole population's worth per worker, 14 GiB for a node of 28 ranks.
+  std::size_t worker_cache_bytes = std::size_t(512) << 20;
 };
 
 namespace mpi_detail {
