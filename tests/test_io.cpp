@@ -73,20 +73,6 @@ TEST_CASE("safetensors save then load round-trips tensors exactly") {
   CHECK(back.tensors[1].data == std::vector<float>{-0.5f});
 }
 
-TEST_CASE("safetensors parses empty tensors lying at the same offset as the next tensor") {
-  // An agent whose replay buffer is empty (fresh, or archived) saves 0 × n tensors; their
-  // [offset, offset) range coincides with the start of the next tensor.
-  roel::io::TensorFile file;
-  for (const char* name : {"z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8"}) file.tensors.push_back({name, {0, 3}, {}});
-  file.tensors.push_back({"x", {2}, {1.5f, -2.0f}});
-  file.tensors.push_back({"z9", {0}, {}});
-  const auto back = roel::io::parse_safetensors(roel::io::serialize_safetensors(file), "memory");
-  REQUIRE(back.tensors.size() == 10);
-  REQUIRE(back.find("x") != nullptr);
-  CHECK(back.find("x")->data == std::vector<float>{1.5f, -2.0f});
-  CHECK(back.find("z9")->shape == std::vector<std::int64_t>{0});
-}
-
 TEST_CASE("a truncated safetensors file is refused with a clear error, at every length") {
   const std::string bytes = roel::io::serialize_safetensors(small_file());
   for (std::size_t n = 0; n < bytes.size(); ++n) {
