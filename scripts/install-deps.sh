@@ -7,9 +7,9 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libbox2d-dev doctest-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libtomlplusplus-dev
+  libopenmpi-dev openmpi-bin  # optional MpiExecutor; CI runs its mpiexec tests
   libopenblas-dev libopenblas0-pthread
   libcairo2-dev
-  libopenmpi-dev openmpi-bin
 )
 # Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
 if [[ "${ROEL_DEPS_EXTRA:-0}" == "1" ]]; then

@@ -275,6 +275,14 @@ class SacLearner {
     if (d < 0) throw Error::invalid("SacLearner", "skill_dim", d, "0 or more");
     return d;
   }
+  void begin_episode(Env& env, Rng& rng) {
+    env.reset(rng);
+    skills_.sample(rng, skill_);
+    episode_return_ = 0.0;
+    episode_step_ = 0;
+    episode_active_ = true;
+  }
+
   /// `collect` over `environment_copies` environments in lockstep: copy 0 is `env`, the others
   /// are replicas made when `env` first comes in. Each round steps every copy once (the last
   /// round only as many as `steps` leaves), with one batched policy forward for all of them.
@@ -350,26 +358,6 @@ class SacLearner {
     }
   }
 
-  void begin_episode(Env& env, Rng& rng) {
-    env.reset(rng);
-    skills_.sample(rng, skill_);
-    episode_return_ = 0.0;
-    episode_step_ = 0;
-    episode_active_ = true;
-  }
-
-  SacLearnerConfig config_;
-  Skills skills_;
-  Sac<R> sac_;
-  ReplayBuffer replay_;
-  TransitionBatch batch_;
-  Vector observation_, skill_, action_;
-  std::int64_t environment_steps_ = 0;
-  double episode_return_ = 0.0;
-  std::int64_t episode_step_ = 0;
-  bool episode_active_ = false;
-  const Env* training_env_ = nullptr;
-
   /// Collection state of the environment copies (environment_copies > 1). Transient like the
   /// running episode: a copied learner starts without it, as after end_episode().
   struct CopyState {
@@ -397,6 +385,18 @@ class SacLearner {
     }
   };
   Copies copies_;
+
+  SacLearnerConfig config_;
+  Skills skills_;
+  Sac<R> sac_;
+  ReplayBuffer replay_;
+  TransitionBatch batch_;
+  Vector observation_, skill_, action_;
+  std::int64_t environment_steps_ = 0;
+  double episode_return_ = 0.0;
+  std::int64_t episode_step_ = 0;
+  bool episode_active_ = false;
+  const Env* training_env_ = nullptr;
 };
 
 }  // namespace roel::rl
