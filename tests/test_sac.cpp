@@ -597,6 +597,35 @@ TEST_CASE("SacLearner with environment copies steps them in lockstep, each with 
   CHECK_THROWS_WITH_AS(config.validate(), doctest::Contains("environment_copies"), roel::Error);
 }
 
+namespace {
+/// Pendulum whose every 40th step reports a NaN reward, like a simulator fault.
+struct FaultyPendulum : Pendulum {
+  int steps = 0;
+  roel::StepResult step(roel::ConstVectorRef action) {
+    roel::StepResult r = Pendulum::step(action);
+    if (++steps % 40 == 0) r.reward = std::numeric_limits<float>::quiet_NaN();
+    return r;
+  }
+};
+}  // namespace
+
+TEST_CASE("SacLearner with environment copies stores no transition with a non-finite reward") {
+  roel::rl::SacLearnerConfig config;
+  config.sac = small_config();
+  config.collect_steps = 300;
+  config.gradient_steps = 0;
+  config.warmup_steps = 0;
+  config.replay_capacity = 1000;
+  config.environment_copies = 2;
+  Rng init(1), rng(2);
+  roel::rl::SacLearner<FaultyPendulum> learner(config, init);
+  FaultyPendulum env;
+  learner.collect(env, 300, rng);
+  const auto n = learner.replay().size();
+  CHECK(n == 300 - 2 * 3);  // each copy meets 3 faults in its 150 steps, each dropped
+  CHECK(learner.replay().storage().rewards.head(n).allFinite());
+}
+
 TEST_CASE("SacLearnerConfig refuses a replay smaller than a batch") {
   roel::rl::SacLearnerConfig config;
   config.replay_capacity = 100;

@@ -329,15 +329,27 @@ class SacLearner {
           observations.col(c) = e.observation();
           skills.col(c) = copy.skill;
         }
+        // A non-finite observation (a simulator fault) is never acted on or stored: that copy
+        // sits the round out and restarts its episode. Columns of the batched forward are
+        // independent, so its NaNs reach no other copy's action.
         if (environment_steps_ + m > config_.warmup_steps)
           actions.leftCols(m) = sac_.act(observations.leftCols(m), skills.leftCols(m), rng, /*deterministic=*/false);
         for (int c = 0; c < m; ++c) {
           Env& e = c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
           auto& copy = copies_.states[static_cast<std::size_t>(c)];
+          if (!observations.col(c).allFinite()) {
+            copy.episode_active = false;
+            continue;
+          }
           if (environment_steps_ < config_.warmup_steps)
             for (Eigen::Index i = 0; i < actions.rows(); ++i)
               actions(i, c) = static_cast<float>(copy.rng.uniform(-1.0, 1.0));
           const StepResult result = e.step(actions.col(c));
+          if (!e.observation().allFinite() || !std::isfinite(result.reward)) {
+            ++environment_steps_;
+            copy.episode_active = false;
+            continue;
+          }
           replay_.add(observations.col(c), skills.col(c), actions.col(c), result.reward, e.observation(),
                       result.terminated);
           copy.episode_return += result.reward;
