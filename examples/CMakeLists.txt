@@ -19,3 +19,8 @@ if(TARGET roel_cairo)
   target_link_libraries(roel_command PRIVATE roel_cairo)
 endif()
 install(TARGETS roel_command RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Across processes and nodes (roel::mpi): only when MPI is found.
+if(TARGET roel_mpi)
+  add_subdirectory(mpi)
+endif()

@@ -31,6 +31,11 @@ if(TARGET roel_command)
   set_tests_properties(command_end_to_end PROPERTIES LABELS "command" TIMEOUT 900)
 endif()
 
+# Across processes: POET under mpiexec equals the serial run (only when MPI is found).
+if(TARGET roel_mpi)
+  add_subdirectory(mpi)
+endif()
+
 # The package as our users consume it: install into a temporary prefix, then configure,
 # build and run a tiny project that does find_package(roel) and #include <roel/poet.hpp>.
 add_test(NAME consumer_project
