@@ -31,7 +31,8 @@ class EvalCommand {
  public:
   void add(CLI::App& root) {
     app_ = root.add_subcommand("eval", "paper §5.2 on trained runs: skill-return dispersion (fig. 3), dynamics error (fig. 4)");
-    app_->footer("Writes CSV, summary.json and PNG figures (gnuplot) into --out.");
+    app_->footer("Writes summary.json, per-run CSV files and PNG figures (gnuplot) into --out. With --add, runs\n"
+                 "join an earlier evaluation in --out made with the same settings (same terrains and episodes).");
     io::add_toml_config(*app_);
     app_->add_option("--run-dir", run_dirs_, "trained runs (roel train / roel dads); several are compared")->required();
     app_->add_option("--out", out_, "output directory (default: <first run>/eval)");
@@ -46,6 +47,7 @@ class EvalCommand {
                      "out-of-sample encoding (paper: roughness 5, pits [0.5, 0.5], no stumps)")->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the evaluation terrains and resets")->capture_default_str();
     app_->add_option("--threads", threads_, "worker threads (0: all cores)")->capture_default_str();
+    app_->add_flag("--add", add_, "add these runs to the evaluation already in --out (figures show all)");
   }
   CLI::App* app() const noexcept { return app_; }
 
@@ -67,11 +69,29 @@ class EvalCommand {
     const std::filesystem::path out = out_.empty() ? std::filesystem::path(run_dirs_.front()) / "eval" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
     ThreadExecutor executor(threads_);
-    nlohmann::json summary = nlohmann::json::object();
-    std::ostringstream returns_csv, fits_csv, error_csv;
-    returns_csv << "run,encoding,skill,episode,return\n";
-    fits_csv << "run,encoding,skill,mean,sd,episodes,mean_length\n";
-    error_csv << "run,encoding,step,entry,mean,sd,skills\n";
+    const nlohmann::json settings{{"episodes", options_.episodes},       {"dynamics_skills", options_.dynamics_skills},
+                                  {"max_steps", options_.max_steps},     {"seed", options_.seed},
+                                  {"in_sample", encodings[0].second.to_json_object()},
+                                  {"out_of_sample", encodings[1].second.to_json_object()}};
+    nlohmann::json summary{{"settings", settings}, {"runs", nlohmann::json::array()}};
+    std::vector<std::string> shown;  // every run of the figures: earlier ones (--add), then these
+    if (add_ && std::filesystem::exists(out / "summary.json")) {
+      const std::string where = (out / "summary.json").string();
+      try {
+        nlohmann::json earlier = nlohmann::json::parse(io::read_file(out / "summary.json"));
+        if (earlier.at("settings") != settings)
+          throw Error::invalid(where, "settings", earlier.at("settings").dump(),
+                               "the settings of this evaluation (episodes, skills, steps, seed, encodings) to --add to it");
+        for (const auto& label : earlier.at("runs"))
+          if (std::find(labels.begin(), labels.end(), label.get<std::string>()) == labels.end()) {
+            shown.push_back(label.get<std::string>());
+            summary[shown.back()] = earlier.at(shown.back());
+          }
+      } catch (const nlohmann::json::exception& e) {
+        throw Error(where + ": not an evaluation summary: " + e.what());
+      }
+    }
+    for (const auto& l : labels) shown.push_back(l);
     const char* entry_names[] = {"x_velocity", "y_velocity", "angle"};
     Progress progress(static_cast<int>(runs.size() * encodings.size()));
     int done = 0;
@@ -79,6 +99,10 @@ class EvalCommand {
     for (std::size_t r = 0; r < runs.size(); ++r) {
       std::uint64_t pair_used = 0;
       const WalkerAgent agent = load_agent(runs[r], pair_, &pair_used);
+      std::ostringstream returns_csv, fits_csv, error_csv;
+      returns_csv << "run,encoding,skill,episode,return\n";
+      fits_csv << "run,encoding,skill,mean,sd,episodes,mean_length\n";
+      error_csv << "run,encoding,step,entry,mean,sd,skills\n";
       nlohmann::json run_summary{{"run_dir", runs[r].dir.string()}, {"kind", runs[r].label}};
       if (runs[r].label == "ROEL") run_summary["pair"] = pair_used;
       for (std::size_t e = 0; e < encodings.size(); ++e) {
@@ -114,20 +138,17 @@ class EvalCommand {
       const auto& v = results[labels[r]];
       run_summary["mean_shift_of_skill_means"] = eval::mean_shift(v[0].skill_returns, v[1].skill_returns);
       summary[labels[r]] = run_summary;
+      io::write_file_atomically(out / (labels[r] + "_returns.csv"), returns_csv.str());
+      io::write_file_atomically(out / (labels[r] + "_skill_returns.csv"), fits_csv.str());
+      io::write_file_atomically(out / (labels[r] + "_dynamics_error.csv"), error_csv.str());
     }
-    summary["settings"] = {{"episodes", options_.episodes},       {"dynamics_skills", options_.dynamics_skills},
-                           {"max_steps", options_.max_steps},     {"seed", options_.seed},
-                           {"in_sample", encodings[0].second.to_json_object()},
-                           {"out_of_sample", encodings[1].second.to_json_object()}};
-    io::write_file_atomically(out / "returns.csv", returns_csv.str());
-    io::write_file_atomically(out / "skill_returns.csv", fits_csv.str());
-    io::write_file_atomically(out / "dynamics_error.csv", error_csv.str());
+    summary["runs"] = shown;
     io::write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
-    const bool f3 = draw_with_gnuplot(out / "figure3.gp", figure3_script(labels, encodings));
-    const bool f4 = draw_with_gnuplot(out / "figure4.gp", figure4_script(labels, encodings));
-    print_summary(summary, labels);
-    std::printf("outputs: %s/{summary.json, returns.csv, skill_returns.csv, dynamics_error.csv%s%s}\n", out.c_str(),
-                f3 ? ", figure3.png" : "", f4 ? ", figure4.png" : "");
+    const bool f3 = draw_with_gnuplot(out / "figure3.gp", figure3_script(shown, encodings));
+    const bool f4 = draw_with_gnuplot(out / "figure4.gp", figure4_script(shown, encodings));
+    print_summary(summary, shown);
+    std::printf("outputs: %s/{summary.json, <run>_returns.csv, <run>_skill_returns.csv, <run>_dynamics_error.csv%s%s}\n",
+                out.c_str(), f3 ? ", figure3.png" : "", f4 ? ", figure4.png" : "");
     return 0;
   }
 
@@ -181,11 +202,12 @@ class EvalCommand {
        << "set terminal pngcairo size 1200," << 330 * rows << " font 'Sans,10'\n"
        << "set output 'figure3.png'\n"
        << "set multiplot layout " << rows << ",2 title 'Dispersion of skill returns (one normal per skill)'\n"
-       << "unset key\nset xlabel 'extrinsic return'\nset ylabel 'density'\nset grid\n";
+       << "unset key\nunset colorbox\nset xlabel 'extrinsic return'\nset ylabel 'density'\nset grid\n"
+       << "set palette model HSV defined (0 0 0.85 0.85, 1 0.9 0.85 0.85)\n";
     for (const auto& label : labels)
       for (const auto& [enc, e] : encodings) {
         gp << "set title " << gp_quoted(label + ", " + (enc == "in_sample" ? "in-sample: " : "out-of-sample: ") + e.name())
-           << "\nplot for [k=2:*] " << gp_quoted(data_name("fig3", label, enc))
+           << " noenhanced\nplot for [k=2:*] " << gp_quoted(data_name("fig3", label, enc))
            << " using 1:k with lines lw 1.5 lc palette frac (k-2)/20.0\n";
       }
     gp << "unset multiplot\n";
@@ -205,7 +227,7 @@ class EvalCommand {
     for (int d = 0; d < 3; ++d)
       for (const auto& [enc, e] : encodings) {
         gp << "set title " << gp_quoted(std::string(names[d]) + ", " + (enc == "in_sample" ? "in-sample" : "out-of-sample"))
-           << "\nset ylabel 'error'\nplot ";
+           << " noenhanced\nset ylabel 'error'\nplot ";
         for (std::size_t r = 0; r < labels.size(); ++r) {
           const std::string file = gp_quoted(data_name("fig4", labels[r], enc));
           const int m = 2 + 2 * d, s = 3 + 2 * d;
@@ -243,6 +265,7 @@ class EvalCommand {
   std::string in_sample_ = "normal";
   std::string out_of_sample_ = "out_of_sample";
   std::size_t threads_ = 0;
+  bool add_ = false;
 };
 
 }  // namespace roel::cli

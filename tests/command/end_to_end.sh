@@ -26,10 +26,12 @@ grep -q '"steps_done":3' dads/metrics.jsonl || fail "dads did not reach 3 steps"
 "$roel" dads "${tiny[@]}" --steps 2 --checkpoint-every 1 --domain-randomization --from-run roel --run-dir dr > dr.log
 grep -q '"region"' dr/config.json || fail "dads-dr did not store its region"
 
-"$roel" eval --run-dir roel dads dr --episodes 2 --max-steps 60 --dynamics-skills 2 --out eval > eval.log
-for f in summary.json returns.csv skill_returns.csv dynamics_error.csv figure3.gp figure4.gp; do
+"$roel" eval --run-dir roel dads --episodes 2 --max-steps 60 --dynamics-skills 2 --out eval > eval.log
+"$roel" eval --run-dir dr --episodes 2 --max-steps 60 --dynamics-skills 2 --out eval --add > eval_add.log
+for f in summary.json ROEL_returns.csv DADS_skill_returns.csv DADS-DR_dynamics_error.csv figure3.gp figure4.gp; do
   [ -s "eval/$f" ] || fail "eval did not write $f"
 done
+grep -q '"ROEL",' eval/summary.json || fail "eval --add dropped the earlier runs"
 grep -q '"DADS-DR"' eval/summary.json || fail "eval summary lacks DADS-DR"
 if command -v gnuplot >/dev/null; then
   [ -s eval/figure3.png ] && [ -s eval/figure4.png ] || fail "eval did not draw the figures"
@@ -70,5 +72,6 @@ expect_bad "24 numbers per line" select --run-dir roel --demo narrow.csv
 expect_bad "not a run directory" eval --run-dir nowhere
 expect_bad "exactly one of them" select --run-dir roel --skill 1 --task extrinsic
 expect_bad "dads.variance" dads --dads.variance wide --run-dir x6
+expect_bad "settings of this evaluation" eval --run-dir dr --episodes 3 --max-steps 60 --dynamics-skills 2 --out eval --add
 expect_bad "from-run" dads --domain-randomization --run-dir x7
 echo "roel command end to end: all checks passed"
