@@ -97,10 +97,15 @@ class POET {
   }
 
   /// Continues the run in `run_dir` from its latest checkpoint. `iterations` > 0 overrides how
-  /// far to run (to extend a finished run); everything else comes from the run's config.
+  /// far to run (to extend a finished run); everything else comes from the run's config. A run
+  /// stopped before its first checkpoint starts over from the default encoding (ROEL's flat
+  /// start) with `agent_template` as its initial agent. A checkpoint that fails verification
+  /// (checksums, version, config, network shapes) is refused before anything on disk changes.
   static POET resume(const std::filesystem::path& run_dir, Agent agent_template, Exec& executor,
                      int iterations = 0) {
     RunDirectory dir(run_dir);
+    if (!std::filesystem::exists(dir.config_path()))
+      throw Error(run_dir.string() + ": holds no run to resume (no config.json); start a new run there");
     const nlohmann::json stored = dir.read_config();
     if (!stored.contains("poet")) throw Error(dir.config_path().string() + ": no 'poet' settings");
     PoetConfig config = PoetConfig::from_json(stored.at("poet"), dir.config_path().string());
@@ -108,10 +113,9 @@ class POET {
       throw Error::invalid(dir.config_path().string(), "novelty", stored.value("novelty", std::string()),
                            std::string("'") + Novelty::name + "' (the novelty this program runs)");
     const auto checkpoint = dir.read_latest_checkpoint();
-    if (!checkpoint) throw Error(run_dir.string() + ": no checkpoint to resume from");
     if (iterations > 0) config.iterations = iterations;
     POET poet(config, Encoding{}, agent_template, executor);
-    poet.load_state(*checkpoint);
+    if (checkpoint) poet.load_state(*checkpoint);
     poet.resumed_ = true;
     dir.truncate_metrics_after(poet.iteration_ - 1);
     return poet;

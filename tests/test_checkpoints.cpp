@@ -1,0 +1,333 @@
+// Checkpoint integrity and crash safety: every checkpoint carries a manifest (SHA-256 and size of
+// each file, library version, the run's configuration); a truncated, bit-flipped or mismatched
+// checkpoint is refused with a clear error and nothing on disk changes; what a crash can leave
+// behind (staging directories, half-removed checkpoints, temporary files, a torn metrics line, a
+// checkpoint that `latest` does not name yet) never stops a resume, and the resumed run equals
+// the uninterrupted one.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <roel/envs/point_mass.hpp>
+#include <roel/poet.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Learner = roel::rl::SacLearner<roel::PointMass>;
+using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("roel_test_checkpoints_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+Learner tiny_learner(int hidden = 8) {
+  roel::rl::SacLearnerConfig config;
+  config.sac.actor_hidden = {hidden};
+  config.sac.critic_hidden = {hidden};
+  config.sac.batch_size = 16;
+  config.collect_steps = 30;
+  config.gradient_steps = 2;
+  config.warmup_steps = 30;
+  config.replay_capacity = 200;
+  config.evaluation_episodes = 1;
+  roel::Rng init(11);
+  return Learner(config, init);
+}
+
+roel::PoetConfig tiny_config(int iterations) {
+  roel::PoetConfig c;
+  c.seed = 3;
+  c.iterations = iterations;
+  c.capacity = 2;
+  c.training_steps_per_iteration = 1;
+  c.reproduce_every = 2;
+  c.transfer_every = 2;
+  c.children_per_parent = 1;
+  c.max_admitted = 1;
+  c.reproduction_threshold = -10;
+  c.mc_lower = -10;
+  c.mc_upper = 10;
+  return c;
+}
+
+/// Every file under `dir` with its bytes: "nothing on disk changed" is equality of two of these.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) files[fs::relative(entry.path(), dir).string()] = roel::io::read_file(entry.path());
+  return files;
+}
+
+void write_bytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+fs::path latest_checkpoint(const fs::path& run) {
+  std::string name = roel::io::read_file(run / "checkpoints" / "latest");
+  name.pop_back();
+  return run / "checkpoints" / name;
+}
+
+/// A finished 3-iteration run in a fresh directory.
+fs::path finished_run(const std::string& name, int iterations = 3) {
+  roel::SerialExecutor serial;
+  const fs::path dir = fresh_dir(name);
+  Poet poet(tiny_config(iterations), roel::PointMassEncoding{}, tiny_learner(), serial);
+  poet.run(dir);
+  return dir;
+}
+
+/// Resuming `dir` fails with an Error containing `message`, and changes no file.
+void check_refused(const fs::path& dir, const std::string& message, int hidden = 8) {
+  const auto before = snapshot(dir);
+  roel::SerialExecutor serial;
+  CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(hidden), serial, 5), doctest::Contains(message.c_str()),
+                       roel::Error);
+  CHECK(snapshot(dir) == before);
+}
+
+std::vector<float> all_actor_parameters(const Poet& poet) {
+  std::vector<float> out;
+  for (const auto* list : {&poet.active(), &poet.archive()})
+    for (const auto& p : *list) {
+      const auto& theta = p.agent.sac().actor().parameters();
+      out.insert(out.end(), theta.data(), theta.data() + theta.size());
+    }
+  return out;
+}
+
+std::vector<nlohmann::json> metrics_without_timings(const fs::path& dir) {
+  auto lines = roel::RunDirectory(dir).read_metrics();
+  for (auto& l : lines) l.erase("timings_seconds");
+  return lines;
+}
+
+}  // namespace
+
+TEST_CASE("SHA-256 matches the FIPS 180-4 test vectors") {
+  CHECK(roel::io::sha256_hex("") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  CHECK(roel::io::sha256_hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  CHECK(roel::io::sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq") ==
+        "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // Fed in pieces that straddle the 64-byte blocks: the same digest.
+  const std::string million(1000000, 'a');
+  roel::io::Sha256 hash;
+  for (std::size_t i = 0; i < million.size(); i += 997) hash.update(std::string_view(million).substr(i, 997));
+  CHECK(hash.hex_digest() == "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST_CASE("a checkpoint's manifest records each file's size and SHA-256, the library version and the config") {
+  const fs::path dir = finished_run("manifest");
+  const fs::path checkpoint = latest_checkpoint(dir);
+  CHECK(checkpoint.filename() == "iteration_000002");
+  const auto manifest = nlohmann::json::parse(roel::io::read_file(checkpoint / "manifest.json"));
+  CHECK(manifest["format"] == "roel.checkpoint");
+  CHECK(manifest["library_version"] == roel::version);
+  CHECK(manifest["iteration"] == 2);
+  CHECK(manifest["config"] == roel::RunDirectory(dir).read_config());
+  for (const char* file : {"state.json", "agents.safetensors"}) {
+    const std::string bytes = roel::io::read_file(checkpoint / file);
+    CHECK(manifest["files"][file]["bytes"] == bytes.size());
+    CHECK(manifest["files"][file]["sha256"] == roel::io::sha256_hex(bytes));
+  }
+  // Two checkpoints are kept, both verifiable; nothing else is left in checkpoints/.
+  roel::RunDirectory run(dir);
+  CHECK(run.checkpoint_names() == std::vector<std::string>{"iteration_000001", "iteration_000002"});
+  for (const auto& name : run.checkpoint_names()) CHECK_NOTHROW(run.read_checkpoint(name));
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "checkpoints")) ++entries;
+  CHECK(entries == 3);  // two checkpoints and `latest`
+}
+
+TEST_CASE("a truncated checkpoint file is refused, naming the file, and nothing is overwritten") {
+  const fs::path dir = finished_run("truncated");
+  const fs::path agents = latest_checkpoint(dir) / "agents.safetensors";
+  const std::string bytes = roel::io::read_file(agents);
+  for (std::size_t keep : {std::size_t(0), std::size_t(7), bytes.size() / 2, bytes.size() - 1}) {
+    CAPTURE(keep);
+    write_bytes(agents, bytes.substr(0, keep));
+    check_refused(dir, "agents.safetensors: " + std::to_string(keep) + " bytes, the manifest records");
+  }
+  write_bytes(agents, bytes);
+  const fs::path state = latest_checkpoint(dir) / "state.json";
+  write_bytes(state, roel::io::read_file(state).substr(0, 10));
+  check_refused(dir, "state.json: 10 bytes");
+}
+
+TEST_CASE("a bit flip anywhere in a checkpoint file is refused by its SHA-256") {
+  const fs::path dir = finished_run("bitflip");
+  for (const char* file : {"agents.safetensors", "state.json"}) {
+    const fs::path path = latest_checkpoint(dir) / file;
+    const std::string original = roel::io::read_file(path);
+    for (std::size_t at : {std::size_t(0), std::size_t(9), original.size() / 3, original.size() - 1}) {
+      CAPTURE(file);
+      CAPTURE(at);
+      std::string flipped = original;
+      flipped[at] = static_cast<char>(flipped[at] ^ 0x10);
+      write_bytes(path, flipped);
+      check_refused(dir, std::string(file) + ": SHA-256");
+    }
+    write_bytes(path, original);
+  }
+  // A damaged manifest is refused too.
+  const fs::path manifest = latest_checkpoint(dir) / "manifest.json";
+  const std::string text = roel::io::read_file(manifest);
+  write_bytes(manifest, text.substr(0, text.size() / 2));
+  check_refused(dir, "manifest.json: not valid JSON");
+  fs::remove(manifest);
+  check_refused(dir, "manifest.json: missing");
+  write_bytes(manifest, text);
+  roel::SerialExecutor serial;
+  CHECK_NOTHROW(Poet::resume(dir, tiny_learner(), serial, 5));
+}
+
+TEST_CASE("a checkpoint of another configuration is refused, naming the differing key") {
+  const fs::path a = finished_run("config_a");
+  // Edit the run's config after the fact: the checkpoints no longer belong to it.
+  auto config = roel::RunDirectory(a).read_config();
+  const std::string original = roel::io::read_file(a / "config.json");
+  config["poet"]["mc_upper"] = 9.5;
+  write_bytes(a / "config.json", config.dump(2));
+  check_refused(a, "key 'poet.mc_upper': 9.5 here, 10.0 in the checkpoint");
+  write_bytes(a / "config.json", original);
+
+  // A checkpoint copied in from a run with another seed.
+  roel::SerialExecutor serial;
+  const fs::path b = fresh_dir("config_b");
+  auto other = tiny_config(3);
+  other.seed = 4;
+  Poet(other, roel::PointMassEncoding{}, tiny_learner(), serial).run(b);
+  fs::remove_all(latest_checkpoint(a));
+  fs::copy(latest_checkpoint(b), latest_checkpoint(a), fs::copy_options::recursive);
+  check_refused(a, "another configuration");
+  check_refused(a, "key 'poet.seed': 3 here, 4 in the checkpoint");
+}
+
+TEST_CASE("a checkpoint of another library version is refused; another patch release is accepted") {
+  const fs::path dir = finished_run("version");
+  const fs::path path = latest_checkpoint(dir) / "manifest.json";
+  const auto manifest = nlohmann::json::parse(roel::io::read_file(path));
+  for (const char* version : {"0.2.0", "1.1.0", "0.0.9", "garbage"}) {
+    CAPTURE(version);
+    auto changed = manifest;
+    changed["library_version"] = version;
+    write_bytes(path, changed.dump());
+    check_refused(dir, std::string("key 'library_version' = ") + version);
+  }
+  auto patch = manifest;
+  patch["library_version"] = std::to_string(roel::version_major) + "." + std::to_string(roel::version_minor) + ".99";
+  write_bytes(path, patch.dump());
+  roel::SerialExecutor serial;
+  CHECK(Poet::resume(dir, tiny_learner(), serial, 5).iteration() == 3);
+}
+
+TEST_CASE("a checkpoint loaded into networks of other shapes is refused, naming the tensor") {
+  const fs::path dir = finished_run("shapes");
+  check_refused(dir, "pair0.sac.actor.0.weight", /*hidden=*/16);
+}
+
+TEST_CASE("resume verifies before it touches the metrics log") {
+  const fs::path dir = finished_run("metrics_untouched");
+  // A torn line from a crash is only dropped by a resume that goes ahead.
+  {
+    std::ofstream out(dir / "metrics.jsonl", std::ios::app);
+    out << R"({"iteration": 3, "pai)";
+  }
+  const fs::path agents = latest_checkpoint(dir) / "agents.safetensors";
+  const std::string bytes = roel::io::read_file(agents);
+  write_bytes(agents, bytes.substr(1));
+  check_refused(dir, "agents.safetensors");
+  write_bytes(agents, bytes);
+  roel::SerialExecutor serial;
+  auto resumed = Poet::resume(dir, tiny_learner(), serial, 4);
+  const std::string log = roel::io::read_file(dir / "metrics.jsonl");
+  CHECK(log.back() == '\n');
+  CHECK(std::count(log.begin(), log.end(), '\n') == 3);
+  resumed.run(dir);
+  CHECK(roel::RunDirectory(dir).read_metrics().size() == 4);
+}
+
+TEST_CASE("a crash's leftovers are ignored by resume and removed by the next checkpoint") {
+  const fs::path dir = finished_run("leftovers", 2);
+  const fs::path checkpoints = dir / "checkpoints";
+  // What a kill can leave: a staging directory, a checkpoint half-way through its removal, and
+  // temporary files of atomic writes.
+  fs::create_directories(checkpoints / ".iteration_000002.staging");
+  write_bytes(checkpoints / ".iteration_000002.staging" / "agents.safetensors", "half");
+  fs::create_directories(checkpoints / ".iteration_000000.removing");
+  write_bytes(checkpoints / ".latest.tmp.Ab12Cd", "iteration_0000");
+  write_bytes(dir / ".metrics.jsonl.tmp.Zz99Yy", "{\"iter");
+  roel::SerialExecutor serial;
+  auto resumed = Poet::resume(dir, tiny_learner(), serial, 3);
+  CHECK(resumed.iteration() == 2);
+  resumed.run(dir);
+  CHECK_FALSE(fs::exists(checkpoints / ".iteration_000002.staging"));
+  CHECK_FALSE(fs::exists(checkpoints / ".iteration_000000.removing"));
+  CHECK_FALSE(fs::exists(checkpoints / ".latest.tmp.Ab12Cd"));
+  CHECK_FALSE(fs::exists(dir / ".metrics.jsonl.tmp.Zz99Yy"));
+  CHECK(roel::RunDirectory(dir).checkpoint_names() == std::vector<std::string>{"iteration_000001", "iteration_000002"});
+}
+
+TEST_CASE("a checkpoint that `latest` does not name yet is redone, and the run equals the straight one") {
+  // A crash between moving a checkpoint into place and updating `latest`.
+  const fs::path straight = finished_run("straight", 3);
+  const fs::path split = finished_run("split", 3);
+  write_bytes(split / "checkpoints" / "latest", "iteration_000001\n");
+  roel::SerialExecutor serial;
+  auto resumed = Poet::resume(split, tiny_learner(), serial, 3);
+  CHECK(resumed.iteration() == 2);
+  resumed.run(split);
+  auto reference = Poet::resume(straight, tiny_learner(), serial, 3);
+  CHECK(all_actor_parameters(resumed) == all_actor_parameters(reference));
+  CHECK(roel::io::read_file(latest_checkpoint(split) / "agents.safetensors") ==
+        roel::io::read_file(latest_checkpoint(straight) / "agents.safetensors"));
+  CHECK(metrics_without_timings(split) == metrics_without_timings(straight));
+}
+
+TEST_CASE("a run stopped before its first checkpoint resumes from the start and equals the straight run") {
+  const fs::path straight = finished_run("first_straight", 2);
+  const fs::path early = fresh_dir("first_early");
+  // What a kill during the first iteration leaves: config.json, maybe a metrics line, no checkpoint.
+  roel::RunDirectory(early).create(roel::RunDirectory(straight).read_config());
+  roel::RunDirectory(early).append_metrics({{"iteration", 0}});
+  roel::SerialExecutor serial;
+  auto resumed = Poet::resume(early, tiny_learner(), serial);
+  CHECK(resumed.iteration() == 0);
+  resumed.run(early);
+  CHECK(roel::io::read_file(latest_checkpoint(early) / "agents.safetensors") ==
+        roel::io::read_file(latest_checkpoint(straight) / "agents.safetensors"));
+  CHECK(metrics_without_timings(early) == metrics_without_timings(straight));
+  // A directory without a run is refused with a clear message.
+  const fs::path empty = fresh_dir("first_empty");
+  fs::create_directories(empty);
+  CHECK_THROWS_WITH_AS(Poet::resume(empty, tiny_learner(), serial), doctest::Contains("holds no run to resume"),
+                       roel::Error);
+}
+
+TEST_CASE("the metrics reader skips a torn last line and a damaged line without hiding later lines") {
+  const fs::path dir = fresh_dir("metrics_reader");
+  fs::create_directories(dir);
+  roel::RunDirectory run(dir);
+  write_bytes(run.metrics_path(), "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n{\"iteration\": 3, \"x\"");
+  const auto lines = run.read_metrics();
+  REQUIRE(lines.size() == 2);
+  CHECK(lines[0]["iteration"] == 0);
+  CHECK(lines[1]["iteration"] == 2);
+  // Truncation for a resume drops later iterations and the torn tail, and keeps the damaged
+  // line byte for byte (it may be the only copy of something a user wants).
+  run.truncate_metrics_after(2);
+  CHECK(roel::io::read_file(run.metrics_path()) == "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n");
+  run.truncate_metrics_after(0);
+  CHECK(roel::io::read_file(run.metrics_path()) == "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n");
+}
