@@ -11,6 +11,7 @@
 ///      the current dynamics.
 /// Its POET score (paper A.2) is the average intrinsic reward per step of the deterministic
 /// policy over `evaluation_episodes` (5) episodes, one prior skill per episode.
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,6 +20,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/dads/dads_reward.hpp"
@@ -88,7 +90,7 @@ class DadsLearner {
   }
   DadsLearner(DadsLearner&& other) noexcept
       : config_(std::move(other.config_)), prior_(std::move(other.prior_)), dynamics_(std::move(other.dynamics_)),
-        agent_(std::move(other.agent_)) {
+        agent_(std::move(other.agent_)), good_dynamics_(std::move(other.good_dynamics_)) {
     rebind();
   }
   DadsLearner& operator=(const DadsLearner& other) {
@@ -97,6 +99,7 @@ class DadsLearner {
       prior_ = other.prior_;
       dynamics_ = other.dynamics_;
       agent_ = other.agent_;
+      good_dynamics_ = other.good_dynamics_;  // not copied: marks it absent
       rebind();
     }
     return *this;
@@ -106,6 +109,7 @@ class DadsLearner {
     prior_ = std::move(other.prior_);
     dynamics_ = std::move(other.dynamics_);
     agent_ = std::move(other.agent_);
+    good_dynamics_ = std::move(other.good_dynamics_);
     rebind();
     return *this;
   }
@@ -132,8 +136,8 @@ class DadsLearner {
     const auto& replay = agent_.replay();
     const auto& stored = replay.storage();
     const Eigen::Index n = replay.size();
-    report.dynamics_loss = dynamics_.train(stored.observations.leftCols(n), stored.next_observations.leftCols(n),
-                                           stored.skills.leftCols(n), config_.dynamics.steps_per_iteration, rng);
+    report.dynamics_loss = train_dynamics(stored.observations.leftCols(n), stored.next_observations.leftCols(n),
+                                          stored.skills.leftCols(n), rng);
     report.updates = agent_.update(config_.agent.gradient_steps, rng, &report.last_update);
     return report;
   }
@@ -200,6 +204,7 @@ class DadsLearner {
     DadsLearner copy = *this;  // load into a copy: a bad checkpoint changes nothing
     copy.agent_.load(file, prefix + ".agent");
     copy.dynamics_.load(file, prefix + ".skill_dynamics", where);
+    if (!copy.dynamics_.finite()) throw Error(where + ": the skill dynamics hold non-finite parameters or statistics");
     const auto it = file.metadata.find(prefix + ".reward_rng");
     if (it == file.metadata.end()) throw Error(where + ": reward_rng is missing");
     try {
@@ -216,7 +221,13 @@ class DadsLearner {
   }
 
   /// Archived pairs are only evaluated: drop the replay buffer.
-  void release_training_state() { agent_.release_training_state(); }
+  void release_training_state() {
+    agent_.release_training_state();
+    good_dynamics_.clear();
+  }
+
+  /// Faults detected since the last call, in the SAC agent and the skill dynamics.
+  std::vector<NumericalFault> take_numerical_faults() { return agent_.take_numerical_faults(); }
 
  private:
   static DadsLearnerConfig prepared(DadsLearnerConfig config, const Prior& prior) {
@@ -227,10 +238,34 @@ class DadsLearner {
   }
   void rebind() { agent_.sac().reward().rebind(dynamics_); }
 
+  /// The skill-dynamics steps of one training step, checked as SAC's updates are: a non-finite
+  /// loss or parameter rolls the dynamics back to its last good state (before these steps, or
+  /// after the last good round), records a fault, and training goes on with the SAC updates.
+  double train_dynamics(const Eigen::Ref<const Matrix>& observations, const Eigen::Ref<const Matrix>& next_observations,
+                        const Eigen::Ref<const Matrix>& skills, Rng& rng) {
+    auto roll_back = [&](const char* what) {
+      if (!good_dynamics_.present())
+        throw Error(std::string("DadsLearner: non-finite skill-dynamics ") + what + " and no good state to roll back to");
+      dynamics_.restore_training_state(good_dynamics_.get());
+      agent_.record_numerical_fault("skill_dynamics", std::string("non-finite ") + what,
+                                    "rolled back to the last good parameters");
+    };
+    if (!dynamics_.finite()) roll_back("parameters (before training)");
+    if (!good_dynamics_.present()) dynamics_.save_training_state(good_dynamics_.store());
+    const double loss = dynamics_.train(observations, next_observations, skills, config_.dynamics.steps_per_iteration, rng);
+    if (!std::isfinite(loss) || !dynamics_.finite()) {
+      roll_back(std::isfinite(loss) ? "parameters (after training)" : "loss");
+      return loss;
+    }
+    dynamics_.save_training_state(good_dynamics_.store());
+    return loss;
+  }
+
   DadsLearnerConfig config_;
   Prior prior_;
   Dynamics dynamics_;
   Agent agent_;
+  LastGood<typename Dynamics::TrainingState> good_dynamics_;
 };
 
 }  // namespace roel::dads

@@ -291,6 +291,34 @@ class SkillDynamics {
     return steps > 0 ? total / steps : 0.0;
   }
 
+  // ---- numerical faults --------------------------------------------------------------------
+
+  /// Everything a training step changes, to roll back to after a numerical fault.
+  struct TrainingState {
+    Vec parameters;
+    nn::Adam<Scalar> adam;
+    nn::Normalizer<Scalar> input_normalizer, target_normalizer;
+  };
+  void save_training_state(TrainingState& s) const {
+    s.parameters = network_.parameters();
+    s.adam = adam_;
+    s.input_normalizer = input_normalizer_;
+    s.target_normalizer = target_normalizer_;
+  }
+  void restore_training_state(const TrainingState& s) {
+    network_.parameters() = s.parameters;
+    adam_ = s.adam;
+    input_normalizer_ = s.input_normalizer;
+    target_normalizer_ = s.target_normalizer;
+  }
+  /// True when the parameters, Adam moments and normalizer statistics are all finite.
+  bool finite() const {
+    return network_.parameters().allFinite() && adam_.first_moment().allFinite() &&
+           adam_.second_moment().allFinite() && input_normalizer_.mean().allFinite() &&
+           input_normalizer_.variance().allFinite() && target_normalizer_.mean().allFinite() &&
+           target_normalizer_.variance().allFinite();
+  }
+
   // ---- persistence -------------------------------------------------------------------------
 
   /// Network (as a PyTorch Linear stack, "<prefix>.<l>"), normalizer statistics and Adam

@@ -132,6 +132,16 @@ class POET {
     if (active_.size() > 1 && iteration_ % config_.transfer_every == 0) line["transfers"] = transfer();
     const auto t3 = std::chrono::steady_clock::now();
     update_annecs();
+    // Numerical faults the agents detected and rolled back from (core/numerical_fault.hpp).
+    if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
+      nlohmann::json faults = nlohmann::json::array();
+      for (auto& p : active_)
+        for (const auto& fault : p.agent.take_numerical_faults()) {
+          faults.push_back(fault.to_json());
+          faults.back()["pair"] = p.id;
+        }
+      if (!faults.empty()) line["numerical_faults"] = faults;
+    }
     nlohmann::json pairs = nlohmann::json::array();
     for (const auto& p : active_)
       pairs.push_back({{"id", p.id}, {"name", p.encoding.name()},

@@ -150,6 +150,15 @@ struct SacStatistics {
   float mean_q = 0;       ///< mean Q_1(s, z, a) on the batch actions
   float mean_target = 0;  ///< mean TD target y
   float mean_reward = 0;  ///< mean relabelled reward (before the reward scale)
+  /// Empty when the update was applied; else what was not finite (the update then stopped
+  /// before applying it, or part of it: the caller rolls back, see SacLearner::update).
+  const char* fault = nullptr;
+
+  bool finite() const noexcept {
+    return fault == nullptr && std::isfinite(critic_loss) && std::isfinite(actor_loss) && std::isfinite(alpha_loss) &&
+           std::isfinite(alpha) && std::isfinite(entropy) && std::isfinite(mean_q) && std::isfinite(mean_target) &&
+           std::isfinite(mean_reward);
+  }
 };
 
 /// SAC's three losses and their gradients over one batch, in any scalar type.
@@ -320,7 +329,13 @@ class Sac {
     const Eigen::Index n = batch.size();
     rewards_.resize(n);
     reward_.relabel(batch, rewards_);
-    if (!rewards_.allFinite()) throw Error("Sac::update: the reward policy returned a non-finite reward");
+    SacStatistics stats;
+    // Each check stops the update before a non-finite number reaches the parameters.
+    auto stop = [&stats](const char* fault) {
+      stats.fault = fault;
+      return stats;
+    };
+    if (!rewards_.allFinite()) return stop("relabelled reward");
     stack(batch.observations, batch.skills, policy_input_);
     stack(batch.next_observations, batch.skills, next_policy_input_);
     stack(policy_input_, batch.actions, critic_input_);
@@ -329,7 +344,6 @@ class Sac {
     nn::TanhGaussian<float>::draw_noise(noise_rng_, next_noise_);
     nn::TanhGaussian<float>::draw_noise(noise_rng_, noise_);
 
-    SacStatistics stats;
     const float alpha = this->alpha();
     stats.alpha = alpha;
     stats.mean_reward = rewards_.mean();
@@ -342,12 +356,16 @@ class Sac {
     stats.critic_loss = losses_.critic_loss(critic1_, critic2_, critic_input_, targets,
                                             critic1_gradient_, critic2_gradient_);
     stats.mean_q = losses_.mean_q();
+    if (!std::isfinite(stats.critic_loss)) return stop("critic loss");
+    if (!critic1_gradient_.allFinite() || !critic2_gradient_.allFinite()) return stop("critic gradient");
     critic1_optimizer_.step(critic1_.parameters(), critic1_gradient_);
     critic2_optimizer_.step(critic2_.parameters(), critic2_gradient_);
 
     // The actor sees the critics just updated, as in TF-Agents' train step.
     stats.actor_loss = losses_.actor_loss(actor_, critic1_, critic2_, policy_input_, noise_, alpha,
                                           actor_gradient_);
+    if (!std::isfinite(stats.actor_loss)) return stop("actor loss");
+    if (!actor_gradient_.allFinite()) return stop("actor gradient");
     actor_optimizer_.step(actor_.parameters(), actor_gradient_);
     const auto& log_probabilities = losses_.actor_log_probabilities();
     stats.entropy = -log_probabilities.mean();
@@ -404,6 +422,50 @@ class Sac {
   const nn::Mlp<float>& target_critic1() const noexcept { return target_critic1_; }
   const nn::Mlp<float>& target_critic2() const noexcept { return target_critic2_; }
   nn::Mlp<float>& actor() noexcept { return actor_; }
+
+  /// Everything an update changes, to roll back to after a numerical fault.
+  struct TrainingState {
+    Vector actor, critic1, critic2, target_critic1, target_critic2;
+    nn::Adam<float> actor_optimizer, critic1_optimizer, critic2_optimizer, alpha_optimizer;
+    float log_alpha = 0;
+    std::int64_t updates = 0;
+  };
+  void save_training_state(TrainingState& s) const {
+    s.actor = actor_.parameters();
+    s.critic1 = critic1_.parameters();
+    s.critic2 = critic2_.parameters();
+    s.target_critic1 = target_critic1_.parameters();
+    s.target_critic2 = target_critic2_.parameters();
+    s.actor_optimizer = actor_optimizer_;
+    s.critic1_optimizer = critic1_optimizer_;
+    s.critic2_optimizer = critic2_optimizer_;
+    s.alpha_optimizer = alpha_optimizer_;
+    s.log_alpha = log_alpha_[0];
+    s.updates = updates_;
+  }
+  /// Restores a saved state; the noise stream is not rewound, so the next updates draw anew.
+  void restore_training_state(const TrainingState& s) {
+    actor_.parameters() = s.actor;
+    critic1_.parameters() = s.critic1;
+    critic2_.parameters() = s.critic2;
+    target_critic1_.parameters() = s.target_critic1;
+    target_critic2_.parameters() = s.target_critic2;
+    actor_optimizer_ = s.actor_optimizer;
+    critic1_optimizer_ = s.critic1_optimizer;
+    critic2_optimizer_ = s.critic2_optimizer;
+    alpha_optimizer_ = s.alpha_optimizer;
+    log_alpha_[0] = s.log_alpha;
+    updates_ = s.updates;
+  }
+  /// True when every parameter, optimizer moment and log α is finite (one pass over each vector).
+  bool finite() const {
+    for (const nn::Mlp<float>* net : {&actor_, &critic1_, &critic2_, &target_critic1_, &target_critic2_})
+      if (!net->parameters().allFinite()) return false;
+    for (const nn::Adam<float>* opt : {&actor_optimizer_, &critic1_optimizer_, &critic2_optimizer_})
+      if (!opt->first_moment().allFinite() || !opt->second_moment().allFinite()) return false;
+    return std::isfinite(log_alpha_[0]) && std::isfinite(alpha_optimizer_.first_moment()[0]) &&
+           std::isfinite(alpha_optimizer_.second_moment()[0]);
+  }
 
   /// Forgets optimizer moments (POET resets optimizers when a pair adopts a transfer).
   void reset_optimizers() {

@@ -5,15 +5,18 @@
 /// skill is drawn from a skill source at each episode start and kept for the episode.
 #include <cmath>
 #include <concepts>
+#include <initializer_list>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/rl/replay_buffer.hpp"
@@ -119,6 +122,10 @@ class SacLearner {
       if constexpr (ResamplingSkillSource<Skills>)
         if (skills_.resample_now(episode_step_, rng)) skills_.sample(rng, skill_);
       observation_ = env.observation();
+      if (!observation_.allFinite()) {  // a simulator fault: never act on it or store it
+        drop_episode("observation after reset");
+        continue;
+      }
       if (environment_steps_ < config_.warmup_steps) {
         for (Eigen::Index i = 0; i < action_.size(); ++i)
           action_[i] = static_cast<float>(rng.uniform(-1.0, 1.0));
@@ -126,6 +133,11 @@ class SacLearner {
         action_ = sac_.act(observation_, skill_, rng, /*deterministic=*/false).col(0);
       }
       const StepResult result = env.step(action_);
+      if (!env.observation().allFinite() || !std::isfinite(result.reward)) {
+        ++environment_steps_;
+        drop_episode(std::isfinite(result.reward) ? "observation" : "reward");
+        continue;
+      }
       replay_.add(observation_, skill_, action_, result.reward, env.observation(), result.terminated);
       episode_return_ += result.reward;
       ++environment_steps_;
@@ -144,14 +156,36 @@ class SacLearner {
 
   /// `count` SAC updates on batches sampled from the replay buffer (none until it holds a
   /// batch); returns how many were made, and the last one's statistics in `last`.
+  ///
+  /// A round of updates is checked: each update's losses and gradients, then every parameter.
+  /// On a non-finite number the SAC rolls back to its state after the last good round (or the
+  /// start of this one), a fault is recorded, and the round ends early; training goes on.
   int update(int count, Rng& rng, SacStatistics* last = nullptr) {
     if (replay_.size() < config_.sac.batch_size) return 0;
+    if (!sac_.finite()) roll_back("parameters (before updates)");
+    if (!good_.present()) sac_.save_training_state(good_.store());
     for (int u = 0; u < count; ++u) {
       replay_.sample(rng, batch_);
       const SacStatistics stats = sac_.update(batch_);
       if (last != nullptr) *last = stats;
+      if (!stats.finite()) {
+        roll_back(stats.fault != nullptr ? stats.fault : "update statistics");
+        return u;
+      }
     }
+    if (!sac_.finite()) {
+      roll_back("parameters (after updates)");
+      return count;
+    }
+    sac_.save_training_state(good_.store());
     return count;
+  }
+
+  /// Faults detected since the last call (POET logs them in the iteration's metrics line).
+  std::vector<NumericalFault> take_numerical_faults() { return faults_.take(); }
+  /// Records a fault detected by a part outside this class (DADS' skill dynamics).
+  void record_numerical_fault(std::string component, std::string detail, std::string action) {
+    faults_.record({std::move(component), std::move(detail), std::move(action), environment_steps_});
   }
 
   /// Mean undiscounted return of the deterministic policy tanh(μ(s, z)) over `episodes`
@@ -215,6 +249,8 @@ class SacLearner {
     sac_.save(file, prefix + ".sac");
     replay_.save(file, prefix + ".replay");
     file.metadata[prefix + ".environment_steps"] = std::to_string(environment_steps_);
+    // Faults not yet reported travel with the agent (e.g. between processes).
+    if (!faults_.empty()) file.metadata[prefix + ".numerical_faults"] = faults_.dump();
   }
   void load(const io::TensorFile& file, const std::string& prefix) {
     const std::string where = "SacLearner '" + prefix + "'";
@@ -224,6 +260,15 @@ class SacLearner {
     ReplayBuffer replay = replay_;
     sac.load(file, prefix + ".sac", where);
     replay.load(file, prefix + ".replay", where);
+    if (!sac.finite()) throw Error(where + ": the SAC state holds non-finite parameters or optimizer moments");
+    NumericalFaultLog faults;
+    if (const auto f = file.metadata.find(prefix + ".numerical_faults"); f != file.metadata.end()) {
+      try {
+        faults.parse(f->second);
+      } catch (const nlohmann::json::exception& e) {
+        throw Error::invalid(where, "numerical_faults", f->second.substr(0, 80), std::string("a JSON list of faults (") + e.what() + ")");
+      }
+    }
     std::int64_t count = 0;
     try {
       count = std::stoll(steps->second);
@@ -233,13 +278,18 @@ class SacLearner {
     sac_ = std::move(sac);
     replay_ = std::move(replay);
     environment_steps_ = count;
+    faults_ = std::move(faults);
+    good_.clear();
     episode_active_ = false;
     training_env_ = nullptr;
   }
 
   /// Drops what only training needs (the replay buffer): POET calls it when a pair retires to
   /// the archive, where its agent is only ever evaluated.
-  void release_training_state() { replay_.clear(); }
+  void release_training_state() {
+    replay_.clear();
+    good_.clear();
+  }
 
   Sac<R>& sac() noexcept { return sac_; }
   const Sac<R>& sac() const noexcept { return sac_; }
@@ -256,6 +306,23 @@ class SacLearner {
     if (d < 0) throw Error::invalid("SacLearner", "skill_dim", d, "0 or more");
     return d;
   }
+  /// A non-finite observation or reward from the environment: the transition is not stored
+  /// and the episode restarts at the next step.
+  void drop_episode(const char* what) {
+    faults_.record({"environment", std::string("non-finite ") + what,
+                    "transition dropped, episode restarted", environment_steps_});
+    episode_active_ = false;
+  }
+
+  void roll_back(const char* what) {
+    if (!good_.present())
+      throw Error("SacLearner: non-finite " + std::string(what) + " and no good state to roll back to");
+    sac_.restore_training_state(good_.get());
+    faults_.record({"sac", std::string("non-finite ") + what,
+                    "rolled back to the last good parameters (" + std::to_string(sac_.updates()) + " updates)",
+                    environment_steps_});
+  }
+
   void begin_episode(Env& env, Rng& rng) {
     env.reset(rng);
     skills_.sample(rng, skill_);
@@ -275,6 +342,8 @@ class SacLearner {
   std::int64_t episode_step_ = 0;
   bool episode_active_ = false;
   const Env* training_env_ = nullptr;
+  LastGood<typename Sac<R>::TrainingState> good_;
+  NumericalFaultLog faults_;
 };
 
 }  // namespace roel::rl
