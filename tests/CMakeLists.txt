@@ -27,3 +27,12 @@ add_test(NAME consumer_project
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_project PROPERTIES LABELS "package" TIMEOUT 600)
+
+# The kill -9 test (tests/reliability/): a small ROEL run killed at random moments and resumed,
+# ending equal to the uninterrupted run.
+add_executable(roel_crash_run reliability/crash_run.cpp)
+target_link_libraries(roel_crash_run PRIVATE roel::roel roel_build_flags)
+add_test(NAME kill_resume
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:roel_crash_run>
+    ${CMAKE_CURRENT_BINARY_DIR}/kill_resume 25)
+set_tests_properties(kill_resume PROPERTIES LABELS "reliability" TIMEOUT 120)

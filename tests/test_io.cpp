@@ -82,6 +82,23 @@ TEST_CASE("a truncated safetensors file is refused with a clear error, at every 
   }
 }
 
+TEST_CASE("empty tensors between others round-trip in file order") {
+  // An archived agent's released replay buffer is a set of 0-element tensors at the same offset
+  // as the next tensor; the kill -9 test found the reader refusing such files.
+  roel::io::TensorFile f;
+  f.tensors.push_back({"z", {2}, {1.0f, 2.0f}});
+  f.tensors.push_back({"y_empty", {0, 3}, {}});
+  f.tensors.push_back({"x", {1}, {3.0f}});
+  f.tensors.push_back({"w_empty", {0}, {}});
+  const auto back = roel::io::parse_safetensors(roel::io::serialize_safetensors(f), "mem");
+  REQUIRE(back.tensors.size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(back.tensors[i].name == f.tensors[i].name);
+    CHECK(back.tensors[i].shape == f.tensors[i].shape);
+    CHECK(back.tensors[i].data == f.tensors[i].data);
+  }
+}
+
 TEST_CASE("corrupted safetensors headers are refused naming the problem") {
   const std::string good = roel::io::serialize_safetensors(small_file());
   auto with_header = [](const std::string& json, std::size_t data_bytes) {

@@ -460,14 +460,20 @@ TEST_CASE("SAC update moves targets by tau, learns alpha, and is deterministic i
   CHECK(s1.cwiseAbs().maxCoeff() <= 1.0f);
 }
 
-TEST_CASE("SAC refuses a batch of the wrong widths and a non-finite relabelled reward") {
+TEST_CASE("SAC refuses a batch of the wrong widths; a non-finite reward stops the update unapplied") {
   Rng rng(2), data_rng(3);
   roel::rl::Sac<> sac(3, 2, 1, small_config(), rng);
   TransitionBatch wrong(4, 2, 1, 8);
   CHECK_THROWS_AS(sac.update(wrong), roel::Error);
   auto batch = random_batch(8, data_rng);
   batch.rewards[3] = std::numeric_limits<float>::quiet_NaN();
-  CHECK_THROWS_AS(sac.update(batch), roel::Error);
+  const roel::Vector actor = sac.actor().parameters(), critic = sac.critic1().parameters();
+  const auto stats = sac.update(batch);
+  CHECK_FALSE(stats.finite());
+  CHECK(std::string(stats.fault) == "relabelled reward");
+  CHECK(sac.actor().parameters() == actor);  // nothing applied (SacLearner rolls back and logs it)
+  CHECK(sac.critic1().parameters() == critic);
+  CHECK(sac.updates() == 0);
 }
 
 TEST_CASE("SAC save/load restores networks, optimizers, alpha and noise stream exactly") {

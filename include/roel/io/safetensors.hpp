@@ -177,7 +177,10 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
     file.tensors.push_back(std::move(t));
   }
   // The spec requires the data to be fully covered by non-overlapping tensors.
-  std::sort(ranges.begin(), ranges.end(), [](const Range& a, const Range& b) { return a.begin < b.begin; });
+  // Ties on begin are empty tensors next to a non-empty one: the empty ones come first.
+  std::stable_sort(ranges.begin(), ranges.end(), [](const Range& a, const Range& b) {
+    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
+  });
   std::uint64_t cursor = 0;
   for (const auto& r : ranges) {
     if (r.begin != cursor) throw fail("tensor data overlaps or leaves a gap at byte " + std::to_string(cursor));

@@ -1,0 +1,10 @@
+# libFuzzer targets (clang only): configure a separate build with
+#   cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++-14 -DROEL_BUILD_FUZZ=ON
+# and run e.g. build-fuzz/tests/fuzz/roel_fuzz_safetensors tests/fuzz/corpus/safetensors.
+# scripts/fuzz.sh builds them and runs each for a bounded time (CI runs it from scripts/test.sh).
+foreach(target safetensors config checkpoint)
+  add_executable(roel_fuzz_${target} fuzz_${target}.cpp)
+  target_link_libraries(roel_fuzz_${target} PRIVATE roel::roel roel_build_flags)
+  target_compile_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g)
+  target_link_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

@@ -1,0 +1,134 @@
+// roel_crash_run — a small ROEL run (POET + DADS on PointMass) for the kill -9 test: each
+// iteration trains real DADS agents (SAC, skill dynamics, replay buffers), reproduces, transfers
+// and writes a checkpoint in well under a second, so kills land in every phase of the loop.
+//
+//   roel_crash_run --run-dir DIR [--iterations N] [--resume]   run, or continue a run
+//   roel_crash_run --check DIR                                 every checkpoint verifies and
+//                                                              loads; metrics parse
+//   roel_crash_run --compare DIR REFERENCE                     DIR's final checkpoint and
+//                                                              metrics equal REFERENCE's
+// Exit code 0 on success, 1 when --check/--compare find a difference, 2 on roel::Error.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <roel/envs/point_mass.hpp>
+#include <roel/poet.hpp>
+
+namespace {
+
+using Learner = roel::dads::DadsLearner<roel::PointMass>;
+using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+
+Learner initial_agent() {
+  roel::dads::DadsLearnerConfig c;
+  c.agent.sac.actor_hidden = {32};
+  c.agent.sac.critic_hidden = {32};
+  c.agent.sac.batch_size = 32;
+  c.agent.collect_steps = 60;
+  c.agent.gradient_steps = 4;
+  c.agent.replay_capacity = 300;
+  c.agent.evaluation_episodes = 1;
+  c.dynamics.hidden = {32};
+  c.dynamics.batch_size = 32;
+  c.dynamics.steps_per_iteration = 2;
+  roel::Rng init = roel::Rng::stream(7, {0}, roel::Purpose::initialization);
+  return Learner(c, roel::dads::DiscreteUniformPrior(4), init);
+}
+
+roel::PoetConfig config(int iterations) {
+  roel::PoetConfig c;
+  c.seed = 7;
+  c.iterations = iterations;
+  c.capacity = 3;
+  c.training_steps_per_iteration = 1;
+  c.reproduce_every = 2;
+  c.transfer_every = 3;
+  c.children_per_parent = 1;
+  c.max_admitted = 1;
+  c.reproduction_threshold = -1e9;  // every parent reproduces: the archive fills too
+  c.mc_lower = -1e9;
+  c.mc_upper = 1e9;
+  return c;
+}
+
+std::vector<nlohmann::json> metrics_without_timings(const roel::RunDirectory& run) {
+  auto lines = run.read_metrics();
+  for (auto& l : lines) l.erase("timings_seconds");
+  return lines;
+}
+
+int check(const std::filesystem::path& dir) {
+  roel::RunDirectory run(dir);
+  const auto names = run.checkpoint_names();
+  roel::SerialExecutor serial;
+  for (const auto& name : names) {
+    const auto checkpoint = run.read_checkpoint(name);  // verifies sizes and SHA-256
+    (void)checkpoint;
+  }
+  if (!names.empty()) Poet::resume(dir, initial_agent(), serial);  // the latest loads into agents
+  const auto lines = run.read_metrics();
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    if (lines[i].value("iteration", -1) != static_cast<int>(i)) {
+      std::fprintf(stderr, "check: %s: metrics line %zu is of iteration %d\n", dir.c_str(), i,
+                   lines[i].value("iteration", -1));
+      return 1;
+    }
+  std::printf("check: %zu checkpoints verified, %zu metrics lines\n", names.size(), lines.size());
+  return 0;
+}
+
+int compare(const std::filesystem::path& dir, const std::filesystem::path& reference) {
+  roel::RunDirectory a(dir), b(reference);
+  const auto names_a = a.checkpoint_names(), names_b = b.checkpoint_names();
+  if (names_a != names_b || names_a.empty()) {
+    std::fprintf(stderr, "compare: checkpoints differ\n");
+    return 1;
+  }
+  for (const auto& name : names_a)
+    for (const char* file : {"state.json", "agents.safetensors"})
+      if (roel::io::read_file(a.checkpoints() / name / file) != roel::io::read_file(b.checkpoints() / name / file)) {
+        std::fprintf(stderr, "compare: %s/%s differs from the uninterrupted run\n", name.c_str(), file);
+        return 1;
+      }
+  if (metrics_without_timings(a) != metrics_without_timings(b)) {
+    std::fprintf(stderr, "compare: metrics differ from the uninterrupted run\n");
+    return 1;
+  }
+  std::printf("compare: final checkpoints and %zu metrics lines equal the uninterrupted run\n",
+              a.read_metrics().size());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    if (args.size() == 2 && args[0] == "--check") return check(args[1]);
+    if (args.size() == 3 && args[0] == "--compare") return compare(args[1], args[2]);
+    std::string run_dir;
+    int iterations = 30;
+    bool resume = false;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      if (args[i] == "--run-dir" && i + 1 < args.size()) run_dir = args[++i];
+      else if (args[i] == "--iterations" && i + 1 < args.size()) iterations = std::stoi(args[++i]);
+      else if (args[i] == "--resume") resume = true;
+      else {
+        std::fprintf(stderr, "usage: roel_crash_run --run-dir DIR [--iterations N] [--resume] | --check DIR | --compare DIR REFERENCE\n");
+        return 2;
+      }
+    }
+    if (run_dir.empty()) throw roel::Error("--run-dir is required");
+    roel::SerialExecutor serial;
+    auto poet = resume ? Poet::resume(run_dir, initial_agent(), serial, iterations)
+                       : Poet(config(iterations), roel::PointMassEncoding{}, initial_agent(), serial);
+    poet.run(run_dir);
+  } catch (const roel::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
