@@ -130,8 +130,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     roel::SerialExecutor serial;
     auto poet = Poet::resume(dir, fuzz_agent(), serial);
-    (void)poet;
-  } catch (const roel::Error&) {
+    if (std::getenv("ROEL_FUZZ_VERBOSE")) std::printf("resumed at iteration %d\n", poet.iteration());
+  } catch (const roel::Error& e) {
+    if (std::getenv("ROEL_FUZZ_VERBOSE")) std::printf("refused: %s\n", e.what());
   }
   return 0;
 }

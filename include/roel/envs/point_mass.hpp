@@ -175,7 +175,7 @@ struct PointMassEncoding {
     nlohmann::json json;
     try {
       json = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range for a number overflow
       throw Error(std::string(where) + ": not valid JSON: " + error.what());
     }
     auto object = [&](const nlohmann::json& j, const std::string& key,

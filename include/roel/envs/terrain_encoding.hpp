@@ -296,7 +296,7 @@ struct TerrainEncoding {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& error) {
+    } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range for a number overflow
       throw Error(std::string("TerrainEncoding: invalid JSON: ") + error.what());
     }
     return from_json_object(j);

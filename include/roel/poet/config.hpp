@@ -3,11 +3,14 @@
 /// defaults. Validated in one place, serialized to/from JSON in one place.
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/suggest.hpp"
 
 namespace roel {
 
@@ -88,9 +91,12 @@ struct PoetConfig {
     if (!j.is_object()) throw Error(where + ": expected a JSON object of POET settings");
     PoetConfig c;
     const nlohmann::json known = c.to_json();
+    std::vector<std::string> names;
+    for (auto it = known.begin(); it != known.end(); ++it) names.push_back(it.key());
     for (auto it = j.begin(); it != j.end(); ++it)
       if (!known.contains(it.key()))
-        throw Error::invalid(where, it.key(), it.value().dump(), "a known POET setting (see PoetConfig)");
+        throw Error::invalid(where, it.key(), it.value().dump(),
+                             "a known POET setting" + did_you_mean(it.key(), names));
     auto read = [&](const char* key, auto& field) {
       if (!j.contains(key)) return;
       const auto& v = j.at(key);
@@ -102,6 +108,15 @@ struct PoetConfig {
         if constexpr (std::is_unsigned_v<T>) {
           if (v.is_number_integer() && !v.is_number_unsigned())
             throw Error::invalid(where, key, v.dump(), "a non-negative integer");
+        } else {
+          // get<int> would wrap 4294967297 to 1: refuse what does not fit.
+          const bool fits = v.is_number_unsigned()
+                                ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                                : v.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
+                                      v.get<std::int64_t>() <= std::numeric_limits<T>::max();
+          if (!fits)
+            throw Error::invalid(where, key, v.dump(),
+                                 "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
         }
       }
       field = v.get<T>();

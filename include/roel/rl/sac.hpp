@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/suggest.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/io/atomic_file.hpp"
@@ -102,34 +103,63 @@ struct SacConfig {
     return j;
   }
 
+  /// The keys `from_json` knows.
+  static std::vector<std::string> field_names() {
+    std::vector<std::string> names;
+    const nlohmann::json j = SacConfig{}.to_json();
+    for (auto it = j.begin(); it != j.end(); ++it) names.push_back(it.key());
+    return names;
+  }
+
   /// Reads the fields present in `j` over the defaults, then validates. `where` names the source.
   static SacConfig from_json(const nlohmann::json& j, const std::string& where) {
     SacConfig c;
     if (!j.is_object()) throw Error(where + ": SAC config is not a JSON object");
+    std::string key;  // the field being read, for the error message
     try {
       for (auto it = j.begin(); it != j.end(); ++it) {
         const std::string& k = it.key();
         const auto& v = it.value();
-        if (k == "actor_hidden") c.actor_hidden = v.get<std::vector<int>>();
-        else if (k == "critic_hidden") c.critic_hidden = v.get<std::vector<int>>();
+        key = k;
+        // get<int> would wrap 4294967297 to 1: widths and sizes must fit an int.
+        auto integer = [&](const nlohmann::json& x) {
+          const bool fits = x.is_number_unsigned() ? x.get<std::uint64_t>() <= 1u << 30
+                                                   : x.is_number_integer() && x.get<std::int64_t>() <= 1 << 30;
+          if (!x.is_number_integer() || !fits)
+            throw Error::invalid(where, k, v.dump(), "integers of at most 2^30");
+          return x.get<int>();
+        };
+        auto widths = [&] {
+          if (!v.is_array()) throw Error::invalid(where, k, v.dump(), "a list of layer widths, e.g. [512, 512]");
+          std::vector<int> out;
+          for (const auto& x : v) out.push_back(integer(x));
+          return out;
+        };
+        if (k == "actor_hidden") c.actor_hidden = widths();
+        else if (k == "critic_hidden") c.critic_hidden = widths();
         else if (k == "discount") c.discount = v.get<double>();
         else if (k == "target_update_rate") c.target_update_rate = v.get<double>();
         else if (k == "actor_learning_rate") c.actor_learning_rate = v.get<double>();
         else if (k == "critic_learning_rate") c.critic_learning_rate = v.get<double>();
         else if (k == "alpha_learning_rate") c.alpha_learning_rate = v.get<double>();
-        else if (k == "batch_size") c.batch_size = v.get<int>();
+        else if (k == "batch_size") c.batch_size = integer(v);
         else if (k == "alpha") c.alpha = v.get<double>();
         else if (k == "learn_alpha") c.learn_alpha = v.get<bool>();
         else if (k == "reward_scale") c.reward_scale = v.get<double>();
-        else if (k == "init") c.init = nn::init_from_string(v.get<std::string>());
+        else if (k == "init") {
+          if (!v.is_string() || (v != "glorot_uniform" && v != "he_uniform" && v != "he_normal"))
+            throw Error::invalid(where, k, v.dump(), "one of \"glorot_uniform\", \"he_uniform\", \"he_normal\"");
+          c.init = nn::init_from_string(v.get<std::string>());
+        }
         else if (k == "target_entropy") {
           if (v.is_null()) c.target_entropy.reset();
           else c.target_entropy = v.get<double>();
         } else
-          throw Error::invalid(where, k, v.dump(), "a SacConfig field");
+          throw Error::invalid(where, k, v.dump(), "a SacConfig field" + did_you_mean(k, field_names()));
       }
     } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": SAC config field has the wrong type: " + e.what());
+      throw Error::invalid(where, key, j.at(key).dump(),
+                           "the type of its default, " + SacConfig{}.to_json().at(key).dump() + " (" + e.what() + ")");
     }
     try {
       c.validate();
