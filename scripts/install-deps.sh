@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libtomlplusplus-dev
   libopenblas-dev libopenblas0-pthread
   libcairo2-dev
+  clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
 )
 # Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
 if [[ "${ROEL_DEPS_EXTRA:-0}" == "1" ]]; then

@@ -8,13 +8,21 @@ if(TARGET roel_cairo)
   target_link_libraries(roel_doctest_main PUBLIC roel_cairo)
 endif()
 
+# Test cases to leave out, as a doctest filter ("*Pendulum*,*discovers*"): the sanitizer build
+# (scripts/sanitize.sh) skips the long learning runs, which the normal build runs in full.
+set(ROEL_TEST_EXCLUDE "" CACHE STRING "doctest --test-case-exclude filter for every unit suite")
+set(_roel_test_args)
+if(ROEL_TEST_EXCLUDE)
+  set(_roel_test_args "--test-case-exclude=${ROEL_TEST_EXCLUDE}")
+endif()
+
 file(GLOB _roel_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source IN LISTS _roel_test_sources)
   get_filename_component(area ${source} NAME_WE)
   string(REPLACE "test_" "" area ${area})
   add_executable(roel_test_${area} ${source})
   target_link_libraries(roel_test_${area} PRIVATE roel_doctest_main)
-  add_test(NAME ${area} COMMAND roel_test_${area})
+  add_test(NAME ${area} COMMAND roel_test_${area} ${_roel_test_args})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
 

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The unit suites under AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O1, asserts on):
+# builds them in build-sanitize/ and runs them with ctest; any report fails the run. The long
+# learning runs (SAC on Pendulum, DADS skill discovery, ES improvement, ...) are left out here
+# with a doctest filter: they run in full in the normal build, and under the sanitizers they
+# would take minutes each while exercising the same code as the short cases.
+#   scripts/sanitize.sh [ctest arguments]
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$here"
+scripts/install-deps.sh
+jobs=$(nproc)
+build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
+flags="-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
+exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
+  -DROEL_BUILD_TESTS=ON -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null
+cmake --build "$build_dir" -j "$jobs"
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+cd "$build_dir"
+ctest --output-on-failure -j "$jobs" -L unit "$@"
