@@ -16,7 +16,13 @@ exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
   -DROEL_BUILD_TESTS=ON -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build_dir" -j "$jobs"
+# Only the unit suites (ctest -L unit below); nothing else needs the sanitizer build.
+targets=()
+for source in tests/test_*.cpp; do
+  name=${source#tests/test_}
+  targets+=("roel_test_${name%.cpp}")
+done
+cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cd "$build_dir"

@@ -1,6 +1,7 @@
 // Numerical faults: a NaN or infinity in a reward, loss, gradient, parameter or observation is
 // detected; the learner rolls back to its last good parameters, records the fault, and training
-// goes on; POET logs the faults in the iteration's metrics line and the run completes. The NaNs
+// goes on; POET logs the faults in the iteration's metrics line and the run completes; scoring
+// ends an episode at a non-finite observation. The NaNs
 // are injected: a reward policy that poisons one relabelling, parameters overwritten between
 // rounds, and an environment whose observation turns NaN at one step.
 #include <doctest/doctest.h>
@@ -214,6 +215,16 @@ TEST_CASE("unreported faults travel with a saved agent") {
   roel::rl::SacLearner<PoisonedPointMass> restored(tiny_sac(), other);
   restored.load(roel::io::parse_safetensors(roel::io::serialize_safetensors(file), "mem"), "a");
   CHECK(restored.take_numerical_faults() == learner.take_numerical_faults());
+}
+
+TEST_CASE("scoring ends an episode at a non-finite observation instead of acting on it") {
+  using Dads = roel::dads::DadsLearner<PoisonedPointMass>;
+  roel::Rng init(14), rng(15);
+  Dads dads(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init);
+  roel::rl::SacLearner<PoisonedPointMass> sac(tiny_sac(), init);
+  PoisonedPointMass a(roel::PointMassEncoding{}, 0, 3), b(roel::PointMassEncoding{}, 0, 3);
+  CHECK(std::isfinite(dads.score(a, rng)));
+  CHECK(std::isfinite(sac.score(b, rng)));
 }
 
 TEST_CASE("a POET run whose environments emit NaN observations goes on and logs each fault") {

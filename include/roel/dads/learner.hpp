@@ -172,8 +172,10 @@ class DadsLearner {
       skills.clear();
       for (;;) {
         const Vector s = env.observation();
+        if (!s.allFinite()) break;  // a simulator fault ends the episode (training logs these)
         sac.act_deterministic(s, skill, ws, input, action);
         const StepResult result = env.step(action.col(0));
+        if (!env.observation().allFinite()) break;
         observations.insert(observations.end(), s.data(), s.data() + s.size());
         const auto& next = env.observation();
         for (int i = 0; i < Env::observation_dim; ++i) next_observations.push_back(next[i]);

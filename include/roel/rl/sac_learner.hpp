@@ -235,6 +235,7 @@ class SacLearner {
       Skills skills = skills_;
       skills.sample(rng, skill);
       for (;;) {
+        if (!env.observation().allFinite()) break;  // a simulator fault ends the episode
         sac_.act_deterministic(env.observation(), skill, ws, input, action);
         const StepResult result = env.step(action.col(0));
         total += result.reward;
