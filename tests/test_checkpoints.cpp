@@ -258,7 +258,7 @@ TEST_CASE("resume verifies before it touches the metrics log") {
   CHECK(roel::RunDirectory(dir).read_metrics().size() == 4);
 }
 
-TEST_CASE("a crash's leftovers are ignored by resume and removed by the next checkpoint") {
+TEST_CASE("a crash's leftovers are removed once resume has verified the checkpoint") {
   const fs::path dir = finished_run("leftovers", 2);
   const fs::path checkpoints = dir / "checkpoints";
   // What a kill can leave: a staging directory, a checkpoint half-way through its removal, and
@@ -271,6 +271,7 @@ TEST_CASE("a crash's leftovers are ignored by resume and removed by the next che
   roel::SerialExecutor serial;
   auto resumed = Poet::resume(dir, tiny_learner(), serial, 3);
   CHECK(resumed.iteration() == 2);
+  CHECK_FALSE(fs::exists(checkpoints / ".iteration_000000.removing"));  // gone before any write
   resumed.run(dir);
   CHECK_FALSE(fs::exists(checkpoints / ".iteration_000002.staging"));
   CHECK_FALSE(fs::exists(checkpoints / ".iteration_000000.removing"));

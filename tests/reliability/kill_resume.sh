@@ -11,7 +11,8 @@ crash_run=$1
 work=$2
 kills=${3:-25}
 seed=${4:-$(( $(date +%s) % 32768 ))}
-iterations=60
+# Enough iterations that the kills, about 2.5 iterations apart, all land before the run ends.
+iterations=$(( kills * 12 / 5 > 60 ? kills * 12 / 5 : 60 ))
 RANDOM=$seed
 rm -rf "$work"
 mkdir -p "$work"
@@ -21,9 +22,9 @@ start_ns=$(date +%s%N)
 "$crash_run" --run-dir "$work/reference" --iterations $iterations >/dev/null 2>&1
 reference_ms=$(( ($(date +%s%N) - start_ns) / 1000000 ))
 echo "kill_resume: uninterrupted run: $iterations iterations in $reference_ms ms"
-# Kill moments are uniform over a tenth of a whole run, so each life makes some progress and
+# Kill moments are uniform over the time of 6 iterations, so each life makes some progress and
 # kills fall in every phase (startup, resume, training, checkpoint writing, pruning).
-max_ms=$(( reference_ms / 10 + 20 ))
+max_ms=$(( reference_ms * 6 / iterations + 20 ))
 
 run="$work/run"
 survived=0

@@ -118,6 +118,7 @@ class POET {
     if (checkpoint) poet.load_state(*checkpoint);
     poet.resumed_ = true;
     dir.truncate_metrics_after(poet.iteration_ - 1);
+    dir.remove_leftovers();  // verified: now a crash's hidden leftovers may go
     return poet;
   }
 

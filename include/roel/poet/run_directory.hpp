@@ -69,6 +69,7 @@ class RunDirectory {
   /// at worst leave an incomplete last line, which `read_metrics` skips.
   void append_metrics(const nlohmann::json& line) const {
     const std::string text = line.dump() + "\n";
+    const bool created = !std::filesystem::exists(metrics_path());
     const int fd = ::open(metrics_path().c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd < 0) throw Error(metrics_path().string() + ": cannot open: " + std::strerror(errno));
     const ssize_t n = ::write(fd, text.data(), text.size());
@@ -77,6 +78,7 @@ class RunDirectory {
     ::close(fd);
     if (n != static_cast<ssize_t>(text.size()))
       throw Error(metrics_path().string() + ": write failed: " + std::strerror(saved));
+    if (created) sync_directory(root_);  // the new file's directory entry must survive too
   }
 
   /// Every complete line of metrics.jsonl. A torn last line (a crash during the append, no
@@ -200,6 +202,21 @@ class RunDirectory {
     return c;
   }
 
+  /// Removes what a crash can leave behind: staging and half-removed checkpoint directories and
+  /// temporary files, all named with a leading dot by this class and by write_file_atomically.
+  void remove_leftovers() const {
+    std::error_code ec;
+    for (const auto& dir : {checkpoints(), root_}) {
+      if (!std::filesystem::exists(dir)) continue;
+      for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        const std::string n = entry.path().filename().string();
+        const bool ours = dir == root_ ? n.rfind(".metrics.jsonl.tmp.", 0) == 0 || n.rfind(".config.json.tmp.", 0) == 0
+                                       : n.rfind(".iteration_", 0) == 0 || n.rfind(".latest.tmp.", 0) == 0;
+        if (ours) std::filesystem::remove_all(entry.path(), ec);
+      }
+    }
+  }
+
  private:
   struct CheckpointFiles {
     std::string state, agents;
@@ -300,21 +317,6 @@ class RunDirectory {
     if (ec) throw Error(checkpoint.string() + ": cannot retire the checkpoint: " + ec.message());
     sync_directory(checkpoints());
     std::filesystem::remove_all(doomed, ec);
-  }
-
-  /// Removes what a crash can leave behind: staging and half-removed checkpoint directories and
-  /// temporary files, all named with a leading dot by this class and by write_file_atomically.
-  void remove_leftovers() const {
-    std::error_code ec;
-    for (const auto& dir : {checkpoints(), root_}) {
-      if (!std::filesystem::exists(dir)) continue;
-      for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-        const std::string n = entry.path().filename().string();
-        const bool ours = dir == root_ ? n.rfind(".metrics.jsonl.tmp.", 0) == 0 || n.rfind(".config.json.tmp.", 0) == 0
-                                       : n.rfind(".iteration_", 0) == 0 || n.rfind(".latest.tmp.", 0) == 0;
-        if (ours) std::filesystem::remove_all(entry.path(), ec);
-      }
-    }
   }
 
   static void sync_directory(const std::filesystem::path& dir) {
