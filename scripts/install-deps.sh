@@ -7,8 +7,10 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libbox2d-dev doctest-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libtomlplusplus-dev
+  libopenmpi-dev openmpi-bin  # optional MpiExecutor; CI runs its mpiexec tests
   libopenblas-dev libopenblas0-pthread
   libcairo2-dev
+  gnuplot-nox
   clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
 )
 # Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
