@@ -17,13 +17,16 @@ cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZ
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
   -DROEL_BUILD_TESTS=ON -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null
 # Only the unit suites (ctest -L unit below); nothing else needs the sanitizer build.
-targets=()
+# ROEL_SANITIZE_SUITES="io checkpoints ..." restricts them (default: every tests/test_*.cpp).
+suites=()
 for source in tests/test_*.cpp; do
   name=${source#tests/test_}
-  targets+=("roel_test_${name%.cpp}")
+  suites+=("${name%.cpp}")
 done
-cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
+[[ -n "${ROEL_SANITIZE_SUITES:-}" ]] && read -r -a suites <<<"$ROEL_SANITIZE_SUITES"
+cmake --build "$build_dir" -j "$jobs" --target "${suites[@]/#/roel_test_}"
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cd "$build_dir"
-ctest --output-on-failure -j "$jobs" -L unit "$@"
+regex="^($(IFS='|'; echo "${suites[*]}"))\$"
+ctest --output-on-failure -j "$jobs" -L unit -R "$regex" "$@"
