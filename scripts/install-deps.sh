@@ -11,6 +11,7 @@ packages=(
   libopenblas-dev libopenblas0-pthread
   libcairo2-dev
   gnuplot-nox
+  clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
 )
 # Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
 if [[ "${ROEL_DEPS_EXTRA:-0}" == "1" ]]; then

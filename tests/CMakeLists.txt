@@ -8,13 +8,21 @@ if(TARGET roel_cairo)
   target_link_libraries(roel_doctest_main PUBLIC roel_cairo)
 endif()
 
+# Test cases to leave out, as a doctest filter ("*Pendulum*,*discovers*"): the sanitizer build
+# (scripts/sanitize.sh) skips the long learning runs, which the normal build runs in full.
+set(ROEL_TEST_EXCLUDE "" CACHE STRING "doctest --test-case-exclude filter for every unit suite")
+set(_roel_test_args)
+if(ROEL_TEST_EXCLUDE)
+  set(_roel_test_args "--test-case-exclude=${ROEL_TEST_EXCLUDE}")
+endif()
+
 file(GLOB _roel_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source IN LISTS _roel_test_sources)
   get_filename_component(area ${source} NAME_WE)
   string(REPLACE "test_" "" area ${area})
   add_executable(roel_test_${area} ${source})
   target_link_libraries(roel_test_${area} PRIVATE roel_doctest_main)
-  add_test(NAME ${area} COMMAND roel_test_${area})
+  add_test(NAME ${area} COMMAND roel_test_${area} ${_roel_test_args})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
 # The roel command's TOML reader (include/roel/io/toml_config.hpp) is tested in test_eval.
@@ -45,3 +53,12 @@ add_test(NAME consumer_project
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_project PROPERTIES LABELS "package" TIMEOUT 600)
+
+# The kill -9 test (tests/reliability/): a small ROEL run killed at random moments and resumed,
+# ending equal to the uninterrupted run.
+add_executable(roel_crash_run reliability/crash_run.cpp)
+target_link_libraries(roel_crash_run PRIVATE roel::roel roel_build_flags)
+add_test(NAME kill_resume
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:roel_crash_run>
+    ${CMAKE_CURRENT_BINARY_DIR}/kill_resume 25)
+set_tests_properties(kill_resume PROPERTIES LABELS "reliability" TIMEOUT 120)

@@ -122,6 +122,9 @@ class DadsCommand {
                           {"intrinsic_reward", reward / n},
                           {"episodes", episodes},
                           {"mean_episode_return", episodes > 0 ? nlohmann::json(returns / episodes) : nlohmann::json()}};
+      nlohmann::json faults = nlohmann::json::array();  // detected and rolled back (docs/reliability.md)
+      for (const auto& fault : agent.take_numerical_faults()) faults.push_back(fault.to_json());
+      if (!faults.empty()) line["numerical_faults"] = faults;
       run.append_metrics(line);
       io::TensorFile agents;
       agent.save(agents, "agent");
