@@ -1,4 +1,4 @@
-# Example programs: examples/<name>.cpp → roel_example_<name>; examples/roel/ → the `roel`
+# Example programs: examples/<name>.cpp → roel_example_<name> (quickstart); examples/roel/ → the `roel`
 # command (CLI11 + toml++ for its config files).
 file(GLOB _roel_example_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(source IN LISTS _roel_example_sources)
