@@ -12,7 +12,7 @@ scripts/install-deps.sh
 seconds=${1:-20}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(safetensors config checkpoint)
+((${#targets[@]})) || targets=(safetensors config checkpoint toml_config)
 build_dir=${ROEL_FUZZ_BUILD_DIR:-build-fuzz}
 cmake -S . -B "$build_dir" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Fuzz -DCMAKE_CXX_FLAGS_FUZZ="-O1" \
   -DROEL_BUILD_FUZZ=ON -DROEL_BUILD_TESTS=OFF -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null

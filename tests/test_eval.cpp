@@ -83,7 +83,8 @@ TEST_CASE("lockstep rollouts of a skill equal episodes run one at a time") {
       if (r.terminated || r.truncated) break;
     }
     CHECK(batch.lengths[e] == steps);
-    CHECK(batch.returns[e] == doctest::Approx(total).epsilon(1e-9));
+    // A batched product sums in another order than a one-column one: equal up to float rounding.
+    CHECK(batch.returns[e] == doctest::Approx(total).epsilon(1e-5));
   }
 }
 

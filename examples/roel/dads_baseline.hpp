@@ -46,6 +46,14 @@ class DadsCommand {
   }
   CLI::App* app() const noexcept { return app_; }
 
+  /// Throws roel::Error naming the first setting out of range (for a new run).
+  void settings_check() const {
+    if (checkpoint_every_ <= 0)
+      throw Error::invalid("roel dads", "checkpoint-every", checkpoint_every_, "a positive number of steps");
+    if (steps_ <= 0) throw Error::invalid("roel dads", "steps", steps_, "a positive number of steps");
+    dads_.learner_config("roel dads settings");
+  }
+
   int run() {
     io::apply_toml_config(*app_);
     const std::filesystem::path dir(run_dir_);
@@ -58,10 +66,7 @@ class DadsCommand {
                              "'dads' (resume a ROEL run with `roel train --resume`)");
       if (app_->count("--steps") > 0) config["steps"] = steps_;
     } else {
-      if (checkpoint_every_ <= 0)
-        throw Error::invalid("roel dads", "checkpoint-every", checkpoint_every_, "a positive number of steps");
-      if (steps_ <= 0) throw Error::invalid("roel dads", "steps", steps_, "a positive number of steps");
-      dads_.learner_config("roel dads settings");
+      settings_check();
       config = {{"command", "dads"},         {"dads", dads_.to_json()}, {"seed", seed_},
                 {"steps", steps_},           {"checkpoint_every", checkpoint_every_}};
       EncodingRegion region;

@@ -34,10 +34,17 @@ class TrainCommand {
   }
   CLI::App* app() const noexcept { return app_; }
 
-  int run() {
-    io::apply_toml_config(*app_);
+  /// Throws roel::Error naming the first setting out of range (for a new run).
+  void settings_check() const {
     if (learner_ != "dads" && learner_ != "es")
       throw Error::invalid("roel train", "learner", learner_, "'dads' or 'es'");
+    poet_.validate("roel train settings");
+    dads_.learner_config("roel train settings");
+  }
+
+  int run() {
+    io::apply_toml_config(*app_);
+    if (!resume_) settings_check();
     ThreadExecutor executor(threads_);
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);

@@ -8,3 +8,11 @@ foreach(target safetensors config checkpoint)
   target_compile_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g)
   target_link_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
 endforeach()
+
+# The roel command's TOML reader, on the command's own option set (examples/roel/).
+find_package(tomlplusplus REQUIRED)
+add_executable(roel_fuzz_toml_config fuzz_toml_config.cpp)
+target_include_directories(roel_fuzz_toml_config PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)
+target_link_libraries(roel_fuzz_toml_config PRIVATE roel::roel roel_build_flags tomlplusplus::tomlplusplus)
+target_compile_options(roel_fuzz_toml_config PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g)
+target_link_options(roel_fuzz_toml_config PRIVATE -fsanitize=fuzzer,address,undefined)

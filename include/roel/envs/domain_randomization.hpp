@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 #include <span>
 #include <string>
@@ -37,42 +38,34 @@ struct EncodingRegion {
   static EncodingRegion spanned_by(std::span<const TerrainEncoding> visited) {
     if (visited.empty()) throw Error("EncodingRegion: no encodings to span");
     EncodingRegion r;
-    bool first_pit = true, first_stump = true, first_stair = true;
     r.low.ground_roughness = r.high.ground_roughness = visited.front().ground_roughness;
-    auto widen = [](TerrainRange& lo, TerrainRange& hi, const TerrainRange& v, bool& first) {
-      if (first) {
-        lo = hi = v;
-        first = false;
-        return;
+    // One obstacle type's ranges: the first encoding that has the type sets them, later ones widen.
+    using Field = TerrainRange TerrainEncoding::*;
+    auto widen = [&](const TerrainEncoding& e, std::initializer_list<Field> fields, double& count) {
+      for (Field f : fields) {
+        TerrainRange &lo = r.low.*f, &hi = r.high.*f;
+        const TerrainRange& v = e.*f;
+        if (count == 0.0) {
+          lo = hi = v;
+          continue;
+        }
+        lo.low = std::min(lo.low, v.low);
+        lo.high = std::min(lo.high, v.high);
+        hi.low = std::max(hi.low, v.low);
+        hi.high = std::max(hi.high, v.high);
       }
-      lo.low = std::min(lo.low, v.low);
-      lo.high = std::min(lo.high, v.high);
-      hi.low = std::max(hi.low, v.low);
-      hi.high = std::max(hi.high, v.high);
+      count += 1.0;
     };
     for (const auto& e : visited) {
       r.low.ground_roughness = std::min(r.low.ground_roughness, e.ground_roughness);
       r.high.ground_roughness = std::max(r.high.ground_roughness, e.ground_roughness);
-      if (e.has_pits()) {
-        widen(r.low.pit_gap, r.high.pit_gap, e.pit_gap, first_pit);
-        r.pit_fraction += 1.0;
-      }
-      if (e.has_stumps()) {
-        bool f = first_stump;
-        widen(r.low.stump_width, r.high.stump_width, e.stump_width, f);
-        f = first_stump;
-        widen(r.low.stump_height, r.high.stump_height, e.stump_height, f);
-        widen(r.low.stump_float, r.high.stump_float, e.stump_float, first_stump);
-        r.stump_fraction += 1.0;
-      }
-      if (e.has_stairs()) {
-        bool f = first_stair;
-        widen(r.low.stair_height, r.high.stair_height, e.stair_height, f);
-        f = first_stair;
-        widen(r.low.stair_width, r.high.stair_width, e.stair_width, f);
-        widen(r.low.stair_steps, r.high.stair_steps, e.stair_steps, first_stair);
-        r.stair_fraction += 1.0;
-      }
+      if (e.has_pits()) widen(e, {&TerrainEncoding::pit_gap}, r.pit_fraction);
+      if (e.has_stumps())
+        widen(e, {&TerrainEncoding::stump_width, &TerrainEncoding::stump_height, &TerrainEncoding::stump_float},
+              r.stump_fraction);
+      if (e.has_stairs())
+        widen(e, {&TerrainEncoding::stair_height, &TerrainEncoding::stair_width, &TerrainEncoding::stair_steps},
+              r.stair_fraction);
     }
     const double n = static_cast<double>(visited.size());
     r.pit_fraction /= n;

@@ -109,8 +109,9 @@ class TomlConfig : public CLI::ConfigTOML {
 
   /// What an option takes, in words, from its CLI11 type name ("INT", "UINT", "FLOAT", "TEXT").
   static std::string expected(const CLI::Option& op) {
-    if (op.get_type_size_max() == 0) return "true or false";
     const std::string type = op.get_type_name();
+    // A flag takes no value on the command line (CLI11's own test for one in a config file).
+    if (op.get_expected_min() == 0 || type.empty()) return "true or false";
     if (type.rfind("UINT", 0) == 0) return "a non-negative integer";
     if (type.rfind("INT", 0) == 0) return "an integer";
     if (type.rfind("FLOAT", 0) == 0) return "a number";
@@ -154,6 +155,21 @@ inline CLI::Option* add_toml_config(CLI::App& app, const std::string& help = "TO
   return app.add_option("--config", help)->type_name("FILE")->configurable(false);
 }
 
+/// Sets every option of `app` that `items` name and the command line did not set (CLI11's
+/// priority: the command line wins). `source` names the file in messages.
+inline void apply_config_items(CLI::App& app, const std::vector<CLI::ConfigItem>& items, const std::string& source) {
+  for (const CLI::ConfigItem& item : items) {
+    CLI::Option* op = app.get_option("--" + item.name);
+    if (op->count() > 0) continue;
+    op->add_result(item.inputs);
+    try {
+      op->run_callback();
+    } catch (const CLI::Error& e) {
+      throw Error::invalid(source, item.name, CLI::detail::join(item.inputs, " "), std::string("a valid value: ") + e.what());
+    }
+  }
+}
+
 /// Reads the file given to `app`'s --config (if any) and sets every option the command line did
 /// not set. Throws roel::Error (file, key, value, expected) on a missing or malformed file, an
 /// unknown key (with the closest known one) or a value of the wrong type.
@@ -164,16 +180,7 @@ inline void apply_toml_config(CLI::App& app) {
   std::ifstream input(path);
   if (!input.good()) throw Error::invalid("--config", "config", path, "a readable TOML file");
   const TomlConfig reader(&app, path);
-  for (const CLI::ConfigItem& item : reader.from_config(input)) {
-    CLI::Option* op = app.get_option("--" + item.name);
-    if (op->count() > 0) continue;  // the command line wins
-    op->add_result(item.inputs);
-    try {
-      op->run_callback();
-    } catch (const CLI::Error& e) {
-      throw Error::invalid(path, item.name, CLI::detail::join(item.inputs, " "), std::string("a valid value: ") + e.what());
-    }
-  }
+  apply_config_items(app, reader.from_config(input), path);
 }
 
 }  // namespace roel::io
