@@ -45,6 +45,26 @@ grep -q '"how": "demonstration"' sel_demo/selection.json || fail "select --demo"
 grep -q '"fine_tuning"' sel_task/selection.json || fail "select --task --fine-tune"
 [ -s sel_task/fine_tuned/sac.safetensors ] && [ -s sel_task/policy.safetensors ] || fail "select did not save policies"
 
+# kill -9 of `roel train` at random moments: `--resume` always continues from the last complete
+# checkpoint, and the finished run's agents equal an uninterrupted run's, byte for byte.
+"$roel" train --config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5 --threads 1 --run-dir straight > /dev/null 2>&1
+lines() { if [ -f "$1" ]; then wc -l < "$1"; else echo 0; fi; }
+kills=0
+while [ "$(lines killed/metrics.jsonl)" -lt 5 ] && [ "$kills" -lt 12 ]; do
+  if [ -f killed/config.json ]; then args=(--resume); else args=(--config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5); fi
+  "$roel" train "${args[@]}" --threads 1 --run-dir killed > /dev/null 2>&1 &
+  pid=$!
+  sleep "0.$((RANDOM % 9 + 1))$((RANDOM % 10))"
+  sleep "$((RANDOM % 3))"
+  kill -9 "$pid" 2>/dev/null && kills=$((kills + 1))
+  wait "$pid" 2>/dev/null || true
+done
+"$roel" train --resume --threads 1 --run-dir killed > /dev/null 2>&1 || fail "resume after $kills kills failed"
+[ "$(wc -l < killed/metrics.jsonl)" -eq 5 ] || fail "the killed run does not have 5 metrics lines"
+cmp -s straight/checkpoints/iteration_000004/agents.safetensors killed/checkpoints/iteration_000004/agents.safetensors \
+  || fail "after $kills kills the resumed run differs from the uninterrupted one"
+echo "kill -9 of roel train: $kills kills, resumed to the same run"
+
 # Bad input: exit code 2, exactly one line on stderr that names the problem.
 expect_bad() {
   local pattern=$1; shift
