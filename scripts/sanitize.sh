@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The unit suites under AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O1, asserts on):
 # builds them in build-sanitize/ and runs them with ctest; any report fails the run. The long
-# learning runs (SAC on Pendulum, DADS skill discovery, ES improvement, ...) are left out here
+# learning runs (SAC on Pendulum, DADS skill discovery, ES improvement, the evaluation tests on a
+# trained DADS learner, ...) are left out here
 # with a doctest filter: they run in full in the normal build, and under the sanitizers they
 # would take minutes each while exercising the same code as the short cases.
 #   scripts/sanitize.sh [ctest arguments]
@@ -13,6 +14,8 @@ jobs=$(nproc)
 build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
 flags="-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
+# test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
+exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
   -DROEL_BUILD_TESTS=ON -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null
@@ -27,6 +30,7 @@ done
 cmake --build "$build_dir" -j "$jobs" --target "${suites[@]/#/roel_test_}"
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS="suppressions=$here/tests/sanitizers/lsan.supp:print_suppressions=0"
 cd "$build_dir"
 regex="^($(IFS='|'; echo "${suites[*]}"))\$"
 ctest --output-on-failure -j "$jobs" -L unit -R "$regex" "$@"
