@@ -4,13 +4,16 @@
 find_package(benchmark REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS QUIET)
+# The _blas twins are for measuring (docs/benchmarks.md); scripts/test.sh, which only checks that
+# the benchmarks build, turns them off to save half the benchmarks' compile time.
+option(ROEL_BENCH_BLAS_VARIANTS "Also build each benchmark with EIGEN_USE_BLAS (roel_bench_<area>_blas)" ON)
 
 file(GLOB _roel_bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(source IN LISTS _roel_bench_sources)
   get_filename_component(name ${source} NAME_WE)
   string(REPLACE "bench_" "" name ${name})
   set(variants roel_bench_${name})
-  if(BLAS_FOUND AND NOT ROEL_USE_BLAS)
+  if(BLAS_FOUND AND ROEL_BENCH_BLAS_VARIANTS AND NOT ROEL_USE_BLAS)
     list(APPEND variants roel_bench_${name}_blas)
   endif()
   foreach(target IN LISTS variants)

@@ -12,6 +12,7 @@
 #include <roel/dads/dads_reward.hpp>
 #include <roel/dads/skill_dynamics.hpp>
 #include <roel/dads/skill_prior.hpp>
+#include <roel/exec/lanes.hpp>
 
 namespace {
 
@@ -47,7 +48,9 @@ void set_flops(benchmark::State& state, double flops) {
                                                  benchmark::Counter::kIsRate);
 }
 
-void one_hot_enumerated(benchmark::State& state, Eigen::Index chunk_columns) {
+void one_hot_enumerated(benchmark::State& state, Eigen::Index chunk_columns, std::size_t lanes = 1) {
+  roel::exec::LanePool pool(lanes);
+  const roel::exec::LaneScope scope(&pool);
   roel::Rng rng(1);
   const auto dynamics = paper_dynamics(rng, skill_count);
   const roel::dads::DiscreteUniformPrior prior(skill_count);
@@ -64,6 +67,10 @@ void one_hot_enumerated(benchmark::State& state, Eigen::Index chunk_columns) {
 }
 void BM_dads_reward_one_hot_enumerated(benchmark::State& state) { one_hot_enumerated(state, 0); }
 void BM_dads_reward_one_hot_chunk(benchmark::State& state) { one_hot_enumerated(state, state.range(0)); }
+/// The kernel's chunks as tasks on 1 or 2 lanes (exec/lanes.hpp), per chunk size.
+void BM_dads_reward_one_hot_lanes(benchmark::State& state) {
+  one_hot_enumerated(state, state.range(1), static_cast<std::size_t>(state.range(0)));
+}
 
 void BM_dads_reward_continuous_L100(benchmark::State& state) {
   roel::Rng rng(2);
@@ -136,5 +143,9 @@ BENCHMARK(BM_skill_dynamics_train_8_steps)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_dads_reward_one_hot_chunk)
     ->Arg(256)->Arg(512)->Arg(2048)->Arg(5120)
     ->Unit(benchmark::kMillisecond);
+// Lanes × chunk size: 1024 columns make 5 chunks of the 256 × 20 table, 512 make 10.
+BENCHMARK(BM_dads_reward_one_hot_lanes)
+    ->ArgNames({"lanes", "chunk"})->ArgsProduct({{1, 2}, {512, 1024}})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

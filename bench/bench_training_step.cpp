@@ -2,10 +2,14 @@
 // BipedalWalker (collect 500 steps, 8 skill-dynamics steps, 64 SAC updates on batches relabelled
 // with eq. 3 over all 20 skills; (512, 512) networks everywhere), and one POET score
 // (5 deterministic episodes, intrinsic reward per step) as PATA-EC and the MC evaluate it.
+// Both on 1 and 2 lanes (exec/lanes.hpp: a pair's job using a spare core), and the agent state's
+// serialization (what an MPI job carries), the inputs of scripts/mpi-model.py.
 #include <benchmark/benchmark.h>
 
 #include <roel/dads/learner.hpp>
 #include <roel/envs/bipedal_walker.hpp>
+#include <roel/exec/lanes.hpp>
+#include <roel/io/safetensors.hpp>
 
 namespace {
 
@@ -21,6 +25,8 @@ Learner warmed_up_learner() {
 }
 
 void dads_training_step_walker(benchmark::State& state) {
+  roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));
+  const roel::exec::LaneScope scope(&lanes);
   Learner learner = warmed_up_learner();
   roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
   roel::Rng rng(3);
@@ -29,15 +35,34 @@ void dads_training_step_walker(benchmark::State& state) {
 }
 
 void dads_score_walker(benchmark::State& state) {
+  roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));
+  const roel::exec::LaneScope scope(&lanes);
   const Learner learner = warmed_up_learner();
   roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
   roel::Rng rng(4);
   for (auto _ : state) benchmark::DoNotOptimize(learner.score(env, rng));
 }
 
+/// The agent's whole state to safetensors bytes and back, as an MPI job carries it.
+void agent_state_round_trip(benchmark::State& state) {
+  const Learner learner = warmed_up_learner();
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    roel::io::TensorFile file;
+    learner.save(file, "agent");
+    const std::string serialized = roel::io::serialize_safetensors(file);
+    Learner back = learner;
+    back.load(roel::io::parse_safetensors(serialized, "bench"), "agent");
+    bytes = serialized.size();
+    benchmark::DoNotOptimize(back.agent().environment_steps());
+  }
+  state.counters["MB"] = static_cast<double>(bytes) / 1e6;
+}
+
 }  // namespace
 
-BENCHMARK(dads_training_step_walker)->Unit(benchmark::kMillisecond)->Iterations(5);
-BENCHMARK(dads_score_walker)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(dads_training_step_walker)->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(dads_score_walker)->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(agent_state_round_trip)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 BENCHMARK_MAIN();

@@ -20,7 +20,7 @@ if(TARGET roel_cairo)
 endif()
 install(TARGETS roel_command RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# Across processes and nodes (roel::mpi): only when MPI is found.
+# `roel train --executor mpi` across processes and nodes (roel::mpi): only when MPI is found.
 if(TARGET roel_mpi)
-  add_subdirectory(mpi)
+  target_link_libraries(roel_command PRIVATE roel_mpi)
 endif()

@@ -16,7 +16,13 @@ targets=("$@")
 build_dir=${ROEL_FUZZ_BUILD_DIR:-build-fuzz}
 cmake -S . -B "$build_dir" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Fuzz -DCMAKE_CXX_FLAGS_FUZZ="-O1" \
   -DROEL_BUILD_FUZZ=ON -DROEL_BUILD_TESTS=OFF -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build_dir" -j "$(nproc)" --target "${targets[@]/#/roel_fuzz_}"
+# This tree holds only the fuzz targets: building all of it compiles them in parallel (a list
+# of --target names would be built one after another).
+if (($# == 0)); then
+  cmake --build "$build_dir" -j "$(nproc)"
+else
+  for t in "${targets[@]}"; do cmake --build "$build_dir" -j "$(nproc)" --target "roel_fuzz_$t"; done
+fi
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 status=0

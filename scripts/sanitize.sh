@@ -27,7 +27,13 @@ for source in tests/test_*.cpp; do
   suites+=("${name%.cpp}")
 done
 [[ -n "${ROEL_SANITIZE_SUITES:-}" ]] && read -r -a suites <<<"$ROEL_SANITIZE_SUITES"
-cmake --build "$build_dir" -j "$jobs" --target "${suites[@]/#/roel_test_}"
+# One target for all suites (roel_unit_tests) compiles them in parallel; a list of --target
+# names would be built one after another.
+if [[ -n "${ROEL_SANITIZE_SUITES:-}" ]]; then
+  for suite in "${suites[@]}"; do cmake --build "$build_dir" -j "$jobs" --target "roel_test_$suite"; done
+else
+  cmake --build "$build_dir" -j "$jobs" --target roel_unit_tests
+fi
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$here/tests/sanitizers/lsan.supp:print_suppressions=0"

@@ -12,7 +12,7 @@ scripts/install-deps.sh
 jobs=$(nproc)
 build_dir=${ROEL_BUILD_DIR:-build}
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROEL_BUILD_TESTS=ON \
-  -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=ON >/dev/null
+  -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 (cd "$build_dir" && ctest --output-on-failure -j "$jobs" "$@")
 if [[ "${ROEL_RELIABILITY:-$(($# == 0))}" == 1 ]]; then

@@ -17,10 +17,14 @@ if(ROEL_TEST_EXCLUDE)
 endif()
 
 file(GLOB _roel_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# roel_unit_tests builds every suite in one make/ninja invocation, so `-j` compiles them side by
+# side (a list of --target names is built one target after another).
+add_custom_target(roel_unit_tests)
 foreach(source IN LISTS _roel_test_sources)
   get_filename_component(area ${source} NAME_WE)
   string(REPLACE "test_" "" area ${area})
   add_executable(roel_test_${area} ${source})
+  add_dependencies(roel_unit_tests roel_test_${area})
   target_link_libraries(roel_test_${area} PRIVATE roel_doctest_main)
   add_test(NAME ${area} COMMAND roel_test_${area} ${_roel_test_args})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)

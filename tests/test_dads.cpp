@@ -537,14 +537,40 @@ TEST_CASE("Reward kernel reuses its workspace without reallocating at a fixed si
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
   std::vector<const float*> before{ws.states.data(), ws.targets.data(), ws.state_part.data(),
                                    ws.log_probs.data(), ws.true_log_probs.data(),
-                                   ws.mixture.terms.data(), ws.mixture.joint_max.data()};
-  for (const auto& m : ws.layers) before.push_back(m.data());
+                                   ws.lanes[0].mixture.terms.data(), ws.lanes[0].mixture.joint_max.data()};
+  for (const auto& m : ws.lanes[0].layers) before.push_back(m.data());
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
   std::vector<const float*> after{ws.states.data(), ws.targets.data(), ws.state_part.data(),
                                   ws.log_probs.data(), ws.true_log_probs.data(),
-                                  ws.mixture.terms.data(), ws.mixture.joint_max.data()};
-  for (const auto& m : ws.layers) after.push_back(m.data());
+                                  ws.lanes[0].mixture.terms.data(), ws.lanes[0].mixture.joint_max.data()};
+  for (const auto& m : ws.lanes[0].layers) after.push_back(m.data());
   CHECK(before == after);
+}
+
+TEST_CASE("Reward kernel gives the same bits on 1, 2 and 3 lanes") {
+  // Chunks are tasks on the job's lanes (exec/lanes.hpp); the chunking depends only on sizes.
+  Rng rng(23);
+  const auto dynamics = random_dynamics<float>(small_config(4, 6, {32, 32}), rng);
+  const Transitions t = random_transitions(rng, 4, 6, 100);
+  const roel::Matrix alternatives = ContinuousUniformPrior(6).sample(7 * 100, rng);
+  auto rewards = [&](std::size_t lanes, bool enumerate) {
+    roel::exec::LanePool pool(lanes);
+    const roel::exec::LaneScope scope(&pool);
+    roel::dads::DadsRewardWorkspace<float> ws;
+    ws.chunk_columns = 64;  // 100 transitions in blocks of 64: 2 blocks × several chunks each
+    roel::Vector r(100);
+    if (enumerate)
+      roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
+    else
+      roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, alternatives, r, ws);
+    return r;
+  };
+  for (const bool enumerate : {true, false}) {
+    const roel::Vector one = rewards(1, enumerate);
+    CHECK(one.allFinite());
+    CHECK((rewards(2, enumerate).array() == one.array()).all());
+    CHECK((rewards(3, enumerate).array() == one.array()).all());
+  }
 }
 
 TEST_CASE("Reward kernel refuses to enumerate skills that are not one-hot") {

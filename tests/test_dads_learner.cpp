@@ -185,6 +185,47 @@ TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = s
           b.active()[i].agent.agent().sac().actor().parameters());
 }
 
+TEST_CASE("a DADS training step gives the same bits on 1, 2 and 3 lanes; ThreadExecutor lends spare workers as lanes") {
+  auto config = small_config();
+  config.agent.collect_steps = 60;
+  config.agent.gradient_steps = 4;
+  config.agent.environment_copies = 2;
+  config.dynamics.steps_per_iteration = 2;
+  // 20 skills × batch 128: eq. 3's table is 3 chunks of the reward kernel, tasks on the lanes.
+  auto train = [&] {
+    roel::Rng init(1), rng(2), eval(3);
+    Learner learner(config, roel::dads::DiscreteUniformPrior(20), init);
+    roel::PointMass env(wide_box(), 0);
+    learner.train(env, 3, rng);
+    return std::pair{std::vector<roel::Vector>{learner.agent().sac().actor().parameters(),
+                                               learner.agent().sac().critic2().parameters(),
+                                               learner.skill_dynamics().network().parameters()},
+                     learner.score(env, eval)};
+  };
+  auto on_lanes = [&](std::size_t lanes) {
+    roel::exec::LanePool pool(lanes);
+    const roel::exec::LaneScope scope(&pool);
+    return train();
+  };
+  const auto one = on_lanes(1);
+  CHECK(on_lanes(2) == one);
+  CHECK(on_lanes(3) == one);
+
+  // One job on a 3-worker ThreadExecutor runs on 3 lanes, two jobs on 1 each: same results.
+  roel::ThreadExecutor threads(3);
+  CHECK(threads.lanes_per_job(1) == 3);
+  CHECK(threads.lanes_per_job(2) == 1);
+  std::size_t lanes_seen = 0;
+  const auto lent = threads.map(1, [&](std::size_t) {
+    lanes_seen = roel::exec::lane_count();
+    return train();
+  });
+  CHECK(lanes_seen == 3);
+  CHECK(lent.front() == one);
+  const auto shared = threads.map(2, [&](std::size_t) { return train(); });
+  CHECK(shared[1] == one);
+}
+
 TEST_CASE("the prior's optional resampling redraws the skill inside an episode") {
   auto config = small_config();
   config.agent.collect_steps = 100;

@@ -48,6 +48,22 @@ TEST_CASE("ES improves a PointMass policy's score towards the goal") {
   CHECK(es.sigma() < config.sigma);  // σ decays
 }
 
+TEST_CASE("an ES step gives the same bits on 1 and 3 lanes (mirrored pairs as tasks)") {
+  roel::rl::EsConfig config;
+  config.perturbation_pairs = 9;
+  auto train = [&](std::size_t lanes) {
+    roel::exec::LanePool pool(lanes);
+    const roel::exec::LaneScope scope(&pool);
+    roel::Rng init(1), rng(2);
+    roel::rl::EsLearner<roel::PointMass> es(config, init);
+    roel::PointMass env(roel::PointMassEncoding{}, 0);
+    for (int s = 0; s < 3; ++s) es.train_step(env, rng);
+    return roel::Vector(es.policy().parameters());
+  };
+  const roel::Vector one = train(1);
+  CHECK(train(3) == one);
+}
+
 TEST_CASE("EsLearner save then load restores the learner exactly") {
   roel::rl::EsConfig config;
   config.perturbation_pairs = 4;

@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -311,6 +312,38 @@ TEST_CASE("ThreadExecutor returns results in job order and rethrows the first fa
                                   return 0;
                                 }),
                        "job 3", roel::Error);
+}
+
+TEST_CASE("LanePool runs every task once, on lanes below its size; errors come back in index order") {
+  roel::exec::LanePool pool(3);
+  CHECK(pool.size() == 3);
+  const roel::exec::LaneScope scope(&pool);
+  CHECK(roel::exec::lane_count() == 3);
+  for (int round = 0; round < 50; ++round) {  // many short runs: no lost or repeated task
+    std::vector<int> runs(40, 0);
+    std::vector<std::size_t> lane_of(40, 99);
+    roel::exec::for_each_task(40, [&](std::size_t i, std::size_t lane) {
+      ++runs[i];
+      lane_of[i] = lane;
+      // Inside a task there are no lanes: nested work runs inline, in order, on lane 0.
+      std::vector<std::size_t> nested;
+      roel::exec::for_each_task(3, [&](std::size_t j, std::size_t inner_lane) {
+        nested.push_back(j);
+        CHECK(inner_lane == 0);
+      });
+      CHECK(nested == std::vector<std::size_t>{0, 1, 2});
+    });
+    CHECK(std::count(runs.begin(), runs.end(), 1) == 40);
+    CHECK(*std::max_element(lane_of.begin(), lane_of.end()) < 3);
+  }
+  CHECK_THROWS_WITH_AS(roel::exec::for_each_task(20,
+                                                 [](std::size_t i, std::size_t) {
+                                                   if (i == 5 || i == 13) throw roel::Error("task " + std::to_string(i));
+                                                 }),
+                       "task 5", roel::Error);
+  // Without a scope, tasks run inline.
+  const roel::exec::LaneScope none(nullptr);
+  CHECK(roel::exec::lane_count() == 1);
 }
 
 TEST_CASE("a run with 2 threads equals the serial run bit for bit") {

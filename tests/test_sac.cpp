@@ -603,6 +603,34 @@ TEST_CASE("SacLearner with environment copies steps them in lockstep, each with 
   CHECK_THROWS_WITH_AS(config.validate(), doctest::Contains("environment_copies"), roel::Error);
 }
 
+TEST_CASE("SacLearner gives the same bits on 1, 2 and 3 lanes: twin critics, copies stepped side by side") {
+  // Lanes (exec/lanes.hpp) run the critics' work and the environment copies' steps as tasks;
+  // none of it may depend on how many lanes there are.
+  roel::rl::SacLearnerConfig config;
+  config.sac = small_config();
+  config.collect_steps = 90;
+  config.gradient_steps = 6;
+  config.warmup_steps = 40;
+  config.replay_capacity = 1000;
+  config.environment_copies = 3;
+  auto train = [&](std::size_t lanes) {
+    roel::exec::LanePool pool(lanes);
+    const roel::exec::LaneScope scope(&pool);
+    CHECK(roel::exec::lane_count() == lanes);
+    Rng init(1), rng(2);
+    roel::rl::SacLearner<Pendulum, roel::rl::ExtrinsicReward, CountingSkills> learner(config, init);
+    Pendulum env;
+    for (int s = 0; s < 3; ++s) learner.train_step(env, rng);
+    const auto& sac = learner.sac();
+    return std::vector<roel::Vector>{sac.actor().parameters(), sac.critic1().parameters(), sac.critic2().parameters(),
+                                     sac.target_critic1().parameters(), sac.target_critic2().parameters(),
+                                     learner.replay().storage().observations.leftCols(learner.replay().size()).reshaped()};
+  };
+  const auto one = train(1);
+  CHECK(train(2) == one);
+  CHECK(train(3) == one);
+}
+
 namespace {
 /// Pendulum whose every 40th step reports a NaN reward, like a simulator fault.
 struct FaultyPendulum : Pendulum {

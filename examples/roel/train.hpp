@@ -9,6 +9,9 @@
 
 #include <roel/io/toml_config.hpp>
 #include <roel/poet.hpp>
+#ifdef ROEL_HAVE_MPI
+#include <roel/exec/mpi.hpp>
+#endif
 
 #include "settings.hpp"
 
@@ -20,12 +23,22 @@ class TrainCommand {
     app_ = root.add_subcommand("train", "ROEL (POET + DADS) on BipedalWalker; --learner es for original POET");
     app_->footer(
         "Defaults are the paper's (appendix A.1, A.2); configs/paper.toml spells them out. With --resume,\n"
-        "the run's own settings are used; only --poet.iterations (to extend) and --threads apply.");
+        "the run's own settings are used; only --poet.iterations (to extend) and the executor options apply.\n"
+        "Across processes and nodes: mpiexec -n R roel train --executor mpi [--lanes-per-rank K] (docs/cluster.md).");
     io::add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/")
         ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir from its latest checkpoint");
-    app_->add_option("--threads", threads_, "worker threads (0: all cores)")->capture_default_str();
+    app_->add_option("--threads", threads_, "worker threads (0: all cores) of --executor threads")->capture_default_str();
+    app_->add_option("--executor", executor_,
+                     "threads (this machine) or mpi (run under mpiexec/srun: rank 0 runs the loop, the others jobs)")
+        ->capture_default_str();
+    app_->add_option("--lanes-per-rank", lanes_per_rank_, "mpi: threads each rank gives its job (cores per rank)")
+        ->capture_default_str();
+    app_->add_option("--job-timeout", job_timeout_,
+                     "mpi: seconds a worker may hold one job before it is taken as hung and the run stops (0: none)")
+        ->capture_default_str();
+    app_->add_flag("--coordinator-only", coordinator_only_, "mpi: rank 0 only coordinates and runs no jobs");
     app_->add_option("--learner", learner_, "dads (ROEL) or es (original POET, extrinsic return)")
         ->capture_default_str();
     app_->add_option("--seed", poet_.seed, "master seed")->capture_default_str();
@@ -44,35 +57,107 @@ class TrainCommand {
 
   int run() {
     io::apply_toml_config(*app_);
-    if (!resume_) settings_check();
+    if (executor_ == "mpi") return run_mpi();
+    if (executor_ != "threads")
+      throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");
     ThreadExecutor executor(threads_);
+    return train(executor, resolve());
+  }
+
+ private:
+  /// What a run trains, from the flags (a new run) or the run's config.json (--resume).
+  struct Resolved {
+    std::string learner = "dads";
+    DadsSettings dads;
+    nlohmann::json to_json() const { return {{"learner", learner}, {"dads", dads.to_json()}}; }
+    static Resolved from_json(const nlohmann::json& j) {
+      return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0")};
+    }
+  };
+
+  Resolved resolve() const {
+    if (!resume_) {
+      settings_check();
+      return {learner_, dads_};
+    }
+    const std::filesystem::path dir(run_dir_);
+    const auto config = RunDirectory(dir).read_config();
+    Resolved r;
+    r.learner = config.value("learner", std::string("dads"));
+    if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), (dir / "config.json").string());
+    return r;
+  }
+
+  template <class Executor>
+  int train(Executor& executor, const Resolved& settings) {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
-    std::string learner = learner_;
-    if (resume_) learner = RunDirectory(dir).read_config().value("learner", std::string("dads"));
-    if (learner == "dads") {
-      DadsSettings dads = dads_;
-      if (resume_) dads = DadsSettings::from_json(RunDirectory(dir).read_config().at("dads"), (dir / "config.json").string());
-      auto agent = dads.make_learner<BipedalWalker>(poet_.seed);
-      auto poet = resume_ ? ROEL<>::resume(dir, agent, executor, extend_iterations())
-                          : ROEL<>(checked(poet_), TerrainEncoding::flat(), agent, executor);
-      announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor.workers());
-      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", dads.to_json()}});
+    if (settings.learner == "dads") {
+      auto agent = settings.dads.make_learner<BipedalWalker>(poet_.seed);
+      auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
+                          : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
+      announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
+      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()}});
       summary(poet, dir, start);
     } else {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
-      Rng init = Rng::stream(c.seed, {0}, Purpose::initialization);
-      rl::EsLearner<BipedalWalker> agent(rl::EsConfig{}, init);
-      auto poet = resume_ ? OriginalPOET<>::resume(dir, agent, executor, extend_iterations())
-                          : OriginalPOET<>(checked(c), TerrainEncoding::flat(), agent, executor);
-      announce("original POET (ES)", poet.config(), poet.iteration(), executor.workers());
+      auto agent = es_learner(c.seed);
+      auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
+                          : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
+      announce("original POET (ES)", poet.config(), poet.iteration(), executor);
       poet.run(dir, {{"command", "train"}, {"learner", "es"}});
       summary(poet, dir, start);
     }
     return 0;
   }
 
- private:
+  static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {
+    Rng init = Rng::stream(seed, {0}, Purpose::initialization);
+    return rl::EsLearner<BipedalWalker>(rl::EsConfig{}, init);
+  }
+
+  /// Under mpiexec: rank 0 resolves the settings and sends them to every rank (so all build the
+  /// same template agent, also on --resume, where only rank 0 need see the run directory), then
+  /// runs the loop; the other ranks serve jobs.
+  int run_mpi() {
+#ifdef ROEL_HAVE_MPI
+    MpiExecutorConfig options;
+    options.coordinator_runs_jobs = !coordinator_only_;
+    options.lanes_per_rank = lanes_per_rank_;
+    options.job_timeout_seconds = job_timeout_;
+    if (lanes_per_rank_ == 0) throw Error::invalid("roel train", "lanes-per-rank", 0, "at least 1");
+    if (!(job_timeout_ >= 0)) throw Error::invalid("roel train", "job-timeout", job_timeout_, "seconds ≥ 0 (0: none)");
+    MpiExecutor executor(options);
+    std::string shared;
+    if (executor.is_coordinator()) {
+      try {
+        shared = resolve().to_json().dump();
+      } catch (const Error& e) {
+        executor.broadcast(nlohmann::json{{"error", e.what()}}.dump());  // workers must not wait forever
+        throw;
+      }
+    }
+    const auto message = nlohmann::json::parse(executor.broadcast(shared));
+    if (message.contains("error")) return 2;  // rank 0 reports it
+    const Resolved settings = Resolved::from_json(message);
+    if (!executor.is_coordinator()) {
+      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(poet_.seed));
+      else executor.serve<BipedalWalker>(es_learner(poet_.seed));
+      return 0;
+    }
+    train(executor, settings);
+    const auto& st = executor.statistics();
+    std::printf("MPI: %d ranks; jobs %zu on workers, %zu on rank 0; agent states sent %zu, reused from worker caches %zu; "
+                "%.1f MB sent, %.1f MB received\n",
+                executor.ranks(), st.jobs_on_workers, st.jobs_on_coordinator, st.agent_states_sent, st.agent_states_reused,
+                st.bytes_sent / 1e6, st.bytes_received / 1e6);
+    return 0;
+#else
+    throw Error::invalid("roel train", "executor", executor_,
+                         "'threads': this roel was built without MPI (Debian: libopenmpi-dev openmpi-bin, then rebuild)");
+#endif
+  }
+
   int extend_iterations() const { return app_->count("--poet.iterations") > 0 ? poet_.iterations : 0; }
 
   static PoetConfig checked(const PoetConfig& c) {
@@ -104,12 +189,22 @@ class TrainCommand {
     return c;
   }
 
-  void announce(const char* what, const PoetConfig& c, int iteration, std::size_t workers) const {
-    std::printf("%s on BipedalWalker: %s iteration %d of %d, %d training steps per pair, %zu threads\n", what,
+  template <class Executor>
+  void announce(const char* what, const PoetConfig& c, int iteration, const Executor& executor) const {
+    std::printf("%s on BipedalWalker: %s iteration %d of %d, %d training steps per pair, %s\n", what,
                 resume_ ? "resuming at" : "starting at", iteration, c.iterations, c.training_steps_per_iteration,
-                workers);
+                where_jobs_run(executor).c_str());
     std::fflush(stdout);
   }
+  static std::string where_jobs_run(const ThreadExecutor& e) {
+    return std::to_string(e.workers()) + " threads (a batch of fewer jobs shares them as lanes)";
+  }
+#ifdef ROEL_HAVE_MPI
+  std::string where_jobs_run(const MpiExecutor& e) const {
+    return std::to_string(e.ranks()) + " MPI ranks (" + std::to_string(e.workers()) + " running jobs, " +
+           std::to_string(lanes_per_rank_) + " lanes each)";
+  }
+#endif
 
   template <class Poet>
   static void summary(const Poet& poet, const std::filesystem::path& dir, std::chrono::steady_clock::time_point start) {
@@ -130,6 +225,10 @@ class TrainCommand {
   std::string learner_ = "dads";
   bool resume_ = false;
   std::size_t threads_ = 0;
+  std::string executor_ = "threads";
+  std::size_t lanes_per_rank_ = 1;
+  double job_timeout_ = 3600;
+  bool coordinator_only_ = false;
 };
 
 }  // namespace roel::cli

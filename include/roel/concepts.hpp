@@ -15,6 +15,22 @@
 
 namespace roel {
 
+/// An environment a learner can run several copies of (environment copies of a collection, one
+/// per lane for ES rollouts): copyable, or `replica()` returns a fresh environment on the same
+/// terrain (BipedalWalker, whose Box2D world cannot be copied). A copy's episodes after
+/// `reset(rng)` equal the original's for the same rng.
+template <class E>
+concept ReplicableEnvironment = std::copy_constructible<E> || requires(const E& env) {
+  { env.replica() } -> std::same_as<E>;
+};
+
+/// A copy of `env` on the same terrain (see ReplicableEnvironment).
+template <ReplicableEnvironment E>
+E replicate(const E& env) {
+  if constexpr (std::copy_constructible<E>) return env;
+  else return env.replica();
+}
+
 /// What one environment step reports. Truncation (a time limit) is not termination: a learner
 /// bootstraps through a truncated step and not through a terminated one.
 struct StepResult {

@@ -25,3 +25,11 @@ add_test(NAME mpi_matches_serial_coordinator_only
     --coordinator-only)
 set_tests_properties(mpi_matches_serial mpi_matches_serial_coordinator_only mpi_worker_death PROPERTIES
   LABELS "mpi" TIMEOUT 300 ENVIRONMENT "${_roel_mpi_environment}")
+
+# The roel command across ranks: `roel train --executor mpi` equals `roel train --threads 1`.
+if(TARGET roel_command)
+  add_test(NAME command_mpi
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/command_mpi.sh $<TARGET_FILE:roel_command> ${PROJECT_SOURCE_DIR}
+      ${_roel_mpiexec} ${_roel_mpiexec_flags} ${MPIEXEC_NUMPROC_FLAG})
+  set_tests_properties(command_mpi PROPERTIES LABELS "mpi;command" TIMEOUT 600 ENVIRONMENT "${_roel_mpi_environment}")
+endif()

@@ -7,6 +7,9 @@
 //                                  must then end the run (checked by worker_death.sh)
 //   --mode resume --run-dir D      resumes D on however many ranks it is given and checks that
 //                                  the finished run equals the straight serial run
+//   --mode hang --run-dir D        the worker stops answering (blocks forever) after some jobs;
+//                                  rank 0's job timeout must end the run (worker_death.sh)
+// Compare runs give every rank 2 lanes (exec/lanes.hpp), so lanes are checked across processes.
 // The learner is the real DADS learner (networks, Adam moments, replay, reward rng all travel),
 // made tiny on PointMass so the test takes seconds.
 #include <signal.h>
@@ -27,14 +30,19 @@ namespace {
 
 using Base = roel::dads::DadsLearner<roel::PointMass>;
 
-/// Jobs (scores) this process runs before it kills itself; 0: never.
+/// Jobs (scores) this process runs before it kills itself (or hangs); 0: never.
 int scores_until_death = 0;
+bool hang_instead = false;
 
-/// The DADS learner, able to die mid-job like a crashed or killed node.
+/// The DADS learner, able to die mid-job like a crashed or killed node, or to hang like a
+/// deadlocked one (alive, never answering).
 struct Learner : Base {
   using Base::Base;
   double score(roel::PointMass& env, roel::Rng& rng) const {
-    if (scores_until_death > 0 && --scores_until_death == 0) ::raise(SIGKILL);
+    if (scores_until_death > 0 && --scores_until_death == 0) {
+      if (!hang_instead) ::raise(SIGKILL);
+      for (;;) ::pause();
+    }
     return Base::score(env, rng);
   }
 };
@@ -175,6 +183,7 @@ int main(int argc, char** argv) {
         config.coordinator_runs_jobs = !coordinator_only;
         // A budget of a few agents per worker: evictions happen and must stay in step.
         config.worker_cache_bytes = reference.agents.size() / 2;
+        config.lanes_per_rank = 2;
         roel::MpiExecutor executor(config);
         if (!executor.is_coordinator()) {
           executor.serve<roel::PointMass>(tiny_agent(1));
@@ -189,6 +198,11 @@ int main(int argc, char** argv) {
           Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), threads).run(dir);
           expect(record(dir) == reference, "2 threads: the run equals the serial run");
           fs::remove_all(dir);
+          // 5 workers: batches of 1 or 2 jobs get 5 or 2 lanes each (exec/lanes.hpp).
+          roel::ThreadExecutor wide(5);
+          Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), wide).run(dir);
+          expect(record(dir) == reference, "5 threads, spare ones lent to jobs as lanes: the run equals the serial run");
+          fs::remove_all(dir);
         }
         compare(executor, reference, label);
         const auto& s = executor.statistics();
@@ -199,17 +213,19 @@ int main(int argc, char** argv) {
         if (!coordinator_runs_jobs) expect(s.jobs_on_coordinator == 0, label + ": rank 0 ran no job");
         failing_job_is_reported(executor, coordinator_runs_jobs);
       }
-    } else if (mode == "die" || mode == "resume") {
+    } else if (mode == "die" || mode == "hang" || mode == "resume") {
       if (run_dir.empty()) throw roel::Error("test_mpi: --mode " + mode + " needs --run-dir");
       roel::MpiExecutorConfig config;
       config.coordinator_runs_jobs = mode == "resume";
+      if (mode == "hang") config.job_timeout_seconds = 5;  // jobs here take milliseconds
       roel::MpiExecutor executor(config);
       if (!executor.is_coordinator()) {
-        if (mode == "die") scores_until_death = 40;
+        if (mode != "resume") scores_until_death = 40;
+        hang_instead = mode == "hang";
         executor.serve<roel::PointMass>(tiny_agent(1));
         return 0;
       }
-      if (mode == "die") {
+      if (mode != "resume") {
         Poet<roel::MpiExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), executor).run(run_dir);
         std::printf("the run finished: its worker never died\n");
         return 0;
@@ -223,7 +239,7 @@ int main(int argc, char** argv) {
       expect(record(run_dir) == reference, "resumed on " + std::to_string(executor.ranks()) +
                                                " ranks, the run equals the straight serial run");
     } else {
-      throw roel::Error("test_mpi: key '--mode' = " + mode + ": expected compare, die or resume");
+      throw roel::Error("test_mpi: key '--mode' = " + mode + ": expected compare, die, hang or resume");
     }
   } catch (const roel::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -20,6 +20,9 @@
 /// - The mixture log-sum-exp runs on each chunk while it is in cache, writing one ℓ per
 ///   (transition, alternative); the log-sum-exp over alternatives then runs over that small
 ///   B × (L + 1) table. For one-hot skills ℓ of the true skill is read with the skills as a mask.
+/// - The chunks of a transition block are independent tasks on the job's lanes
+///   (exec/lanes.hpp): the chunking depends only on the sizes, never on the lane count, so the
+///   rewards are the same bits on any number of lanes.
 /// - Every buffer lives in a `DadsRewardWorkspace`, sized on the first call.
 #include <algorithm>
 #include <cmath>
@@ -34,6 +37,7 @@
 #include "roel/core/types.hpp"
 #include "roel/dads/skill_dynamics.hpp"
 #include "roel/dads/skill_prior.hpp"
+#include "roel/exec/lanes.hpp"
 #include "roel/nn/activation.hpp"
 #include "roel/rl/reward.hpp"
 
@@ -51,11 +55,16 @@ struct DadsRewardWorkspace {
   /// 512-wide activation chunk (2 MB) in L2/L3 between layers while the GEMM runs at speed.
   Eigen::Index chunk_columns = 1024;
 
+  /// What one chunk needs while it runs: one per lane, so lanes run chunks side by side.
+  struct Lane {
+    std::vector<Mat> layers;  ///< per layer: output of a chunk, width_l × chunk capacity
+    typename nn::MixtureGaussianHead<Scalar>::Scratch mixture;
+  };
+
   Mat states;                 ///< normalized s, input_width × B
   Mat targets;                ///< normalized Δs, target_width × B
   Mat state_part;             ///< W_s·s + b₀ of a transition block, H₀ × b
-  std::vector<Mat> layers;    ///< per layer: output of a chunk, width_l × chunk capacity
-  typename nn::MixtureGaussianHead<Scalar>::Scratch mixture;
+  std::vector<Lane> lanes;
   Mat log_probs;              ///< ℓ table, B × (alternatives + 1)
   Vec true_log_probs;         ///< ℓ of the skill that generated each transition (one-hot path)
   Mat alternatives;           ///< alternatives drawn from a prior, skill_dim × (L·B)
@@ -79,10 +88,15 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
   const Eigen::Index group = std::max<Eigen::Index>(1, capacity / block);  // alternatives per chunk
   const Eigen::Index columns = block * std::min(group, count);
 
-  ws.layers.resize(static_cast<std::size_t>(L));
-  for (int l = 0; l < L; ++l) {
-    Mat& m = ws.layers[static_cast<std::size_t>(l)];
-    if (m.rows() != net.weight(l).rows() || m.cols() < columns) m.resize(net.weight(l).rows(), columns);
+  const std::size_t lanes = exec::lane_count();
+  if (ws.lanes.size() < lanes) ws.lanes.resize(lanes);
+  for (std::size_t k = 0; k < lanes; ++k) {
+    auto& layers = ws.lanes[k].layers;
+    layers.resize(static_cast<std::size_t>(L));
+    for (int l = 0; l < L; ++l) {
+      Mat& m = layers[static_cast<std::size_t>(l)];
+      if (m.rows() != net.weight(l).rows() || m.cols() < columns) m.resize(net.weight(l).rows(), columns);
+    }
   }
   if (ws.log_probs.rows() != transitions || ws.log_probs.cols() != count)
     ws.log_probs.resize(transitions, count);
@@ -99,18 +113,22 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
     auto state_part = ws.state_part.leftCols(b);
     state_part.colwise() = net.bias(0);
     state_part.noalias() += w_state * ws.states.middleCols(t0, b);
-    for (Eigen::Index a0 = 0; a0 < count; a0 += group) {
+    // Chunk c covers alternatives [c·group, c·group + na) of this block: one task each.
+    const Eigen::Index chunks = (count + group - 1) / group;
+    exec::for_each_task(static_cast<std::size_t>(chunks), [&](std::size_t chunk, std::size_t lane) {
+      auto& layers = ws.lanes[lane].layers;
+      const Eigen::Index a0 = static_cast<Eigen::Index>(chunk) * group;
       const Eigen::Index na = std::min(group, count - a0);
       const Eigen::Index m = na * b;
       // Layer 0: the state part once per transition, plus each alternative's skill part.
       for (Eigen::Index j = 0; j < na; ++j) {
-        auto h = ws.layers[0].middleCols(j * b, b);
+        auto h = layers[0].middleCols(j * b, b);
         if (!skill_part(a0 + j, t0, b, h, first)) nn::activate(first, h);
       }
       // Hidden and output layers: one GEMM each over the whole chunk.
       for (int l = 1; l < L; ++l) {
-        const auto in = ws.layers[static_cast<std::size_t>(l - 1)].leftCols(m);
-        auto out = ws.layers[static_cast<std::size_t>(l)].leftCols(m);
+        const auto in = layers[static_cast<std::size_t>(l - 1)].leftCols(m);
+        auto out = layers[static_cast<std::size_t>(l)].leftCols(m);
         // Bias first, then C += W·X: Eigen's `C = W·X` would zero C before the same GEMM,
         // one more pass over the chunk.
         out.colwise() = net.bias(l);
@@ -121,11 +139,11 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
           nn::activate(net.activation_of(l), out);
       }
       // The mixture log-density of each alternative's block while the chunk is in cache.
-      const Mat& outputs = ws.layers[static_cast<std::size_t>(L - 1)];
+      const Mat& outputs = layers[static_cast<std::size_t>(L - 1)];
       for (Eigen::Index j = 0; j < na; ++j)
         head.log_prob(outputs.middleCols(j * b, b), ws.targets.middleCols(t0, b),
-                      ws.log_probs.col(a0 + j).segment(t0, b), ws.mixture);
-    }
+                      ws.log_probs.col(a0 + j).segment(t0, b), ws.lanes[lane].mixture);
+    });
   }
 }
 

@@ -21,9 +21,13 @@
 /// itself runs jobs on a second thread while its main thread serves the workers. Results come back in job order, so a run
 /// equals SerialExecutor's bit for bit, on any number of ranks.
 ///
+/// Within a rank, the job gets `lanes_per_rank` lanes (exec/lanes.hpp): ranks × lanes cores.
+///
 /// Failures: a job that throws on a worker is rethrown on rank 0 (the first in job order) as a
 /// `roel::Error` naming the job and rank. A rank that dies makes the MPI runtime end the whole
-/// job (OpenMPI's default); rank 0 then says so on stderr and exits. Checkpoints are written
+/// job (OpenMPI's default); rank 0 then says so on stderr and exits. A rank that hangs (alive,
+/// never answering) is caught by `job_timeout_seconds`: rank 0 throws, and MPI is aborted at
+/// exit so the hung rank goes too. Checkpoints are written
 /// atomically after each iteration by rank 0 alone and do not depend on the rank count, so the
 /// run resumes from its latest checkpoint on any number of ranks.
 #include <mpi.h>
@@ -36,6 +40,7 @@
 #include <chrono>
 #include <climits>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -56,6 +61,7 @@
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/exec/lanes.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/poet/jobs.hpp"
 
@@ -73,6 +79,14 @@ struct MpiExecutorConfig {
   /// first. The paper's DADS agent is 17 MB (≈ 14 MB archived, without replay): 512 MiB holds
   /// a whole population's worth per worker, 14 GiB for a node of 28 ranks.
   std::size_t worker_cache_bytes = std::size_t(512) << 20;
+  /// Lanes (exec/lanes.hpp) every rank gives the job it runs: with R ranks of k cores each,
+  /// launch R ranks and set k, and a pair's SAC updates, relabelling and rollouts use k cores.
+  /// Results do not depend on it.
+  std::size_t lanes_per_rank = 1;
+  /// A worker that has not returned its job after this many seconds is taken as hung (a dead
+  /// rank ends the MPI job by itself; a stuck one would not): rank 0 stops the run with an error
+  /// naming the rank and the job, and the MPI job is aborted at exit. 0 waits forever.
+  double job_timeout_seconds = 0;
 };
 
 namespace mpi_detail {
@@ -261,6 +275,18 @@ class MpiExecutor {
     return results;
   }
 
+  /// Rank 0's `text` on every rank (the others' argument is ignored): for settings only rank 0
+  /// can resolve, e.g. a resumed run's config, so that every rank builds the same template agent.
+  /// Every rank must call it, rank 0 even when it is about to fail (send the error instead).
+  std::string broadcast(std::string text) {
+    std::uint64_t size = rank_ == 0 ? text.size() : 0;
+    check(MPI_Bcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD), "MPI_Bcast of a length");
+    if (size > static_cast<std::uint64_t>(INT_MAX)) throw Error("MpiExecutor::broadcast: more than 2 GiB");
+    text.resize(static_cast<std::size_t>(size));
+    check(MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, 0, MPI_COMM_WORLD), "MPI_Bcast");
+    return text;
+  }
+
   /// What crossed the wire so far (rank 0's view).
   struct Statistics {
     std::size_t jobs_on_workers = 0, jobs_on_coordinator = 0;
@@ -283,6 +309,9 @@ class MpiExecutor {
     std::thread runner;
     if (local)
       runner = std::thread([&] {
+        std::unique_ptr<exec::LanePool> lanes;
+        if (config_.lanes_per_rank > 1) lanes = std::make_unique<exec::LanePool>(config_.lanes_per_rank);
+        const exec::LaneScope scope(lanes.get());
         for (auto i = queue.take([](std::size_t) { return false; }); i; i = queue.take([](std::size_t) { return false; })) {
           try {
             results[*i] = run_poet_job(jobs[*i]);
@@ -314,6 +343,9 @@ class MpiExecutor {
     if (rank_ == 0) throw Error("MpiExecutor::serve: called on rank 0, which runs the POET loop");
     using Encoding = typename Env::Encoding;
     std::unordered_map<std::uint64_t, Agent> cache;
+    std::unique_ptr<exec::LanePool> lanes;
+    if (config_.lanes_per_rank > 1) lanes = std::make_unique<exec::LanePool>(config_.lanes_per_rank);
+    const exec::LaneScope scope(lanes.get());
     mpi_detail::Backoff backoff;
     std::string buffer;
     const std::string where = "MpiExecutor rank " + std::to_string(rank_);
@@ -436,6 +468,7 @@ class MpiExecutor {
       return it->second;
     };
     std::vector<std::size_t> running(static_cast<std::size_t>(ranks_), n);  // job index per worker
+    std::vector<std::chrono::steady_clock::time_point> started(static_cast<std::size_t>(ranks_));
     std::size_t outstanding = 0;
     auto dispatch = [&](int worker) {
       auto& cache = caches_[static_cast<std::size_t>(worker)];
@@ -472,6 +505,7 @@ class MpiExecutor {
       send(message, worker, mpi_detail::job_tag, "job " + std::to_string(i));
       statistics_.bytes_sent += message.size();
       running[static_cast<std::size_t>(worker)] = i;
+      started[static_cast<std::size_t>(worker)] = std::chrono::steady_clock::now();
       ++outstanding;
       ++statistics_.jobs_on_workers;
     };
@@ -483,6 +517,7 @@ class MpiExecutor {
       int flag = 0;
       check(MPI_Iprobe(MPI_ANY_SOURCE, mpi_detail::result_tag, MPI_COMM_WORLD, &flag, &status), "MPI_Iprobe");
       if (!flag) {
+        if (config_.job_timeout_seconds > 0) check_hung_workers(running, started, n, jobs);
         backoff.wait();
         continue;
       }
@@ -521,6 +556,30 @@ class MpiExecutor {
         errors[i] = std::current_exception();
       }
       dispatch(worker);
+    }
+  }
+
+  /// Throws when a worker has held its job longer than job_timeout_seconds (see the config).
+  template <class Job>
+  void check_hung_workers(const std::vector<std::size_t>& running,
+                          const std::vector<std::chrono::steady_clock::time_point>& started, std::size_t n,
+                          const std::vector<Job>& jobs) {
+    const auto now = std::chrono::steady_clock::now();
+    for (int w = 1; w < ranks_; ++w) {
+      const std::size_t i = running[static_cast<std::size_t>(w)];
+      if (i == n) continue;
+      const double held = std::chrono::duration<double>(now - started[static_cast<std::size_t>(w)]).count();
+      if (held <= config_.job_timeout_seconds) continue;
+      // The hung rank cannot be finalized with: abort the MPI job at exit instead.
+      mpi_detail::communication_failed() = true;
+      const auto& job = jobs[i];
+      char limit[32];
+      std::snprintf(limit, sizeof limit, "%g", config_.job_timeout_seconds);
+      throw Error("MpiExecutor: rank " + std::to_string(w) + " has not returned job " + std::to_string(i) + " (" +
+                  (job.training_steps > 0 ? std::to_string(job.training_steps) + " training steps" : std::string("a score")) +
+                  ") after " + std::to_string(static_cast<long long>(held)) + " s, more than job_timeout_seconds = " +
+                  limit + " s: taken as hung. The run directory's latest checkpoint "
+                  "is complete; resume from it, on any number of ranks (the MPI job is aborted)");
     }
   }
 

@@ -2,14 +2,18 @@
 /// ThreadExecutor: a fixed pool of worker threads. `map` hands out job indices dynamically (a
 /// shared counter, so long and short jobs balance) and returns results in job order. Jobs are
 /// independent and draw from their own Rng streams, so the results equal SerialExecutor's.
-/// Linear algebra inside a job stays single-threaded (OpenBLAS is told so when roel routes
-/// products to it): parallelism lives here.
+/// When a batch has fewer jobs than workers (one pair training in POET's first iterations, a
+/// few pairs on many cores), each job gets workers / jobs lanes (exec/lanes.hpp) for its own
+/// tasks, so the spare cores work inside the jobs; lanes never change what a job computes.
+/// Linear algebra inside a task stays single-threaded (OpenBLAS is told so when roel routes
+/// products to it): the workers and their lanes are all the threads there are.
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -17,6 +21,7 @@
 #include <vector>
 
 #include "roel/core/error.hpp"
+#include "roel/exec/lanes.hpp"
 
 #ifdef EIGEN_USE_BLAS
 extern "C" void openblas_set_num_threads(int);
@@ -47,6 +52,11 @@ class ThreadExecutor {
 
   std::size_t workers() const noexcept { return pool_.size(); }
 
+  /// The lanes each job of a batch of `count` jobs gets: the workers shared among the jobs.
+  std::size_t lanes_per_job(std::size_t count) const noexcept {
+    return count == 0 ? 1 : std::max<std::size_t>(1, pool_.size() / count);
+  }
+
   template <class F>
   auto map(std::size_t count, F&& job) -> std::vector<std::invoke_result_t<F&, std::size_t>> {
     using R = std::invoke_result_t<F&, std::size_t>;
@@ -65,6 +75,7 @@ class ThreadExecutor {
       task_ = &task;
       next_.store(0);
       count_ = count;
+      lanes_ = lanes_per_job(count);
       remaining_ = count;
       ++generation_;
     }
@@ -88,9 +99,10 @@ class ThreadExecutor {
  private:
   void work() {
     std::size_t seen = 0;
+    std::unique_ptr<exec::LanePool> lanes;  // this worker's lanes, rebuilt when the count changes
     for (;;) {
       std::function<void(std::size_t)>* task;
-      std::size_t count;
+      std::size_t count, lane_count;
       {
         std::unique_lock lock(mutex_);
         wake_.wait(lock, [&] { return stopping_ || generation_ != seen; });
@@ -99,8 +111,11 @@ class ThreadExecutor {
         if (task_ == nullptr) continue;  // woke after that map had already finished
         task = task_;
         count = count_;
+        lane_count = lanes_;
         ++active_;
       }
+      if (lane_count > 1 && (!lanes || lanes->size() != lane_count)) lanes = std::make_unique<exec::LanePool>(lane_count);
+      const exec::LaneScope scope(lane_count > 1 ? lanes.get() : nullptr);
       std::size_t finished = 0;
       for (std::size_t i = next_.fetch_add(1); i < count; i = next_.fetch_add(1)) {
         (*task)(i);
@@ -120,7 +135,7 @@ class ThreadExecutor {
   std::condition_variable wake_, done_;
   std::function<void(std::size_t)>* task_ = nullptr;
   std::atomic<std::size_t> next_{0};
-  std::size_t count_ = 0, remaining_ = 0, generation_ = 0, active_ = 0;
+  std::size_t count_ = 0, remaining_ = 0, generation_ = 0, active_ = 0, lanes_ = 1;
   bool stopping_ = false;
 };
 

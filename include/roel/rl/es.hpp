@@ -7,7 +7,8 @@
 /// geometrically to floors. Score = mean extrinsic return of `evaluation_episodes`.
 ///
 /// A noise table is not needed: perturbation i of a step is regenerated from its own seeded
-/// stream, so nothing is shared and nothing large is kept.
+/// stream, so nothing is shared and nothing large is kept — and the mirrored pairs are
+/// independent tasks that the job's lanes share (the same step on any lane count).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -20,6 +21,7 @@
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
+#include "roel/exec/lanes.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/nn/adam.hpp"
 #include "roel/nn/mlp.hpp"
@@ -102,20 +104,31 @@ class EsLearner {
     const std::uint64_t step_seed = rng.next();
     Matrix noise(p, n);
     Eigen::VectorXd plus(n), minus(n);
-    Policy perturbed = policy_;
-    typename Policy::Workspace ws;
-    for (int i = 0; i < n; ++i) {
+    // Each mirrored pair is a task on the job's lanes (exec/lanes.hpp): its noise comes from its
+    // own stream and it writes only its own column and returns, so any lane count gives the
+    // same step. Lane 0 rolls out on `env`, the others on replicas of it.
+    const std::size_t lanes = ReplicableEnvironment<Env> ? exec::lane_count() : 1;
+    std::vector<Policy> perturbed(lanes, policy_);
+    std::vector<typename Policy::Workspace> workspaces(lanes);
+    std::vector<Env> replicas;
+    if constexpr (ReplicableEnvironment<Env>)
+      for (std::size_t l = 1; l < lanes; ++l) replicas.push_back(replicate(env));
+    auto pair = [&](std::size_t task, std::size_t lane) {
+      const int i = static_cast<int>(task);
+      Env& e = lane == 0 ? env : replicas[lane - 1];
       Rng noise_rng = Rng::stream(step_seed, {std::uint64_t(i)});
       for (Eigen::Index k = 0; k < p; ++k) noise(k, i) = static_cast<float>(noise_rng.normal());
       // The same episode randomness for both mirrored halves: the difference is the noise's.
       const std::uint64_t episode_seed = noise_rng.next();
-      perturbed.parameters() = policy_.parameters() + static_cast<float>(sigma_) * noise.col(i);
+      perturbed[lane].parameters() = policy_.parameters() + static_cast<float>(sigma_) * noise.col(i);
       Rng episode = Rng(episode_seed);
-      plus(i) = episode_return(perturbed, env, episode, ws);
-      perturbed.parameters() = policy_.parameters() - static_cast<float>(sigma_) * noise.col(i);
+      plus(i) = episode_return(perturbed[lane], e, episode, workspaces[lane]);
+      perturbed[lane].parameters() = policy_.parameters() - static_cast<float>(sigma_) * noise.col(i);
       episode = Rng(episode_seed);
-      minus(i) = episode_return(perturbed, env, episode, ws);
-    }
+      minus(i) = episode_return(perturbed[lane], e, episode, workspaces[lane]);
+    };
+    if (lanes > 1) exec::for_each_task(static_cast<std::size_t>(n), pair);
+    else for (int i = 0; i < n; ++i) pair(static_cast<std::size_t>(i), 0);
     const Vector g = es_gradient(plus, minus, noise, sigma_);
     // Adam minimizes: ascend g, with L2 pulling θ to 0.
     const Vector descent = -g + static_cast<float>(config_.l2_coefficient) * policy_.parameters();

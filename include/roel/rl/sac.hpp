@@ -14,6 +14,8 @@
 ///   θ̄_j ← (1 − τ)·θ̄_j + τ·θ_j
 /// Only termination stops the bootstrap: a time-limit truncation is not stored as terminal.
 /// The losses live in `SacLosses<Scalar>` so tests can check their gradients in double.
+/// The twin critics' work (forward, backward, Adam, Polyak) runs as two tasks on the job's lanes
+/// (exec/lanes.hpp); the same numbers come out on one lane or two.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -30,6 +32,7 @@
 #include "roel/core/suggest.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
+#include "roel/exec/lanes.hpp"
 #include "roel/io/atomic_file.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/nn/adam.hpp"
@@ -223,8 +226,12 @@ class SacLosses {
       throw Error("SacLosses::td_targets: rewards/terminated sizes differ from the batch");
     head_.forward(actor.forward(next_policy_input, actor_workspace_), next_noise);
     stack(next_policy_input, head_.actions(), critic_input_);
-    const Mat& q1 = q1_target.forward(critic_input_, q1_workspace_);
-    const Mat& q2 = q2_target.forward(critic_input_, q2_workspace_);
+    // The twin critics are independent tasks (exec/lanes.hpp): two lanes run them at once.
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      (j == 0 ? q1_target : q2_target).forward(critic_input_, j == 0 ? q1_workspace_ : q2_workspace_);
+    });
+    const Mat& q1 = q1_workspace_.activations.back();
+    const Mat& q2 = q2_workspace_.activations.back();
     targets_ = (reward_scale * rewards.transpose().array() +
                 discount * (Scalar(1) - terminated.transpose().array()) *
                     (q1.array().min(q2.array()) - alpha * head_.log_probabilities().array()))
@@ -239,17 +246,19 @@ class SacLosses {
     const Eigen::Index n = critic_input.cols();
     if (targets.cols() != n) throw Error("SacLosses::critic_loss: targets differ from the batch");
     const Scalar inv_n = Scalar(1) / Scalar(n);
-    const Mat& y1 = q1.forward(critic_input, q1_workspace_);
-    const Mat& y2 = q2.forward(critic_input, q2_workspace_);
-    mean_q_ = y1.sum() * inv_n;
-    output_gradient1_ = y1 - targets;
-    output_gradient2_ = y2 - targets;
-    const Scalar loss = (output_gradient1_.squaredNorm() + output_gradient2_.squaredNorm()) * inv_n;
-    output_gradient1_ *= Scalar(2) * inv_n;
-    output_gradient2_ *= Scalar(2) * inv_n;
-    q1.backward(output_gradient1_, q1_workspace_, &q1_gradient);
-    q2.backward(output_gradient2_, q2_workspace_, &q2_gradient);
-    return loss;
+    // Critic j's forward, error and backward: one task each, combined below in a fixed order.
+    Scalar squared_error[2];
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      const Net& q = j == 0 ? q1 : q2;
+      auto& ws = j == 0 ? q1_workspace_ : q2_workspace_;
+      RowVec& error = j == 0 ? output_gradient1_ : output_gradient2_;
+      error = q.forward(critic_input, ws) - targets;
+      squared_error[j] = error.squaredNorm();
+      error *= Scalar(2) * inv_n;
+      q.backward(error, ws, j == 0 ? &q1_gradient : &q2_gradient);
+    });
+    mean_q_ = q1_workspace_.activations.back().sum() * inv_n;
+    return (squared_error[0] + squared_error[1]) * inv_n;
   }
   /// mean Q1 of the last critic_loss.
   Scalar mean_q() const noexcept { return mean_q_; }
@@ -264,8 +273,11 @@ class SacLosses {
     const Scalar inv_n = Scalar(1) / Scalar(n);
     head_.forward(actor.forward(policy_input, actor_workspace_), noise);
     stack(policy_input, head_.actions(), critic_input_);
-    const Mat& v1 = q1.forward(critic_input_, q1_workspace_);
-    const Mat& v2 = q2.forward(critic_input_, q2_workspace_);
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      (j == 0 ? q1 : q2).forward(critic_input_, j == 0 ? q1_workspace_ : q2_workspace_);
+    });
+    const Mat& v1 = q1_workspace_.activations.back();
+    const Mat& v2 = q2_workspace_.activations.back();
     // The gradient of min(Q1, Q2) goes to whichever critic is the smaller.
     first_is_min_ = (v1.array() <= v2.array()).template cast<Scalar>().matrix();
     const Scalar loss = (alpha * head_.log_probabilities().array() - v1.array().min(v2.array())).sum() * inv_n;
@@ -274,12 +286,13 @@ class SacLosses {
     // Back-propagate to the first layer's pre-activation only, then take dL/da from the
     // action columns of W₀: the full input gradient would also cover the observation and skill
     // rows, which nothing uses (44 of 48 rows at the paper's size).
-    q1.backward(output_gradient1_, q1_workspace_, nullptr);
-    action_gradient_.noalias() =
-        q1.weight(0).rightCols(a_dim).transpose() * q1_workspace_.deltas[0];
-    q2.backward(output_gradient2_, q2_workspace_, nullptr);
-    action_gradient_.noalias() +=
-        q2.weight(0).rightCols(a_dim).transpose() * q2_workspace_.deltas[0];
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      const Net& q = j == 0 ? q1 : q2;
+      auto& ws = j == 0 ? q1_workspace_ : q2_workspace_;
+      q.backward(j == 0 ? output_gradient1_ : output_gradient2_, ws, nullptr);
+      action_gradients_[j].noalias() = q.weight(0).rightCols(a_dim).transpose() * ws.deltas[0];
+    });
+    action_gradient_ = action_gradients_[0] + action_gradients_[1];
     log_probability_gradient_.setConstant(n, alpha * inv_n);
     head_.backward(action_gradient_, log_probability_gradient_);
     actor.backward(head_.head_gradient(), actor_workspace_, &actor_gradient);
@@ -308,7 +321,7 @@ class SacLosses {
 
   nn::TanhGaussian<Scalar> head_;
   typename Net::Workspace actor_workspace_, q1_workspace_, q2_workspace_;
-  Mat critic_input_, action_gradient_;
+  Mat critic_input_, action_gradient_, action_gradients_[2];
   RowVec targets_, output_gradient1_, output_gradient2_, first_is_min_, log_probability_gradient_;
   Scalar mean_q_ = 0;
 };
@@ -388,8 +401,10 @@ class Sac {
     stats.mean_q = losses_.mean_q();
     if (!std::isfinite(stats.critic_loss)) return stop("critic loss");
     if (!critic1_gradient_.allFinite() || !critic2_gradient_.allFinite()) return stop("critic gradient");
-    critic1_optimizer_.step(critic1_.parameters(), critic1_gradient_);
-    critic2_optimizer_.step(critic2_.parameters(), critic2_gradient_);
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      if (j == 0) critic1_optimizer_.step(critic1_.parameters(), critic1_gradient_);
+      else critic2_optimizer_.step(critic2_.parameters(), critic2_gradient_);
+    });
 
     // The actor sees the critics just updated, as in TF-Agents' train step.
     stats.actor_loss = losses_.actor_loss(actor_, critic1_, critic2_, policy_input_, noise_, alpha,
@@ -407,8 +422,10 @@ class Sac {
     }
 
     const float tau = static_cast<float>(config_.target_update_rate);
-    nn::soft_update(target_critic1_, critic1_, tau);
-    nn::soft_update(target_critic2_, critic2_, tau);
+    exec::for_each_task(2, [&](std::size_t j, std::size_t) {
+      if (j == 0) nn::soft_update(target_critic1_, critic1_, tau);
+      else nn::soft_update(target_critic2_, critic2_, tau);
+    });
     ++updates_;
     return stats;
   }

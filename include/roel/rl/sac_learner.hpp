@@ -20,6 +20,7 @@
 #include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
+#include "roel/exec/lanes.hpp"
 #include "roel/rl/replay_buffer.hpp"
 #include "roel/rl/reward.hpp"
 #include "roel/rl/sac.hpp"
@@ -44,13 +45,6 @@ concept ResamplingSkillSource = SkillSource<S> && requires(const S& source, std:
   { source.resample_now(step, rng) } -> std::convertible_to<bool>;
 };
 
-/// An environment collection can run several copies of (`SacLearnerConfig::environment_copies`):
-/// copyable, or `replica()` returns a fresh environment on the same terrain (BipedalWalker, whose
-/// Box2D world cannot be copied).
-template <class E>
-concept ReplicableEnvironment = std::copy_constructible<E> || requires(const E& env) {
-  { env.replica() } -> std::same_as<E>;
-};
 
 /// The empty skill: SAC on the extrinsic reward alone.
 struct NoSkill {
@@ -366,10 +360,7 @@ class SacLearner {
       double finished_return_sum = 0.0;
       if (training_env_ != &env || copies_.states.size() != static_cast<std::size_t>(k)) {
         copies_.clear();
-        for (int c = 1; c < k; ++c) {
-          if constexpr (std::copy_constructible<Env>) copies_.environments.push_back(env);
-          else copies_.environments.push_back(env.replica());
-        }
+        for (int c = 1; c < k; ++c) copies_.environments.push_back(replicate(env));
         // Each copy's resets, skills and warm-up actions come from its own stream.
         for (int c = 0; c < k; ++c)
           copies_.states.push_back({Vector::Zero(skills_.skill_dim()), 0.0, 0, false,
@@ -404,18 +395,33 @@ class SacLearner {
         // independent, so its NaNs reach no other copy's action.
         if (environment_steps_ + m > config_.warmup_steps)
           actions.leftCols(m) = sac_.act(observations.leftCols(m), skills.leftCols(m), rng, /*deterministic=*/false);
+        auto copy_env = [&](int c) -> Env& { return c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)]; };
+        auto& stepped = copies_.stepped;
+        stepped.assign(static_cast<std::size_t>(m), 0);
+        std::int64_t steps_so_far = environment_steps_;  // as each copy's step will count it
         for (int c = 0; c < m; ++c) {
-          Env& e = c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
           auto& copy = copies_.states[static_cast<std::size_t>(c)];
           if (!observations.col(c).allFinite()) {
             record_environment_fault("observation after reset");
             copy.episode_active = false;
             continue;
           }
-          if (environment_steps_ < config_.warmup_steps)
+          if (steps_so_far++ < config_.warmup_steps)
             for (Eigen::Index i = 0; i < actions.rows(); ++i)
               actions(i, c) = static_cast<float>(copy.rng.uniform(-1.0, 1.0));
-          const StepResult result = e.step(actions.col(c));
+          stepped[static_cast<std::size_t>(c)] = 1;
+        }
+        // The copies step side by side on the job's lanes (each copy is its own task and touches
+        // only its own environment); what they return is recorded in copy order below.
+        copies_.results.resize(static_cast<std::size_t>(m));
+        exec::for_each_task(static_cast<std::size_t>(m), [&](std::size_t c, std::size_t) {
+          if (stepped[c]) copies_.results[c] = copy_env(static_cast<int>(c)).step(actions.col(static_cast<Eigen::Index>(c)));
+        });
+        for (int c = 0; c < m; ++c) {
+          if (!stepped[static_cast<std::size_t>(c)]) continue;
+          Env& e = copy_env(c);
+          auto& copy = copies_.states[static_cast<std::size_t>(c)];
+          const StepResult result = copies_.results[static_cast<std::size_t>(c)];
           if (!e.observation().allFinite() || !std::isfinite(result.reward)) {
             ++environment_steps_;
             record_environment_fault(std::isfinite(result.reward) ? "observation" : "reward");
@@ -455,6 +461,8 @@ class SacLearner {
     std::vector<Env> environments;  ///< copies 1 … k−1 (copy 0 is the training environment)
     std::vector<CopyState> states;
     Matrix observations, skills, actions;  ///< features × copies
+    std::vector<char> stepped;             ///< per copy of a round: acts this round
+    std::vector<StepResult> results;       ///< per copy of a round: what its step returned
     Copies() = default;
     Copies(const Copies&) {}
     Copies(Copies&&) noexcept = default;
