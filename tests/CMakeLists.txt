@@ -4,6 +4,10 @@ find_package(doctest REQUIRED)
 
 add_library(roel_doctest_main STATIC doctest_main.cpp)
 target_link_libraries(roel_doctest_main PUBLIC doctest::doctest roel::roel roel_build_flags)
+# tests/support/: what the test programs share (scratch directories, tiny learners and settings).
+add_library(roel_test_support INTERFACE)
+target_include_directories(roel_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(roel_doctest_main PUBLIC roel_test_support)
 if(TARGET roel_cairo)
   target_link_libraries(roel_doctest_main PUBLIC roel_cairo)
 endif()
@@ -61,7 +65,7 @@ set_tests_properties(consumer_project PROPERTIES LABELS "package" TIMEOUT 600)
 # The kill -9 test (tests/reliability/): a small ROEL run killed at random moments and resumed,
 # ending equal to the uninterrupted run.
 add_executable(roel_crash_run reliability/crash_run.cpp)
-target_link_libraries(roel_crash_run PRIVATE roel::roel roel_build_flags)
+target_link_libraries(roel_crash_run PRIVATE roel::roel roel_build_flags roel_test_support)
 add_test(NAME kill_resume
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:roel_crash_run>
     ${CMAKE_CURRENT_BINARY_DIR}/kill_resume 25)

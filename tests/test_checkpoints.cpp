@@ -17,6 +17,8 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -24,11 +26,7 @@ namespace {
 using Learner = roel::rl::SacLearner<roel::PointMass>;
 using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("roel_test_checkpoints_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_checkpoints", name); }
 
 Learner tiny_learner(int hidden = 8) {
   roel::rl::SacLearnerConfig config;
@@ -45,19 +43,8 @@ Learner tiny_learner(int hidden = 8) {
 }
 
 roel::PoetConfig tiny_config(int iterations) {
-  roel::PoetConfig c;
-  c.seed = 3;
-  c.iterations = iterations;
-  c.capacity = 2;
-  c.training_steps_per_iteration = 1;
-  c.reproduce_every = 2;
-  c.transfer_every = 2;
-  c.children_per_parent = 1;
-  c.max_admitted = 1;
-  c.reproduction_threshold = -10;
-  c.mc_lower = -10;
-  c.mc_upper = 10;
-  return c;
+  return roel::testing::tiny_poet_config({.seed = 3, .iterations = iterations, .capacity = 2, .transfer_every = 2,
+                                          .reproduction_threshold = -10, .mc_lower = -10, .mc_upper = 10});
 }
 
 /// Every file under `dir` with its bytes: "nothing on disk changed" is equality of two of these.

@@ -14,6 +14,8 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::PointMass>;
@@ -247,17 +249,8 @@ TEST_CASE("the prior's optional resampling redraws the skill inside an episode")
 
 TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agents") {
   using WalkerLearner = roel::dads::DadsLearner<roel::BipedalWalker>;
-  roel::dads::DadsLearnerConfig config;
-  config.agent.sac.actor_hidden = {32, 32};
-  config.agent.sac.critic_hidden = {32, 32};
-  config.agent.sac.batch_size = 64;
-  config.agent.collect_steps = 100;
-  config.agent.gradient_steps = 2;
-  config.agent.replay_capacity = 1000;
-  config.agent.evaluation_episodes = 1;
-  config.dynamics.hidden = {32, 32};
-  config.dynamics.batch_size = 64;
-  config.dynamics.steps_per_iteration = 2;
+  const auto config = roel::testing::tiny_dads_config(
+      {.hidden = {32, 32}, .batch_size = 64, .collect_steps = 100, .gradient_steps = 2, .replay_capacity = 1000});
   roel::PoetConfig poet;
   poet.iterations = 3;
   poet.training_steps_per_iteration = 1;
@@ -270,8 +263,7 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   roel::ThreadExecutor threads(2);
   roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
       poet, roel::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init), threads);
-  const auto dir = std::filesystem::temp_directory_path() / ("roel_test_roel_walker_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const auto dir = roel::testing::scratch_dir("test_roel_walker", "");
   run.run(dir);
   CHECK(run.iteration() == 3);
   CHECK(run.active().size() > 1);  // children of the flat walker were admitted

@@ -20,6 +20,8 @@
 #include <roel/eval/skill_selection.hpp>
 #include <roel/io/toml_config.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::PointMass>;
@@ -54,7 +56,7 @@ const Learner& trained_learner() {
 }
 
 std::filesystem::path temp_file(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("roel_test_eval_" + std::to_string(::getpid()) + "_" + name);
+  return roel::testing::scratch_dir("test_eval", name);
 }
 
 }  // namespace

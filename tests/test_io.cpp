@@ -10,13 +10,14 @@
 #include <roel/io/safetensors.hpp>
 #include <roel/nn/mlp_io.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("roel_test_io_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
+  const fs::path dir = roel::testing::scratch_dir("test_io", name);
   fs::create_directories(dir);
   return dir;
 }

@@ -14,15 +14,13 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("roel_test_poet_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_poet", name); }
 
 /// A learner written only here: a linear policy a = tanh(W·obs + b) trained by hill climbing
 /// (antithetic perturbations, keep the better). Score: mean reward per step over 2 episodes.
@@ -128,19 +126,9 @@ struct QualityAgent {
 using PointMassPoet = roel::POET<roel::PointMass, HillClimber<roel::PointMass>, roel::PataEc, roel::SerialExecutor>;
 
 roel::PoetConfig small_config() {
-  roel::PoetConfig c;
-  c.seed = 5;
-  c.iterations = 6;
-  c.capacity = 3;
-  c.training_steps_per_iteration = 2;
-  c.reproduce_every = 2;
-  c.transfer_every = 3;
-  c.children_per_parent = 2;
-  c.max_admitted = 2;
-  c.reproduction_threshold = -1.0;
-  c.mc_lower = -0.45;
-  c.mc_upper = 0.9;
-  return c;
+  return roel::testing::tiny_poet_config({.seed = 5, .iterations = 6, .training_steps_per_iteration = 2,
+                                          .children_per_parent = 2, .max_admitted = 2, .reproduction_threshold = -1.0,
+                                          .mc_lower = -0.45, .mc_upper = 0.9});
 }
 
 template <class Poet>

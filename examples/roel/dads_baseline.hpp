@@ -10,11 +10,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
 #include <roel/core/progress.hpp>
 #include <roel/envs/domain_randomization.hpp>
+#include <roel/exec/lanes.hpp>
 #include <roel/io/toml_config.hpp>
 #include <roel/poet/run_directory.hpp>
 
@@ -36,6 +38,8 @@ class DadsCommand {
     app_->add_option("--checkpoint-every", checkpoint_every_, "DADS steps per chunk: one metrics line and checkpoint")
         ->capture_default_str();
     app_->add_option("--seed", seed_, "master seed")->capture_default_str();
+    app_->add_option("--threads", threads_, "lanes of the one learner's job (0: all cores); results do not depend on it")
+        ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir (its own settings; --steps may extend it)");
     app_->add_option("--encoding", encoding_, "training encoding: normal, flat, hardcore, out_of_sample or JSON")
         ->capture_default_str();
@@ -102,6 +106,9 @@ class DadsCommand {
     std::printf("%s on BipedalWalker: step %d of %d, %d environment steps each, checkpoint every %d\n", label.c_str(),
                 done, steps, dads.collect_steps, chunk);
     std::fflush(stdout);
+    // One learner, one job: its lanes (exec/lanes.hpp) are all the cores there are.
+    exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
+    const exec::LaneScope lane_scope(&lanes);
     const auto start = std::chrono::steady_clock::now();
     Progress progress(steps, done);
     while (done < steps) {
@@ -157,6 +164,7 @@ class DadsCommand {
   std::string encoding_ = "normal";
   bool domain_randomization_ = false;
   std::string from_run_;
+  std::size_t threads_ = 0;
 };
 
 }  // namespace roel::cli

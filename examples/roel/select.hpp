@@ -65,12 +65,7 @@ class SelectCommand {
     if (run.label == "ROEL") report["pair"] = pair_used;
 
     auto returns_on = [&](const rl::Sac<typename WalkerAgent::Reward>& sac, int k, std::uint64_t stream) {
-      Rng rng = Rng::stream(seed_, {stream, static_cast<std::uint64_t>(k)}, Purpose::evaluation);
-      Rng terrain = Rng::stream(seed_, {stream, static_cast<std::uint64_t>(k)}, Purpose::terrain);
-      std::vector<std::uint64_t> seeds(static_cast<std::size_t>(episodes_));
-      for (auto& s : seeds) s = terrain.next();
-      const auto e = eval::rollout_skill(sac, eval::one_hot_skill(k, skills), episodes_,
-                                         [&](int i) { return BipedalWalker(encoding, seeds[i]); }, rng);
+      const auto e = eval::skill_episodes_on(sac, k, skills, encoding, episodes_, seed_, stream);
       double mean = 0.0;
       for (double r : e.returns) mean += r;
       return mean / static_cast<double>(e.returns.size());

@@ -4,6 +4,7 @@
 // the commands that load a trained run (eval, render, select). Ranges are checked by the
 // library's own validate() functions, so there is one place per rule.
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -132,28 +133,10 @@ struct DadsSettings {
 
 /// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
 inline void add_poet_options(CLI::App& app, PoetConfig& c) {
-  app.add_option("--poet.iterations", c.iterations, "POET iterations (paper: 24)")->capture_default_str();
-  app.add_option("--poet.capacity", c.capacity, "active ea-pairs at most (paper: 6)")->capture_default_str();
-  app.add_option("--poet.training_steps_per_iteration", c.training_steps_per_iteration,
-                 "learner training steps per pair per iteration (paper: 40)")->capture_default_str();
-  app.add_option("--poet.reproduce_every", c.reproduce_every, "iterations between reproductions (paper: 3)")
-      ->capture_default_str();
-  app.add_option("--poet.transfer_every", c.transfer_every, "iterations between transfers (paper: 8)")
-      ->capture_default_str();
-  app.add_option("--poet.children_per_parent", c.children_per_parent, "mutations tried per parent (paper: 3)")
-      ->capture_default_str();
-  app.add_option("--poet.max_admitted", c.max_admitted, "children admitted per reproduction (paper: 3)")
-      ->capture_default_str();
-  app.add_option("--poet.reproduction_threshold", c.reproduction_threshold,
-                 "score a parent needs to reproduce (paper: -0.1)")->capture_default_str();
-  app.add_option("--poet.mc_lower", c.mc_lower, "minimal criterion, lower bound (paper: 0.05)")->capture_default_str();
-  app.add_option("--poet.mc_upper", c.mc_upper, "minimal criterion, upper bound (paper: 100)")->capture_default_str();
-  app.add_option("--poet.novelty_k", c.novelty_k, "nearest neighbours of the novelty score (paper: 5)")
-      ->capture_default_str();
-  app.add_option("--poet.transfer_window", c.transfer_window, "self-scores the transfer threshold looks back on")
-      ->capture_default_str();
-  app.add_option("--poet.max_mutation_attempts", c.max_mutation_attempts, "mutations per child before giving up")
-      ->capture_default_str();
+  PoetConfig::for_each_setting([&](const char* key, auto member, const char* help) {
+    if (std::string_view(key) == "seed") return;  // --seed, at the top level of each subcommand
+    app.add_option(std::string("--poet.") + key, c.*member, help)->capture_default_str();
+  });
 }
 
 }  // namespace roel::cli

@@ -169,23 +169,10 @@ class TrainCommand {
   // (flag or config file) still override them.
   PoetConfig original_poet_with_overrides() const {
     PoetConfig c = PoetConfig::original_poet();
-    auto take = [&](const char* option, auto member) {
-      if (app_->count(option) > 0) c.*member = poet_.*member;
-    };
     c.seed = poet_.seed;
-    take("--poet.iterations", &PoetConfig::iterations);
-    take("--poet.capacity", &PoetConfig::capacity);
-    take("--poet.training_steps_per_iteration", &PoetConfig::training_steps_per_iteration);
-    take("--poet.reproduce_every", &PoetConfig::reproduce_every);
-    take("--poet.transfer_every", &PoetConfig::transfer_every);
-    take("--poet.children_per_parent", &PoetConfig::children_per_parent);
-    take("--poet.max_admitted", &PoetConfig::max_admitted);
-    take("--poet.reproduction_threshold", &PoetConfig::reproduction_threshold);
-    take("--poet.mc_lower", &PoetConfig::mc_lower);
-    take("--poet.mc_upper", &PoetConfig::mc_upper);
-    take("--poet.novelty_k", &PoetConfig::novelty_k);
-    take("--poet.transfer_window", &PoetConfig::transfer_window);
-    take("--poet.max_mutation_attempts", &PoetConfig::max_mutation_attempts);
+    PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
+      if (app_->count(std::string("--poet.") + key) > 0) c.*member = poet_.*member;
+    });
     return c;
   }
 

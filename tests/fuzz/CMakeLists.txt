@@ -4,6 +4,7 @@
 # scripts/fuzz.sh builds them and runs each for a bounded time (CI runs it from scripts/test.sh).
 foreach(target safetensors config checkpoint)
   add_executable(roel_fuzz_${target} fuzz_${target}.cpp)
+  target_include_directories(roel_fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(roel_fuzz_${target} PRIVATE roel::roel roel_build_flags)
   target_compile_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -g)
   target_link_options(roel_fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -23,6 +23,8 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::PointMass>;
@@ -32,19 +34,10 @@ constexpr std::string_view separator = "\n#roel-fuzz-section#\n";
 
 /// The agent the seed corpus was written with (tests/fuzz/make_checkpoint_seed in CMake).
 Learner fuzz_agent() {
-  roel::dads::DadsLearnerConfig c;
-  c.agent.sac.actor_hidden = {4};
-  c.agent.sac.critic_hidden = {4};
-  c.agent.sac.batch_size = 4;
-  c.agent.collect_steps = 8;
-  c.agent.gradient_steps = 1;
-  c.agent.replay_capacity = 8;
-  c.agent.evaluation_episodes = 1;
-  c.dynamics.hidden = {4};
-  c.dynamics.batch_size = 4;
-  c.dynamics.steps_per_iteration = 1;
   roel::Rng init(1);
-  return Learner(c, roel::dads::DiscreteUniformPrior(2), init);
+  return Learner(roel::testing::tiny_dads_config({.hidden = {4}, .batch_size = 4, .collect_steps = 8, .gradient_steps = 1,
+                                                  .replay_capacity = 8, .dynamics_steps = 1}),
+                 roel::dads::DiscreteUniformPrior(2), init);
 }
 
 std::vector<std::string> split(std::string_view bytes) {

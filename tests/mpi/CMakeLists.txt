@@ -1,7 +1,7 @@
 # POET across processes: runs under mpiexec and compares with the serial executor bit for bit;
 # a worker rank that dies stops the run with a valid checkpoint, which resumes on 3 ranks.
 add_executable(roel_test_mpi test_mpi.cpp)
-target_link_libraries(roel_test_mpi PRIVATE roel::roel roel_mpi roel_build_flags)
+target_link_libraries(roel_test_mpi PRIVATE roel::roel roel_mpi roel_build_flags roel_test_support)
 
 # OpenMPI refuses root (CI runs as root) and more ranks than cores unless told; in containers
 # its shared-memory transport's single-copy mode (CMA, needs ptrace rights) must be off.

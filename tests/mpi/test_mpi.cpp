@@ -24,6 +24,8 @@
 #include <roel/exec/mpi.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -48,46 +50,19 @@ struct Learner : Base {
 };
 
 Learner tiny_agent(std::uint64_t seed) {
-  roel::dads::DadsLearnerConfig c;
-  c.agent.sac.actor_hidden = {16, 16};
-  c.agent.sac.critic_hidden = {16, 16};
-  c.agent.sac.batch_size = 32;
-  c.agent.collect_steps = 60;
-  c.agent.gradient_steps = 4;
-  c.agent.replay_capacity = 400;
-  c.agent.evaluation_episodes = 1;
-  c.dynamics.hidden = {16, 16};
-  c.dynamics.batch_size = 32;
-  c.dynamics.steps_per_iteration = 2;
   roel::Rng init = roel::Rng::stream(seed, {0}, roel::Purpose::initialization);
-  return Learner(c, roel::dads::DiscreteUniformPrior(4), init);
+  return Learner(roel::testing::tiny_dads_config(), roel::dads::DiscreteUniformPrior(4), init);
 }
 
 roel::PoetConfig tiny_config() {
-  roel::PoetConfig c;
-  c.seed = 11;
-  c.iterations = 7;
-  c.capacity = 3;
-  c.training_steps_per_iteration = 2;
-  c.reproduce_every = 2;
-  c.transfer_every = 3;
-  c.children_per_parent = 2;
-  c.max_admitted = 2;
-  // Every child passes: reproduction, PATA-EC, fine-tuned initial agents and transfers all run.
-  c.reproduction_threshold = -1e9;
-  c.mc_lower = -1e9;
-  c.mc_upper = 1e9;
-  return c;
+  return roel::testing::tiny_poet_config(
+      {.seed = 11, .iterations = 7, .training_steps_per_iteration = 2, .children_per_parent = 2, .max_admitted = 2});
 }
 
 template <class Exec>
 using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, Exec>;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("roel_test_mpi_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_mpi", name); }
 
 /// What a run leaves: metrics (without wall-clock timings) and the latest checkpoint's files.
 struct RunRecord {
@@ -98,10 +73,7 @@ struct RunRecord {
 
 RunRecord record(const fs::path& dir) {
   RunRecord r;
-  for (auto line : roel::RunDirectory(dir).read_metrics()) {
-    line.erase("timings_seconds");
-    r.metrics.push_back(line);
-  }
+  r.metrics = roel::testing::metrics_without_timings(dir);
   r.latest = roel::io::read_file(dir / "checkpoints" / "latest");
   while (!r.latest.empty() && r.latest.back() == '\n') r.latest.pop_back();
   r.state = roel::io::read_file(dir / "checkpoints" / r.latest / "state.json");

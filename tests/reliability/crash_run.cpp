@@ -17,47 +17,21 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/fixtures.hpp"
+
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::PointMass>;
 using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
 Learner initial_agent() {
-  roel::dads::DadsLearnerConfig c;
-  c.agent.sac.actor_hidden = {32};
-  c.agent.sac.critic_hidden = {32};
-  c.agent.sac.batch_size = 32;
-  c.agent.collect_steps = 60;
-  c.agent.gradient_steps = 4;
-  c.agent.replay_capacity = 300;
-  c.agent.evaluation_episodes = 1;
-  c.dynamics.hidden = {32};
-  c.dynamics.batch_size = 32;
-  c.dynamics.steps_per_iteration = 2;
   roel::Rng init = roel::Rng::stream(7, {0}, roel::Purpose::initialization);
-  return Learner(c, roel::dads::DiscreteUniformPrior(4), init);
+  return Learner(roel::testing::tiny_dads_config({.hidden = {32}, .replay_capacity = 300}),
+                 roel::dads::DiscreteUniformPrior(4), init);
 }
 
 roel::PoetConfig config(int iterations) {
-  roel::PoetConfig c;
-  c.seed = 7;
-  c.iterations = iterations;
-  c.capacity = 3;
-  c.training_steps_per_iteration = 1;
-  c.reproduce_every = 2;
-  c.transfer_every = 3;
-  c.children_per_parent = 1;
-  c.max_admitted = 1;
-  c.reproduction_threshold = -1e9;  // every parent reproduces: the archive fills too
-  c.mc_lower = -1e9;
-  c.mc_upper = 1e9;
-  return c;
-}
-
-std::vector<nlohmann::json> metrics_without_timings(const roel::RunDirectory& run) {
-  auto lines = run.read_metrics();
-  for (auto& l : lines) l.erase("timings_seconds");
-  return lines;
+  return roel::testing::tiny_poet_config({.seed = 7, .iterations = iterations});
 }
 
 int check(const std::filesystem::path& dir) {
@@ -93,7 +67,7 @@ int compare(const std::filesystem::path& dir, const std::filesystem::path& refer
         std::fprintf(stderr, "compare: %s/%s differs from the uninterrupted run\n", name.c_str(), file);
         return 1;
       }
-  if (metrics_without_timings(a) != metrics_without_timings(b)) {
+  if (roel::testing::metrics_without_timings(dir) != roel::testing::metrics_without_timings(reference)) {
     std::fprintf(stderr, "compare: metrics differ from the uninterrupted run\n");
     return 1;
   }

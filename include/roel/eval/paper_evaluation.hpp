@@ -58,6 +58,23 @@ inline std::vector<int> choose_dynamics_skills(int skill_count, int count, std::
   return all;
 }
 
+/// `episodes` episodes of one-hot skill k of `sac` on `encoding`, in lockstep. Terrain seeds and
+/// the reset stream derive from (seed, stream, k) only, so every agent evaluated with the same
+/// seed and stream meets the same terrains (the paper's evaluation, `roel select`).
+template <class Policy>
+SkillEpisodes skill_episodes_on(const Policy& sac, int k, int skill_count, const TerrainEncoding& encoding,
+                                int episodes, std::uint64_t seed, std::uint64_t stream,
+                                bool keep_observations = false, int max_steps = 0) {
+  const auto id = static_cast<std::uint64_t>(k);
+  Rng rng = Rng::stream(seed, {stream, id}, Purpose::evaluation);
+  Rng terrain = Rng::stream(seed, {stream, id}, Purpose::terrain);
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(std::max(episodes, 0)));
+  for (auto& s : seeds) s = terrain.next();
+  return rollout_skill(
+      sac, one_hot_skill(k, skill_count), episodes, [&](int e) { return BipedalWalker(encoding, seeds[e]); }, rng,
+      keep_observations, max_steps);
+}
+
 /// Evaluates `agent` (a DadsLearner: `agent.sac()`, `agent.skill_dynamics()`, a discrete prior
 /// of `skill_count` skills) on `encoding`, skills in parallel on `executor`.
 template <class Agent, class Exec>
@@ -77,14 +94,9 @@ PaperEvaluation evaluate_like_the_paper(const Agent& agent, int skill_count, con
     const Vector z = one_hot_skill(static_cast<int>(k), skill_count);
     const bool measured = std::find(out.dynamics_skills.begin(), out.dynamics_skills.end(), static_cast<int>(k)) !=
                           out.dynamics_skills.end();
-    Rng rng = Rng::stream(options.seed, {options.encoding_index, k}, Purpose::evaluation);
-    Rng terrain = Rng::stream(options.seed, {options.encoding_index, k}, Purpose::terrain);
-    std::vector<std::uint64_t> seeds(static_cast<std::size_t>(options.episodes));
-    for (auto& s : seeds) s = terrain.next();
     SkillResult r;
-    r.episodes = rollout_skill(
-        agent.agent().sac(), z, options.episodes, [&](int e) { return BipedalWalker(encoding, seeds[e]); }, rng,
-        measured, options.max_steps);
+    r.episodes = skill_episodes_on(agent.agent().sac(), static_cast<int>(k), skill_count, encoding, options.episodes,
+                                   options.seed, options.encoding_index, measured, options.max_steps);
     if (measured)
       r.error = skill_prediction_error(agent.skill_dynamics(), z, r.episodes, options.dimensions, &r.episodes_at_step);
     return r;

@@ -32,6 +32,28 @@ struct PoetConfig {
 
   bool operator==(const PoetConfig&) const = default;
 
+  /// The settings as a table: f(key, &PoetConfig::member, help) for each, in declaration order.
+  /// JSON reading and writing and the command's --poet.* options all come from it, so a new
+  /// setting is added here once.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("seed", &PoetConfig::seed, "master seed");
+    f("iterations", &PoetConfig::iterations, "POET iterations (paper: 24)");
+    f("capacity", &PoetConfig::capacity, "active ea-pairs at most (paper: 6)");
+    f("training_steps_per_iteration", &PoetConfig::training_steps_per_iteration,
+      "learner training steps per pair per iteration (paper: 40)");
+    f("reproduce_every", &PoetConfig::reproduce_every, "iterations between reproductions (paper: 3)");
+    f("transfer_every", &PoetConfig::transfer_every, "iterations between transfers (paper: 8)");
+    f("children_per_parent", &PoetConfig::children_per_parent, "mutations tried per parent (paper: 3)");
+    f("max_admitted", &PoetConfig::max_admitted, "children admitted per reproduction (paper: 3)");
+    f("reproduction_threshold", &PoetConfig::reproduction_threshold, "score a parent needs to reproduce (paper: -0.1)");
+    f("mc_lower", &PoetConfig::mc_lower, "minimal criterion, lower bound (paper: 0.05)");
+    f("mc_upper", &PoetConfig::mc_upper, "minimal criterion, upper bound (paper: 100)");
+    f("novelty_k", &PoetConfig::novelty_k, "nearest neighbours of the novelty score (paper: 5)");
+    f("transfer_window", &PoetConfig::transfer_window, "self-scores the transfer threshold looks back on");
+    f("max_mutation_attempts", &PoetConfig::max_mutation_attempts, "mutations per child before giving up");
+  }
+
   /// Original POET's values for the ES learner on extrinsic return (poet.md), for comparison.
   static PoetConfig original_poet() {
     PoetConfig c;
@@ -69,20 +91,9 @@ struct PoetConfig {
   }
 
   nlohmann::json to_json() const {
-    return {{"seed", seed},
-            {"iterations", iterations},
-            {"capacity", capacity},
-            {"training_steps_per_iteration", training_steps_per_iteration},
-            {"reproduce_every", reproduce_every},
-            {"transfer_every", transfer_every},
-            {"children_per_parent", children_per_parent},
-            {"max_admitted", max_admitted},
-            {"reproduction_threshold", reproduction_threshold},
-            {"mc_lower", mc_lower},
-            {"mc_upper", mc_upper},
-            {"novelty_k", novelty_k},
-            {"transfer_window", transfer_window},
-            {"max_mutation_attempts", max_mutation_attempts}};
+    nlohmann::json j = nlohmann::json::object();
+    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
+    return j;
   }
 
   /// Reads every key present (absent keys keep their defaults); unknown keys and wrong types
@@ -97,8 +108,9 @@ struct PoetConfig {
       if (!known.contains(it.key()))
         throw Error::invalid(where, it.key(), it.value().dump(),
                              "a known POET setting" + did_you_mean(it.key(), names));
-    auto read = [&](const char* key, auto& field) {
+    for_each_setting([&](const char* key, auto member, const char*) {
       if (!j.contains(key)) return;
+      auto& field = c.*member;
       const auto& v = j.at(key);
       using T = std::remove_reference_t<decltype(field)>;
       if constexpr (std::is_same_v<T, double>) {
@@ -120,21 +132,7 @@ struct PoetConfig {
         }
       }
       field = v.get<T>();
-    };
-    read("seed", c.seed);
-    read("iterations", c.iterations);
-    read("capacity", c.capacity);
-    read("training_steps_per_iteration", c.training_steps_per_iteration);
-    read("reproduce_every", c.reproduce_every);
-    read("transfer_every", c.transfer_every);
-    read("children_per_parent", c.children_per_parent);
-    read("max_admitted", c.max_admitted);
-    read("reproduction_threshold", c.reproduction_threshold);
-    read("mc_lower", c.mc_lower);
-    read("mc_upper", c.mc_upper);
-    read("novelty_k", c.novelty_k);
-    read("transfer_window", c.transfer_window);
-    read("max_mutation_attempts", c.max_mutation_attempts);
+    });
     c.validate(where);
     return c;
   }
