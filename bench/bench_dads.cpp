@@ -141,7 +141,7 @@ BENCHMARK(BM_dads_reward_naive_one_hot)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_skill_dynamics_train_8_steps)->Unit(benchmark::kMillisecond);
 // Chunk-size sweep, argument = columns per GEMM chunk (not in the PyTorch comparison).
 BENCHMARK(BM_dads_reward_one_hot_chunk)
-    ->Arg(256)->Arg(512)->Arg(2048)->Arg(5120)
+    ->Arg(256)->Arg(1024)->Arg(2048)->Arg(5120)
     ->Unit(benchmark::kMillisecond);
 // Lanes × chunk size: 1024 columns make 5 chunks of the 256 × 20 table, 512 make 10.
 BENCHMARK(BM_dads_reward_one_hot_lanes)

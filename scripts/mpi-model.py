@@ -4,6 +4,7 @@ iteration, reproduction every 3, transfer every 8, PATA-EC) on R MPI ranks from 
 costs (docs/benchmarks.md, "Across ranks (MPI)").
 
   scripts/mpi-model.py --step 2.54 --cell 0.3 --state-mb 17.3 --serialize 0.17 --deserialize 0.39
+  scripts/mpi-model.py --lanes 2 --step 1.55 --cell 0.21 ...   # ranks of 2 cores each (lanes)
 
 Jobs of one batch are scheduled largest first onto R ranks; a batch costs its makespan (list
 scheduling of equal-sized jobs: ceil(jobs / R) rounds). Rank 0 serializes every distinct agent
@@ -19,6 +20,8 @@ p.add_argument("--serialize", type=float, default=0.17, help="seconds to seriali
 p.add_argument("--deserialize", type=float, default=0.39, help="seconds to load one agent state")
 p.add_argument("--network-gbps", type=float, default=10.0, help="rank 0's link (Gbit/s)")
 p.add_argument("--ranks", type=int, nargs="*", default=[1, 2, 6, 28, 224])
+p.add_argument("--lanes", type=int, default=1,
+               help="lanes per rank (cores each rank's job uses); --step and --cell are the costs at that many lanes")
 a = p.parse_args()
 
 ITER, PAIRS, STEPS, CHILDREN, ADMITTED = 24, 6, 40, 3, 3
@@ -53,12 +56,13 @@ def run(r):
 
 base = sum(run(1).values())
 print(f"model: step {a.step} s, cell {a.cell} s, agent state {a.state_mb} MB")
-print("| ranks | optimize (h) | reproduce (h) | transfer (h) | total (h) | speedup |")
+print(f"model: {a.lanes} lane(s) per rank")
+print("| ranks × lanes = cores | optimize (h) | reproduce (h) | transfer (h) | total (h) | speedup |")
 print("|---|---|---|---|---|---|")
 for r in a.ranks:
     t = run(r)
     total = sum(t.values())
-    print(f"| {r} | {t['optimize']/3600:.2f} | {t['reproduce']/3600:.3f} | {t['transfer']/3600:.3f} | "
+    print(f"| {r} × {a.lanes} = {r * a.lanes} | {t['optimize']/3600:.2f} | {t['reproduce']/3600:.3f} | {t['transfer']/3600:.3f} | "
           f"{total/3600:.2f} | {base/total:.1f}× |")
 crit = ITER * STEPS * a.step
 print(f"critical path: {ITER} iterations × {STEPS} sequential steps of one pair = {crit/3600:.2f} h")

@@ -21,8 +21,8 @@ echo "load before: $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) cores"
 first=
 for layout in $layouts; do
   ranks=${layout%x*} lanes=${layout#*x}
-  echo "== $layout: mpiexec -n $ranks $exe train --executor mpi --lanes-per-rank $lanes ${flags[*]}"
-  mpiexec --allow-run-as-root --oversubscribe -n "$ranks" "$exe" train --executor mpi --lanes-per-rank "$lanes" \
+  echo "== $layout: mpiexec --bind-to none -n $ranks $exe train --executor mpi --lanes-per-rank $lanes ${flags[*]}"
+  mpiexec --allow-run-as-root --oversubscribe --bind-to none -n "$ranks" "$exe" train --executor mpi --lanes-per-rank "$lanes" \
     "${flags[@]}" --run-dir "$out/$layout" >"$out/$layout.log"
   python3 - "$out/$layout/metrics.jsonl" <<'PY'
 import json, sys

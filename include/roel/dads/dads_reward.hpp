@@ -51,9 +51,11 @@ struct DadsRewardWorkspace {
   using Mat = MatrixT<Scalar>;
   using Vec = VectorT<Scalar>;
 
-  /// Columns per GEMM chunk (rounded to whole alternatives × transition block). 1024 keeps a
-  /// 512-wide activation chunk (2 MB) in L2/L3 between layers while the GEMM runs at speed.
-  Eigen::Index chunk_columns = 1024;
+  /// Columns per GEMM chunk (rounded to whole alternatives × transition block). 512 keeps a
+  /// 512-wide activation chunk (1 MB) in L2/L3 between layers while the GEMM runs at speed, and
+  /// cuts the paper's 256 × 20 table into 10 chunks, which 2 or 5 lanes share evenly (measured:
+  /// 1% slower than 1024 on one lane, 17% faster on two; docs/benchmarks.md).
+  Eigen::Index chunk_columns = 512;
 
   /// What one chunk needs while it runs: one per lane, so lanes run chunks side by side.
   struct Lane {

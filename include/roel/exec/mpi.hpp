@@ -31,6 +31,7 @@
 /// atomically after each iteration by rank 0 alone and do not depend on the rank count, so the
 /// run resumes from its latest checkpoint on any number of ranks.
 #include <mpi.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -249,6 +250,7 @@ class MpiExecutor {
     openblas_set_num_threads(1);
 #endif
     if (rank_ == 0 && ranks_ > 1) install_termination_message();
+    if (rank_ == 0) warn_if_lanes_exceed_binding();
   }
   MpiExecutor(const MpiExecutor&) = delete;
   MpiExecutor& operator=(const MpiExecutor&) = delete;
@@ -606,6 +608,20 @@ class MpiExecutor {
     throw Error("MpiExecutor rank " + std::to_string(rank_) + ": " + what + " failed: " +
                 mpi_detail::error_text(code) + " (a rank died?). The run directory's latest checkpoint is complete; "
                 "resume from it on any number of ranks");
+  }
+
+  /// mpirun binds each rank to one core by default (OpenMPI, ≤ 2 ranks): lanes beyond the cores
+  /// a rank may run on only take turns. Say so once, with the launch option that fixes it.
+  void warn_if_lanes_exceed_binding() const {
+    cpu_set_t cpus;
+    CPU_ZERO(&cpus);
+    if (sched_getaffinity(0, sizeof cpus, &cpus) != 0) return;
+    const int usable = CPU_COUNT(&cpus);
+    if (config_.lanes_per_rank <= static_cast<std::size_t>(usable)) return;
+    std::fprintf(stderr,
+                 "roel MpiExecutor: %zu lanes per rank, but rank 0 may run on %d core(s) only: launch with "
+                 "`mpirun --map-by slot:PE=%zu` (or --bind-to none; Slurm: --cpus-per-task=%zu)\n",
+                 config_.lanes_per_rank, usable, config_.lanes_per_rank, config_.lanes_per_rank);
   }
 
   /// When a rank dies, OpenMPI's launcher ends the others with SIGTERM: say what happened and
