@@ -193,7 +193,7 @@ TEST_CASE("a DADS training step gives the same bits on 1, 2 and 3 lanes; ThreadE
   config.agent.gradient_steps = 4;
   config.agent.environment_copies = 2;
   config.dynamics.steps_per_iteration = 2;
-  // 20 skills × batch 128: eq. 3's table is 3 chunks of the reward kernel, tasks on the lanes.
+  // 20 skills × batch 128: eq. 3's table is 5 chunks of the reward kernel, tasks on the lanes.
   auto train = [&] {
     roel::Rng init(1), rng(2), eval(3);
     Learner learner(config, roel::dads::DiscreteUniformPrior(20), init);
