@@ -93,23 +93,11 @@ BENCHMARK(sac_update)->Unit(benchmark::kMillisecond);
 
 /// Training wall time until the deterministic policy's mean return over 10 evaluation
 /// episodes exceeds −200 (evaluations every 1,000 steps from 3,000 on, not timed), the
-/// test's configuration: (64, 64), batch 128, one update per step after 1,000 random steps,
-/// learned α, learning rates 1e-3. The argument is the seed.
+/// test's configuration, `SacLearnerConfig::small_control()`: (64, 64), batch 128, one update
+/// per step after 1,000 random steps, learned α, learning rates 1e-3. The argument is the seed.
 void sac_pendulum_to_minus_200(benchmark::State& state) {
   for (auto _ : state) {
-    roel::rl::SacLearnerConfig config;
-    config.sac.actor_hidden = {64, 64};
-    config.sac.critic_hidden = {64, 64};
-    config.sac.batch_size = 128;
-    config.sac.learn_alpha = true;
-    config.sac.alpha = 1.0;
-    config.sac.actor_learning_rate = 1e-3;
-    config.sac.critic_learning_rate = 1e-3;
-    config.sac.alpha_learning_rate = 1e-3;
-    config.collect_steps = 1;
-    config.gradient_steps = 1;
-    config.warmup_steps = 1000;
-    config.replay_capacity = 20000;
+    const auto config = roel::rl::SacLearnerConfig::small_control();
     const auto seed = static_cast<std::uint64_t>(state.range(0));
     roel::Rng init = roel::Rng::stream(seed, {}, roel::Purpose::initialization);
     roel::Rng train_rng = roel::Rng::stream(seed, {}, roel::Purpose::exploration);

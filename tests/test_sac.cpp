@@ -676,19 +676,7 @@ TEST_CASE("SAC learns Pendulum swing-up: mean return above -200 over 10 evaluati
   // warm-up, (64, 64) networks, batch 128, learned α — about 11,000 updates, well under a
   // minute in Release on one core. Evaluated (10 deterministic episodes) every 1,000 steps
   // from 6,000 on; passes at the first evaluation above −200.
-  roel::rl::SacLearnerConfig config;
-  config.sac.actor_hidden = {64, 64};
-  config.sac.critic_hidden = {64, 64};
-  config.sac.batch_size = 128;
-  config.sac.learn_alpha = true;
-  config.sac.alpha = 1.0;
-  config.sac.actor_learning_rate = 1e-3;
-  config.sac.critic_learning_rate = 1e-3;
-  config.sac.alpha_learning_rate = 1e-3;
-  config.collect_steps = 1;
-  config.gradient_steps = 1;
-  config.warmup_steps = 1000;
-  config.replay_capacity = 20000;
+  const auto config = roel::rl::SacLearnerConfig::small_control();
   Rng init(1), train_rng(2), eval_rng(3);
   roel::rl::SacLearner<Pendulum> learner(config, init);
   Pendulum env, eval_env;

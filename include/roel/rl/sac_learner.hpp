@@ -65,6 +65,27 @@ struct SacLearnerConfig {
   /// environment; k > 1 gives another (deterministic for a fixed k) stream of transitions.
   int environment_copies = 1;
 
+  /// Plain SAC for small continuous-control tasks, the way SAC's paper runs them: (64, 64)
+  /// networks, batch 128, learned α from 1, learning rates 1e-3, one update per environment step
+  /// after 1,000 random steps, 20k replay. Swings Pendulum up (mean return > −200) in ≈ 6k steps
+  /// (the SAC test and benchmark).
+  static SacLearnerConfig small_control() {
+    SacLearnerConfig c;
+    c.sac.actor_hidden = {64, 64};
+    c.sac.critic_hidden = {64, 64};
+    c.sac.batch_size = 128;
+    c.sac.learn_alpha = true;
+    c.sac.alpha = 1.0;
+    c.sac.actor_learning_rate = 1e-3;
+    c.sac.critic_learning_rate = 1e-3;
+    c.sac.alpha_learning_rate = 1e-3;
+    c.collect_steps = 1;
+    c.gradient_steps = 1;
+    c.warmup_steps = 1000;
+    c.replay_capacity = 20000;
+    return c;
+  }
+
   void validate() const {
     sac.validate();
     if (collect_steps <= 0)
