@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <CLI/CLI.hpp>
 
@@ -171,6 +172,7 @@ class TrainCommand {
     PoetConfig c = PoetConfig::original_poet();
     c.seed = poet_.seed;
     PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
+      if (std::string_view(key) == "seed") return;  // --seed, taken above
       if (app_->count(std::string("--poet.") + key) > 0) c.*member = poet_.*member;
     });
     return c;

@@ -21,6 +21,11 @@ grep -q '"admitted"\|"reproduction"' roel/metrics.jsonl || fail "train: no repro
 "$roel" train --resume --run-dir roel --poet.iterations 4 > resume.log
 [ "$(wc -l < roel/metrics.jsonl)" -eq 4 ] || fail "resume did not extend the run to 4 iterations"
 
+# Original POET (ES on extrinsic return) through the same command: one ES step of 512 rollouts.
+"$roel" train --learner es --poet.iterations 1 --poet.training_steps_per_iteration 1 --run-dir es --threads 2 > es.log
+[ "$(wc -l < es/metrics.jsonl)" -eq 1 ] || fail "train --learner es: metrics.jsonl should have 1 line"
+grep -q '"learner": *"es"' es/config.json || fail "train --learner es: config.json does not say es"
+
 "$roel" dads "${tiny[@]}" --steps 3 --checkpoint-every 2 --run-dir dads > dads.log
 grep -q '"steps_done":3' dads/metrics.jsonl || fail "dads did not reach 3 steps"
 "$roel" dads "${tiny[@]}" --steps 2 --checkpoint-every 1 --domain-randomization --from-run roel --run-dir dr > dr.log
