@@ -32,25 +32,27 @@ struct DadsSettings {
   int evaluation_episodes = 5;             ///< episodes of a POET score
   std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
 
+  /// The settings as a table: f(key, &DadsSettings::member, help). The --dads.* options and the
+  /// JSON of config.json both come from it.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("skills", &DadsSettings::skills, "number of one-hot skills (paper: 20)");
+    f("hidden", &DadsSettings::hidden, "hidden widths of actor, critics, skill dynamics (paper: 512 512)");
+    f("collect_steps", &DadsSettings::collect_steps, "environment steps per DADS step (paper: 500)");
+    f("gradient_steps", &DadsSettings::gradient_steps, "SAC updates per DADS step (paper: 64)");
+    f("dynamics_steps", &DadsSettings::dynamics_steps, "skill-dynamics steps per DADS step (reference: 8)");
+    f("batch_size", &DadsSettings::batch_size, "minibatch size (paper: 256)");
+    f("learning_rate", &DadsSettings::learning_rate, "Adam learning rate (paper: 3e-4)");
+    f("alpha", &DadsSettings::alpha, "SAC entropy temperature, fixed (paper: 0.1)");
+    f("replay_capacity", &DadsSettings::replay_capacity, "replay buffer transitions (reference: 10000)");
+    f("evaluation_episodes", &DadsSettings::evaluation_episodes, "episodes per POET score (paper: 5)");
+    f("variance", &DadsSettings::variance, "skill-dynamics variance: fixed (reference) or learned");
+  }
+
   void add_options(CLI::App& app) {
-    app.add_option("--dads.skills", skills, "number of one-hot skills (paper: 20)")->capture_default_str();
-    app.add_option("--dads.hidden", hidden, "hidden widths of actor, critics, skill dynamics (paper: 512 512)")
-        ->capture_default_str();
-    app.add_option("--dads.collect_steps", collect_steps, "environment steps per DADS step (paper: 500)")
-        ->capture_default_str();
-    app.add_option("--dads.gradient_steps", gradient_steps, "SAC updates per DADS step (paper: 64)")
-        ->capture_default_str();
-    app.add_option("--dads.dynamics_steps", dynamics_steps, "skill-dynamics steps per DADS step (reference: 8)")
-        ->capture_default_str();
-    app.add_option("--dads.batch_size", batch_size, "minibatch size (paper: 256)")->capture_default_str();
-    app.add_option("--dads.learning_rate", learning_rate, "Adam learning rate (paper: 3e-4)")->capture_default_str();
-    app.add_option("--dads.alpha", alpha, "SAC entropy temperature, fixed (paper: 0.1)")->capture_default_str();
-    app.add_option("--dads.replay_capacity", replay_capacity, "replay buffer transitions (reference: 10000)")
-        ->capture_default_str();
-    app.add_option("--dads.evaluation_episodes", evaluation_episodes, "episodes per POET score (paper: 5)")
-        ->capture_default_str();
-    app.add_option("--dads.variance", variance, "skill-dynamics variance: fixed (reference) or learned")
-        ->capture_default_str();
+    for_each_setting([&](const char* key, auto member, const char* help) {
+      app.add_option(std::string("--dads.") + key, this->*member, help)->capture_default_str();
+    });
   }
 
   /// The learner configuration these settings describe; throws roel::Error naming the key.
@@ -93,17 +95,9 @@ struct DadsSettings {
   }
 
   nlohmann::json to_json() const {
-    return {{"skills", skills},
-            {"hidden", hidden},
-            {"collect_steps", collect_steps},
-            {"gradient_steps", gradient_steps},
-            {"dynamics_steps", dynamics_steps},
-            {"batch_size", batch_size},
-            {"learning_rate", learning_rate},
-            {"alpha", alpha},
-            {"replay_capacity", replay_capacity},
-            {"evaluation_episodes", evaluation_episodes},
-            {"variance", variance}};
+    nlohmann::json j = nlohmann::json::object();
+    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
+    return j;
   }
   static DadsSettings from_json(const nlohmann::json& j, const std::string& where) {
     DadsSettings s;
@@ -112,17 +106,7 @@ struct DadsSettings {
     for (auto it = j.begin(); it != j.end(); ++it)
       if (!known.contains(it.key())) throw Error::invalid(where, "dads." + it.key(), it.value().dump(), "a DADS setting");
     try {
-      s.skills = j.value("skills", s.skills);
-      s.hidden = j.value("hidden", s.hidden);
-      s.collect_steps = j.value("collect_steps", s.collect_steps);
-      s.gradient_steps = j.value("gradient_steps", s.gradient_steps);
-      s.dynamics_steps = j.value("dynamics_steps", s.dynamics_steps);
-      s.batch_size = j.value("batch_size", s.batch_size);
-      s.learning_rate = j.value("learning_rate", s.learning_rate);
-      s.alpha = j.value("alpha", s.alpha);
-      s.replay_capacity = j.value("replay_capacity", s.replay_capacity);
-      s.evaluation_episodes = j.value("evaluation_episodes", s.evaluation_episodes);
-      s.variance = j.value("variance", s.variance);
+      for_each_setting([&](const char* key, auto member, const char*) { s.*member = j.value(key, s.*member); });
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": a DADS setting has the wrong type: " + e.what());
     }
