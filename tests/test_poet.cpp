@@ -14,6 +14,7 @@
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 
+#include "support/count_allocations.hpp"
 #include "support/fixtures.hpp"
 
 namespace fs = std::filesystem;
@@ -329,6 +330,13 @@ TEST_CASE("LanePool runs every task once, on lanes below its size; errors come b
                                                    if (i == 5 || i == 13) throw roel::Error("task " + std::to_string(i));
                                                  }),
                        "task 5", roel::Error);
+  // Hot paths run several of these per SAC update: after the first, they allocate nothing.
+  std::vector<float> out(10);
+  roel::exec::for_each_task(10, [&](std::size_t i, std::size_t) { out[i] = static_cast<float>(i); });
+  const long before = roel::testing::allocations.load();
+  for (int round = 0; round < 100; ++round)
+    roel::exec::for_each_task(10, [&](std::size_t i, std::size_t lane) { out[i] += static_cast<float>(lane + 1); });
+  CHECK(roel::testing::allocations.load() == before);
   // Without a scope, tasks run inline.
   const roel::exec::LaneScope none(nullptr);
   CHECK(roel::exec::lane_count() == 1);

@@ -12,22 +12,8 @@
 
 #include <roel/envs/point_mass.hpp>
 
-// Counts heap allocations so a test can check that step() makes none. GCC 12 flags malloc/free
-// in a replaced operator new/delete as mismatched once inlined into the allocators; the pair
-// is the standard way to replace them, so that warning is silenced here only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> allocations{0};
-}
-void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "support/count_allocations.hpp"  // so a test can check that step() allocates nothing
+using roel::testing::allocations;
 
 namespace {
 

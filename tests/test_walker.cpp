@@ -23,19 +23,8 @@ using roel::Terrain;
 using roel::TerrainEncoding;
 namespace walker = roel::walker;
 
-// Every operator new in this test program is counted, so a test can check that stepping
-// allocates nothing (Box2D's own pools use malloc and are not counted).
-namespace {
-std::atomic<long> allocations{0};
-}  // namespace
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-// Not inlined: GCC would otherwise pair the free() with new-expressions and warn.
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "support/count_allocations.hpp"  // so a test can check that stepping allocates nothing
+using roel::testing::allocations;
 
 namespace {
 

@@ -26,6 +26,7 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace roel::exec {
@@ -51,40 +52,45 @@ class LanePool {
   std::size_t size() const noexcept { return helpers_.size() + 1; }
 
   /// task(i, lane) for every i in [0, count), spread over the lanes; returns when all are done.
-  /// The first exception in index order is rethrown (whichever lane met it first).
+  /// The exception of the lowest failing index is rethrown (whichever lane met it first). Nothing
+  /// is allocated per call: the hot paths call this several times per SAC update.
   void run(std::size_t count, const std::function<void(std::size_t, std::size_t)>& task) {
     if (count == 0) return;
-    std::vector<std::exception_ptr> errors(count);
-    auto guarded = [&](std::size_t i, std::size_t lane) {
-      try {
-        task(i, lane);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    };
-    const std::function<void(std::size_t, std::size_t)> work = guarded;
     {
       std::lock_guard lock(mutex_);
-      task_ = &work;
+      task_ = &task;
       count_ = count;
       next_.store(0, std::memory_order_relaxed);
       busy_ = helpers_.size();
+      error_ = nullptr;
+      error_index_ = count;
       ++generation_;
     }
     wake_.notify_all();
     drain(0);
+    std::exception_ptr error;
     {
       std::unique_lock lock(mutex_);
       done_.wait(lock, [&] { return busy_ == 0; });
       task_ = nullptr;
+      error = std::exchange(error_, nullptr);
     }
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
+    if (error) std::rethrow_exception(error);
   }
 
  private:
   void drain(std::size_t lane) {
-    for (std::size_t i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) (*task_)(i, lane);
+    for (std::size_t i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) {
+      try {
+        (*task_)(i, lane);
+      } catch (...) {
+        std::lock_guard lock(mutex_);
+        if (i < error_index_) {
+          error_index_ = i;
+          error_ = std::current_exception();
+        }
+      }
+    }
   }
   void help(std::size_t lane) {
     std::size_t seen = 0;
@@ -107,7 +113,8 @@ class LanePool {
   std::mutex mutex_;
   std::condition_variable wake_, done_;
   const std::function<void(std::size_t, std::size_t)>* task_ = nullptr;
-  std::size_t count_ = 0, busy_ = 0, generation_ = 0;
+  std::size_t count_ = 0, busy_ = 0, generation_ = 0, error_index_ = 0;
+  std::exception_ptr error_;
   std::atomic<std::size_t> next_{0};
   bool stopping_ = false;
 };
