@@ -3,12 +3,15 @@
 // as gym draws it), and with --domain-randomization DADS-DR, whose encoding is drawn per
 // episode from the region a ROEL run visited (envs/domain_randomization.hpp).
 //
-// Training runs in chunks of --checkpoint-every DADS steps; each chunk starts fresh episodes
-// and draws from its own rng stream, so a resumed run equals an uninterrupted one.
+// The run is a roel::run::LearnerRun: chunks of --checkpoint-every DADS steps (40, a POET
+// iteration's training), each with fresh episodes and its own rng stream, a checkpoint after
+// each, so a resumed run equals an uninterrupted one.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -19,6 +22,7 @@
 #include <roel/exec/lanes.hpp>
 #include <roel/io/toml_config.hpp>
 #include <roel/poet/run_directory.hpp>
+#include <roel/run/learner_run.hpp>
 
 #include "runs.hpp"
 #include "settings.hpp"
@@ -60,111 +64,94 @@ class DadsCommand {
 
   int run() {
     io::apply_toml_config(*app_);
-    const std::filesystem::path dir(run_dir_);
-    RunDirectory run(dir);
-    nlohmann::json config;
-    if (resume_) {
-      config = run.read_config();
-      if (config.value("command", std::string()) != "dads")
-        throw Error::invalid(run.config_path().string(), "command", config.value("command", std::string()),
-                             "'dads' (resume a ROEL run with `roel train --resume`)");
-      if (app_->count("--steps") > 0) config["steps"] = steps_;
+    exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
+    return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt);
+  }
+
+  /// The run's settings as config.json stores them (a new run): learner, region, chunking.
+  nlohmann::json new_run_config() const {
+    settings_check();
+    nlohmann::json config{{"command", "dads"}, {"dads", dads_.to_json()}};
+    EncodingRegion region;
+    if (domain_randomization_) {
+      if (from_run_.empty())
+        throw Error::invalid("roel dads", "from-run", "(none)", "the ROEL run directory DADS-DR randomizes over");
+      const auto visited = visited_encodings(from_run_);
+      region = EncodingRegion::spanned_by(visited);
+      config["domain_randomization"] = {{"from_run", from_run_}, {"visited", visited.size()}, {"region", region.to_json()}};
     } else {
-      settings_check();
-      config = {{"command", "dads"},         {"dads", dads_.to_json()}, {"seed", seed_},
-                {"steps", steps_},           {"checkpoint_every", checkpoint_every_}};
-      EncodingRegion region;
-      if (domain_randomization_) {
-        if (from_run_.empty())
-          throw Error::invalid("roel dads", "from-run", "(none)", "the ROEL run directory DADS-DR randomizes over");
-        const auto visited = visited_encodings(from_run_);
-        region = EncodingRegion::spanned_by(visited);
-        config["domain_randomization"] = {{"from_run", from_run_}, {"visited", visited.size()}, {"region", region.to_json()}};
-      } else {
-        const TerrainEncoding e = parse_encoding(encoding_, "roel dads --encoding");
-        region = EncodingRegion::spanned_by(std::span<const TerrainEncoding>(&e, 1));
-        config["domain_randomization"] = nullptr;
-        config["encoding"] = e.to_json_object();
-      }
-      config["region"] = region.to_json();
-      run.create(config);
+      const TerrainEncoding e = parse_encoding(encoding_, "roel dads --encoding");
+      region = EncodingRegion::spanned_by(std::span<const TerrainEncoding>(&e, 1));
+      config["domain_randomization"] = nullptr;
+      config["encoding"] = e.to_json_object();
     }
-    const std::string where = run.config_path().string();
-    const DadsSettings dads = DadsSettings::from_json(config.at("dads"), where);
-    const std::uint64_t seed = config.at("seed").get<std::uint64_t>();
-    const int steps = config.at("steps").get<int>();
-    const int chunk = config.at("checkpoint_every").get<int>();
+    config["region"] = region.to_json();
+    return config;
+  }
+  run::LearnerRunConfig run_config() const { return {seed_, steps_, checkpoint_every_}; }
+
+  /// Trains (a new run, or `resume_steps`: resume, extending to that many steps when > 0) with
+  /// `lanes` for the one learner's job. `on_chunk` sees each chunk's metrics line.
+  int train(exec::LanePool& lanes, std::optional<int> resume_steps,
+            const std::function<void(const nlohmann::json&, int done, int steps)>& on_chunk = {}) const {
+    const std::filesystem::path dir(run_dir_);
+    auto run = open(dir, resume_steps);
+    const nlohmann::json config = run.directory().read_config();
+    const std::string where = run.directory().config_path().string();
     DomainRandomizedWalker env(EncodingRegion::from_json(config.at("region"), where));
-    auto agent = dads.make_learner<DomainRandomizedWalker>(seed);
-    int done = 0;
-    if (const auto checkpoint = run.read_latest_checkpoint()) {
-      agent.load(checkpoint->agents, "agent");
-      done = checkpoint->state.at("steps_done").get<int>();
-      run.truncate_metrics_after(done);
-    }
     const std::string label = config.at("domain_randomization").is_null() ? "DADS" : "DADS-DR";
     std::printf("%s on BipedalWalker: step %d of %d, %d environment steps each, checkpoint every %d\n", label.c_str(),
-                done, steps, dads.collect_steps, chunk);
+                run.steps_done(), run.config().steps, run.agent().config().agent.collect_steps, run.config().chunk);
     std::fflush(stdout);
     // One learner, one job: its lanes (exec/lanes.hpp) are all the cores there are.
-    exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
     const exec::LaneScope lane_scope(&lanes);
     const auto start = std::chrono::steady_clock::now();
-    Progress progress(steps, done);
-    while (done < steps) {
-      const int n = std::min(chunk, steps - done);
-      Rng rng = Rng::stream(seed, {static_cast<std::uint64_t>(done)}, Purpose::training);
-      agent.agent().end_episode();
-      double loss = 0.0, returns = 0.0, reward = 0.0;
-      int episodes = 0;
-      for (int s = 0; s < n; ++s) {
-        const auto report = agent.train_step(env, rng);
-        loss += report.dynamics_loss;
-        reward += report.last_update.mean_reward;
-        if (report.collection.episodes_finished > 0) {
-          returns += report.collection.mean_episode_return * report.collection.episodes_finished;
-          episodes += report.collection.episodes_finished;
-        }
-      }
-      done += n;
-      nlohmann::json line{{"iteration", done},
-                          {"steps_done", done},
-                          {"environment_steps", agent.agent().environment_steps()},
-                          {"dynamics_loss", loss / n},
-                          {"intrinsic_reward", reward / n},
-                          {"episodes", episodes},
-                          {"mean_episode_return", episodes > 0 ? nlohmann::json(returns / episodes) : nlohmann::json()}};
-      nlohmann::json faults = nlohmann::json::array();  // detected and rolled back (docs/reliability.md)
-      for (const auto& fault : agent.take_numerical_faults()) faults.push_back(fault.to_json());
-      if (!faults.empty()) line["numerical_faults"] = faults;
-      run.append_metrics(line);
-      io::TensorFile agents;
-      agent.save(agents, "agent");
-      run.write_checkpoint(done, {{"steps_done", done}}, agents);
+    Progress progress(run.config().steps, run.steps_done());
+    run.run(env, [&](const nlohmann::json& line) {
       char status[160];
-      std::snprintf(status, sizeof status, "dynamics loss %.3f, intrinsic reward %.3f, %d episodes", loss / n,
-                    reward / n, episodes);
-      progress.update(done, status);
-    }
+      std::snprintf(status, sizeof status, "dynamics loss %.3f, intrinsic reward %.3f, alpha %.3f",
+                    line.value("dynamics_loss", 0.0), line.value("intrinsic_reward", 0.0), line.value("alpha", 0.0));
+      if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
+      else progress.update(run.steps_done(), status);
+    });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("\n%s: %d DADS steps done (%.1f s this session)\n", label.c_str(), done, seconds);
+    std::printf("\n%s: %d DADS steps done (%.1f s this session)\n", label.c_str(), run.steps_done(), seconds);
     std::printf("outputs: %s/config.json, %s/metrics.jsonl, %s/checkpoints/\n", dir.c_str(), dir.c_str(), dir.c_str());
     std::printf("next: roel eval --run-dir %s\n", dir.c_str());
     return 0;
   }
 
- private:
-  CLI::App* app_ = nullptr;
-  DadsSettings dads_;
   std::string run_dir_ = "runs/dads";
-  int steps_ = 960;  // the paper's one-pair budget: 24 iterations × 40 steps
-  int checkpoint_every_ = 10;
+  int steps_ = 5600;  // paper A.2: "The baseline is trained for 5600 steps"
+  int checkpoint_every_ = 40;
   std::uint64_t seed_ = 0;
   bool resume_ = false;
   std::string encoding_ = "normal";
   bool domain_randomization_ = false;
   std::string from_run_;
   std::size_t threads_ = 0;
+  DadsSettings dads_;
+
+ private:
+  using Run = run::LearnerRun<DomainRandomizedWalker, dads::DadsLearner<DomainRandomizedWalker>>;
+
+  Run open(const std::filesystem::path& dir, std::optional<int> resume_steps) const {
+    if (!resume_steps) {
+      const nlohmann::json config = new_run_config();
+      return Run::create(dir, run_config(), dads_.make_learner<DomainRandomizedWalker>(seed_), config);
+    }
+    RunDirectory existing(dir);
+    const nlohmann::json config = existing.read_config();
+    const std::string where = existing.config_path().string();
+    if (config.value("command", std::string()) != "dads")
+      throw Error::invalid(where, "command", config.value("command", std::string()),
+                           "'dads' (resume a ROEL run with `roel train --resume`)");
+    const DadsSettings dads = DadsSettings::from_json(config.at("dads"), where);
+    const auto run_settings = run::LearnerRunConfig::from_json(config.value("run", nlohmann::json()), where);
+    return Run::resume(dir, dads.make_learner<DomainRandomizedWalker>(run_settings.seed), *resume_steps);
+  }
+
+  CLI::App* app_ = nullptr;
 };
 
 }  // namespace roel::cli

@@ -12,6 +12,7 @@
 
 #include "dads_baseline.hpp"
 #include "eval.hpp"
+#include "experiment.hpp"
 #include "render.hpp"
 #include "select.hpp"
 #include "train.hpp"
@@ -29,7 +30,8 @@ int main(int argc, char** argv) {
              "  roel dads --steps 200 --run-dir runs/dads\n"
              "  roel eval --run-dir runs/quick\n"
              "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
-             "  roel select --run-dir runs/quick --task extrinsic --encoding normal");
+             "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
+             "  roel experiment --config configs/paper.toml --run-dir ~/roel-paper");
 #ifdef EIGEN_USE_BLAS
   openblas_set_num_threads(1);  // parallelism lives in the executors; BLAS runs single-threaded
 #endif
@@ -38,11 +40,13 @@ int main(int argc, char** argv) {
   roel::cli::EvalCommand eval;
   roel::cli::RenderCommand render;
   roel::cli::SelectCommand select;
+  roel::cli::ExperimentCommand experiment;
   train.add(app);
   dads.add(app);
   eval.add(app);
   render.add(app);
   select.add(app);
+  experiment.add(app);
   try {
     app.parse(argc, argv);
     if (train.app()->parsed()) return train.run();
@@ -50,6 +54,7 @@ int main(int argc, char** argv) {
     if (eval.app()->parsed()) return eval.run();
     if (render.app()->parsed()) return render.run();
     if (select.app()->parsed()) return select.run();
+    if (experiment.app()->parsed()) return experiment.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

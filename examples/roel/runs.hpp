@@ -21,6 +21,9 @@ namespace roel::cli {
 
 using WalkerAgent = dads::DadsLearner<BipedalWalker>;
 
+/// The file of an exported agent's evaluation weights (DadsLearner::save_evaluation, prefix "agent").
+inline constexpr const char* evaluation_weights_file = "evaluation.safetensors";
+
 struct TrainedRun {
   std::filesystem::path dir;
   std::string label;  ///< "ROEL", "DADS" or "DADS-DR"
@@ -46,7 +49,8 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
     r.seed = r.config.at("poet").value("seed", std::uint64_t{0});
   } else if (command == "dads") {
     r.label = r.config.value("domain_randomization", nlohmann::json()).is_null() ? "DADS" : "DADS-DR";
-    r.seed = r.config.value("seed", std::uint64_t{0});
+    r.seed = r.config.contains("run") ? r.config.at("run").value("seed", std::uint64_t{0})
+                                      : r.config.value("seed", std::uint64_t{0});
   } else {
     throw Error::invalid(where, "command", command, "'train' or 'dads' (a run made by the roel command)");
   }
@@ -59,6 +63,17 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
 /// pair — the lineage trained from the run's start. DADS runs have one agent.
 inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t> pair = std::nullopt,
                               std::uint64_t* chosen_pair = nullptr) {
+  // A run's exported evaluation weights (an experiment stage's final/, models/): one agent.
+  if (const auto weights = run.dir / evaluation_weights_file; std::filesystem::exists(weights)) {
+    WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed);
+    agent.load_evaluation(io::load_safetensors(weights), "agent");
+    const auto evaluated = run.config.value("evaluated_pair", nlohmann::json());
+    if (pair && (!evaluated.is_number_unsigned() || evaluated.get<std::uint64_t>() != *pair))
+      throw Error::invalid(run.dir.string(), "pair", *pair,
+                           "the exported agent's pair " + evaluated.dump() + " (evaluation weights hold one agent)");
+    if (chosen_pair && evaluated.is_number_unsigned()) *chosen_pair = evaluated.get<std::uint64_t>();
+    return agent;
+  }
   RunDirectory dir(run.dir);
   const auto checkpoint = dir.read_latest_checkpoint();
   if (!checkpoint) throw Error(run.dir.string() + ": no checkpoint yet (train longer)");

@@ -27,10 +27,16 @@ struct DadsSettings {
   int dynamics_steps = 8;                  ///< skill-dynamics Adam steps per DADS step
   int batch_size = 256;
   double learning_rate = 3e-4;             ///< actor, critics and dynamics
-  double alpha = 0.1;                      ///< fixed entropy temperature
+  double alpha = 1.0;                      ///< entropy temperature: initial value when learned
+  bool learn_alpha = true;                 ///< tune α towards target_entropy (reference) or keep it fixed
+  double target_entropy = -2.0;            ///< −|A|/2, TF-Agents 0.4's default (DADS pins it)
+  double reward_scale = 10.0;              ///< 1/agent_entropy (reference: agent_entropy 0.1)
   int replay_capacity = 10000;
+  int initial_collect_steps = 2000;        ///< untrained-policy steps before the first DADS step's
   int evaluation_episodes = 5;             ///< episodes of a POET score
+  std::string score = "episode_return";    ///< POET score: mean intrinsic episode return, or step_mean
   std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
+  bool reward_once_per_step = true;        ///< score the buffer once per DADS step (same rewards, faster)
 
   /// The settings as a table: f(key, &DadsSettings::member, help). The --dads.* options and the
   /// JSON of config.json both come from it.
@@ -43,10 +49,19 @@ struct DadsSettings {
     f("dynamics_steps", &DadsSettings::dynamics_steps, "skill-dynamics steps per DADS step (reference: 8)");
     f("batch_size", &DadsSettings::batch_size, "minibatch size (paper: 256)");
     f("learning_rate", &DadsSettings::learning_rate, "Adam learning rate (paper: 3e-4)");
-    f("alpha", &DadsSettings::alpha, "SAC entropy temperature, fixed (paper: 0.1)");
+    f("alpha", &DadsSettings::alpha, "SAC entropy temperature, its initial value when learned (reference: 1)");
+    f("learn_alpha", &DadsSettings::learn_alpha,
+      "learn α towards target_entropy (reference) or keep it fixed (with alpha 0.1, reward_scale 1: the paper's words)");
+    f("target_entropy", &DadsSettings::target_entropy, "target entropy of learned α (reference: -|A|/2 = -2)");
+    f("reward_scale", &DadsSettings::reward_scale, "intrinsic reward scale in the TD target (reference: 1/0.1 = 10)");
     f("replay_capacity", &DadsSettings::replay_capacity, "replay buffer transitions (reference: 10000)");
+    f("initial_collect_steps", &DadsSettings::initial_collect_steps,
+      "environment steps collected before the first DADS step (reference: 2000)");
     f("evaluation_episodes", &DadsSettings::evaluation_episodes, "episodes per POET score (paper: 5)");
+    f("score", &DadsSettings::score, "POET score: episode_return (mean intrinsic return, paper) or step_mean");
     f("variance", &DadsSettings::variance, "skill-dynamics variance: fixed (reference) or learned");
+    f("reward_once_per_step", &DadsSettings::reward_once_per_step,
+      "score the replay buffer once per DADS step rather than every batch (bit-identical rewards)");
   }
 
   void add_options(CLI::App& app) {
@@ -61,6 +76,8 @@ struct DadsSettings {
     if (variance != "fixed" && variance != "learned")
       throw Error::invalid(where, "dads.variance", variance, "'fixed' or 'learned'");
     if (dynamics_steps < 0) throw Error::invalid(where, "dads.dynamics_steps", dynamics_steps, "0 or more");
+    if (score != "episode_return" && score != "step_mean")
+      throw Error::invalid(where, "dads.score", score, "'episode_return' or 'step_mean'");
     dads::DadsLearnerConfig c;
     c.agent.collect_steps = collect_steps;
     c.agent.gradient_steps = gradient_steps;
@@ -71,6 +88,12 @@ struct DadsSettings {
     c.agent.sac.batch_size = batch_size;
     c.agent.sac.actor_learning_rate = c.agent.sac.critic_learning_rate = learning_rate;
     c.agent.sac.alpha = alpha;
+    c.agent.sac.learn_alpha = learn_alpha;
+    c.agent.sac.target_entropy = target_entropy;
+    c.agent.sac.reward_scale = reward_scale;
+    c.initial_collect_steps = initial_collect_steps;
+    c.score = score == "step_mean" ? dads::DadsLearnerConfig::Score::step_mean : dads::DadsLearnerConfig::Score::episode_return;
+    c.reward_once_per_step = reward_once_per_step;
     c.dynamics.hidden = hidden;
     c.dynamics.batch_size = batch_size;
     c.dynamics.learning_rate = learning_rate;
@@ -114,6 +137,18 @@ struct DadsSettings {
     return s;
   }
 };
+
+/// How ROEL's terrains mutate (roel::TerrainMutation) as options `--terrain.<field>`.
+inline void add_terrain_options(CLI::App& app, TerrainMutation& m) {
+  app.add_option("--terrain.max_ground_roughness", m.max_ground_roughness,
+                 "highest roughness a mutation reaches (POET: 10; the paper's ROEL saw at most 1)")
+      ->capture_default_str();
+  app.add_option("--terrain.max_pit_gap", m.max_pit_gap, "highest pit-gap bound a mutation reaches (POET: 8)")
+      ->capture_default_str();
+  app.add_option("--terrain.max_stump_height", m.max_stump_height, "highest stump-height bound (POET: 5)")
+      ->capture_default_str();
+  app.add_option("--terrain.stair", m.stair, "mutate stairs too (paper: not used in training)")->capture_default_str();
+}
 
 /// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
 inline void add_poet_options(CLI::App& app, PoetConfig& c) {

@@ -44,6 +44,7 @@ class TrainCommand {
         ->capture_default_str();
     app_->add_option("--seed", poet_.seed, "master seed")->capture_default_str();
     add_poet_options(*app_, poet_);
+    add_terrain_options(*app_, terrain_);
     dads_.add_options(*app_);
   }
   CLI::App* app() const noexcept { return app_; }
@@ -53,6 +54,7 @@ class TrainCommand {
     if (learner_ != "dads" && learner_ != "es")
       throw Error::invalid("roel train", "learner", learner_, "'dads' or 'es'");
     poet_.validate("roel train settings");
+    terrain_.validate("roel train settings");
     dads_.learner_config("roel train settings");
   }
 
@@ -70,22 +72,26 @@ class TrainCommand {
   struct Resolved {
     std::string learner = "dads";
     DadsSettings dads;
-    nlohmann::json to_json() const { return {{"learner", learner}, {"dads", dads.to_json()}}; }
+    TerrainMutation terrain;
+    nlohmann::json to_json() const { return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}}; }
     static Resolved from_json(const nlohmann::json& j) {
-      return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0")};
+      return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
+              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0")};
     }
   };
 
   Resolved resolve() const {
     if (!resume_) {
       settings_check();
-      return {learner_, dads_};
+      return {learner_, dads_, terrain_};
     }
     const std::filesystem::path dir(run_dir_);
     const auto config = RunDirectory(dir).read_config();
+    const std::string where = (dir / "config.json").string();
     Resolved r;
     r.learner = config.value("learner", std::string("dads"));
-    if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), (dir / "config.json").string());
+    if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
+    if (config.contains("terrain")) r.terrain = TerrainMutation::from_json(config.at("terrain"), where);
     return r;
   }
 
@@ -97,8 +103,11 @@ class TrainCommand {
       auto agent = settings.dads.make_learner<BipedalWalker>(poet_.seed);
       auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
                           : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
+      const TerrainMutation terrain = settings.terrain;
+      poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
-      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()}});
+      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()},
+                     {"terrain", terrain.to_json()}});
       summary(poet, dir, start);
     } else {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
@@ -210,6 +219,7 @@ class TrainCommand {
   CLI::App* app_ = nullptr;
   PoetConfig poet_;
   DadsSettings dads_;
+  TerrainMutation terrain_;
   std::string run_dir_ = "runs/roel";
   std::string learner_ = "dads";
   bool resume_ = false;

@@ -321,10 +321,31 @@ class DadsReward {
                            std::to_string(dynamics.skill_dim()) + " (the dynamics' skill_dim)");
   }
 
+  /// The rewards of `batch`: looked up by slot when `score_buffer` has scored the buffer the
+  /// batch was sampled from, else computed from the current dynamics.
   void relabel(const rl::TransitionBatch& batch, Eigen::Ref<Vector> rewards) {
+    if (buffer_scored_ && batch.slots.size() == batch.size()) {
+      for (Eigen::Index j = 0; j < batch.slots.size(); ++j) rewards[j] = buffer_rewards_[batch.slots[j]];
+      return;
+    }
     dads_reward(*dynamics_, prior_, batch.observations, batch.next_observations, batch.skills,
                 alternative_count_, rng_, rewards, workspace_);
   }
+
+  /// Scores the first `size` slots of a replay buffer's storage once, so that the batches
+  /// sampled from it until `forget_buffer_scores` are relabelled by lookup. Valid only while
+  /// neither the dynamics nor the buffer change: the DADS learner calls it after the skill-
+  /// dynamics steps and forgets after the SAC updates (the dynamics are frozen in between).
+  /// With an enumerated prior the rewards are bit-identical to per-batch relabelling (each
+  /// transition's reward depends on its own column only); with sampled alternatives each
+  /// transition gets one draw per call instead of one per sampled batch.
+  void score_buffer(const rl::TransitionBatch& storage, Eigen::Index size) {
+    buffer_rewards_.resize(size);
+    dads_reward(*dynamics_, prior_, storage.observations.leftCols(size), storage.next_observations.leftCols(size),
+                storage.skills.leftCols(size), alternative_count_, rng_, buffer_rewards_, workspace_);
+    buffer_scored_ = true;
+  }
+  void forget_buffer_scores() noexcept { buffer_scored_ = false; }
 
   /// Points the reward at another dynamics (after the learner holding both is copied).
   void rebind(const Dynamics& dynamics) noexcept { dynamics_ = &dynamics; }
@@ -341,6 +362,8 @@ class DadsReward {
   int alternative_count_;
   Rng rng_;
   DadsRewardWorkspace<float> workspace_;
+  Vector buffer_rewards_;       ///< by replay slot, while buffer_scored_
+  bool buffer_scored_ = false;
 };
 
 /// The flop count the kernel must do for B transitions and `count` = L + 1 skill evaluations

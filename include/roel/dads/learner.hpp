@@ -4,13 +4,15 @@
 ///
 /// One training step (paper A.1, reference dads_off):
 ///   1. collect `collect_steps` (500) environment steps with the skill-conditioned policy, the
-///      skill drawn from the prior at each episode start;
+///      skill drawn from the prior at each episode start (the first step also collects
+///      `initial_collect_steps`, 2000, first);
 ///   2. train the skill dynamics for `dynamics.steps_per_iteration` (8) maximum-likelihood steps
 ///      on batches from the replay buffer;
 ///   3. `gradient_steps` (64) SAC updates, each batch relabelled with the intrinsic reward of
 ///      the current dynamics.
-/// Its POET score (paper A.2) is the average intrinsic reward per step of the deterministic
-/// policy over `evaluation_episodes` (5) episodes, one prior skill per episode.
+/// Its POET score (paper A.2) is the intrinsic return of the deterministic policy averaged
+/// over `evaluation_episodes` (5) episodes, one prior skill per episode (or, as a setting, the
+/// reward per step).
 #include <cmath>
 #include <string>
 #include <utility>
@@ -27,6 +29,7 @@
 #include "roel/dads/skill_dynamics.hpp"
 #include "roel/dads/skill_prior.hpp"
 #include "roel/io/safetensors.hpp"
+#include "roel/nn/mlp_io.hpp"
 #include "roel/rl/sac_learner.hpp"
 
 namespace roel::dads {
@@ -47,12 +50,32 @@ struct DadsLearnerConfig {
   rl::SacLearnerConfig agent = default_agent();
   SkillDynamicsConfig dynamics;  ///< observation_dim and skill_dim are filled from Env and prior
   int alternatives = 0;          ///< L; 0 enumerates a discrete prior (reference), else e.g. 100
+  /// Score every stored transition once per training step (the dynamics are frozen during the
+  /// SAC updates) instead of every sampled batch: the same rewards for an enumerated prior,
+  /// ≈ 40% less reward work at the paper's sizes (10k stored vs 64 × 256 sampled).
+  bool reward_once_per_step = true;
+  /// What `score` averages over its episodes (paper A.2: "average intrinsic reward over 5
+  /// episodes", read as POET's score, the mean episode return): the intrinsic return of each
+  /// episode (`episode_return`), or the reward per step pooled over the episodes (`step_mean`,
+  /// bounded by log D: the reading roel used before; the MC's upper bound 100 never binds).
+  enum class Score { episode_return, step_mean };
+  Score score = Score::episode_return;
 
-  /// The paper's SAC settings (A.1): (512, 512), Adam 3e-4, batch 256, fixed α = 0.1, every
-  /// 500 steps 64 updates; no uniform-random warm-up (the skill-conditioned policy acts from
-  /// the start, as the reference's initial collection does).
+  /// Environment steps collected before the first training step's own collection, by the
+  /// untrained skill-conditioned policy (the reference's `initial_collect_steps`: 2000 in its
+  /// off-policy configs); the first SAC updates then see 2000 + 500 transitions.
+  int initial_collect_steps = 2000;
+
+  /// The paper's SAC settings (A.1) as the DADS reference runs them: (512, 512), Adam 3e-4,
+  /// batch 256, every 500 steps 64 updates; the entropy as dads_off.py builds TF-Agents' SAC:
+  /// reward scale 1/agent_entropy = 10 and α learned from 1 (initial_log_alpha 0) towards the
+  /// target entropy −|A|/2 (TF-Agents 0.4, which DADS pins) — the paper's "initial entropy
+  /// coefficient α = 0.1" relative to the unscaled reward. No uniform-random warm-up.
   static rl::SacLearnerConfig default_agent() {
     rl::SacLearnerConfig c;
+    c.sac.reward_scale = 10.0;
+    c.sac.learn_alpha = true;
+    c.sac.alpha = 1.0;
     c.warmup_steps = 0;
     c.collect_steps = 500;
     c.gradient_steps = 64;
@@ -64,6 +87,8 @@ struct DadsLearnerConfig {
   void validate() const {
     agent.validate();
     if (alternatives < 0) throw Error::invalid("DadsLearnerConfig", "alternatives", alternatives, "0 (enumerate) or more");
+    if (initial_collect_steps < 0)
+      throw Error::invalid("DadsLearnerConfig", "initial_collect_steps", initial_collect_steps, "0 or more");
   }
 };
 
@@ -127,18 +152,36 @@ class DadsLearner {
     double dynamics_loss = 0.0;  ///< mean −log q over the dynamics steps
     int updates = 0;
     rl::SacStatistics last_update;
+
+    /// The numbers a run logs per step.
+    nlohmann::json to_json() const {
+      const bool ended = collection.episodes_finished > 0;
+      return {{"dynamics_loss", dynamics_loss},
+              {"intrinsic_reward", last_update.mean_reward},
+              {"alpha", last_update.alpha},
+              {"entropy", last_update.entropy},
+              {"critic_loss", last_update.critic_loss},
+              {"updates", updates},
+              {"episodes", collection.episodes_finished},
+              {"mean_episode_return", ended ? nlohmann::json(collection.mean_episode_return) : nlohmann::json()}};
+    }
   };
 
   /// One DADS training step on `env` (collect, train dynamics, relabelled SAC updates).
   StepReport train_step(Env& env, Rng& rng) {
     StepReport report;
-    report.collection = agent_.collect(env, config_.agent.collect_steps, rng);
+    const bool first = agent_.environment_steps() == 0;
+    report.collection = agent_.collect(env, config_.agent.collect_steps + (first ? config_.initial_collect_steps : 0), rng);
     const auto& replay = agent_.replay();
     const auto& stored = replay.storage();
     const Eigen::Index n = replay.size();
     report.dynamics_loss = train_dynamics(stored.observations.leftCols(n), stored.next_observations.leftCols(n),
                                           stored.skills.leftCols(n), rng);
+    // The dynamics stay frozen through the SAC updates: score each stored transition once.
+    auto& reward = agent_.sac().reward();
+    if (config_.reward_once_per_step && n >= config_.agent.sac.batch_size) reward.score_buffer(stored, n);
     report.updates = agent_.update(config_.agent.gradient_steps, rng, &report.last_update);
+    reward.forget_buffer_scores();
     return report;
   }
 
@@ -151,9 +194,9 @@ class DadsLearner {
     agent_.end_episode();
   }
 
-  /// Average intrinsic reward per step of the deterministic policy over
-  /// `evaluation_episodes`, each with one skill from the prior, rewards from the current
-  /// (frozen) skill dynamics. Const with local buffers: safe to run concurrently.
+  /// Mean intrinsic episode return (or reward per step, `config.score`) of the deterministic
+  /// policy over `evaluation_episodes`, each with one skill from the prior, rewards from the
+  /// current (frozen) skill dynamics. Const with local buffers: safe to run concurrently.
   double score(Env& env, Rng& rng) const {
     const auto& sac = agent_.sac();
     nn::Mlp<float>::Workspace ws;
@@ -191,6 +234,8 @@ class DadsLearner {
       total += rewards.cast<double>().sum();
       steps += n;
     }
+    if (config_.score == DadsLearnerConfig::Score::episode_return)
+      return total / static_cast<double>(config_.agent.evaluation_episodes);
     return steps > 0 ? total / static_cast<double>(steps) : 0.0;
   }
 
@@ -222,6 +267,30 @@ class DadsLearner {
     *this = std::move(copy);
   }
 
+  /// Evaluation weights: what acting and scoring need — the policy (actor) and the skill
+  /// dynamics with its normalizers — without critics, optimizer moments or replay (≈ 2.5 MB at
+  /// the paper's sizes, against ≈ 20 MB for `save`). The form shipped in models/.
+  void save_evaluation(io::TensorFile& file, const std::string& prefix) const {
+    nn::append_tensors(file, agent_.sac().actor(), prefix + ".actor");
+    dynamics_.save(file, prefix + ".skill_dynamics", /*with_optimizer=*/false);
+    file.metadata[prefix + ".format"] = "roel.dads_evaluation.v1";
+  }
+  /// Loads `save_evaluation`'s weights into this learner (the rest keeps its state); a bad file
+  /// changes nothing.
+  void load_evaluation(const io::TensorFile& file, const std::string& prefix) {
+    const std::string where = "DadsLearner evaluation weights '" + prefix + "'";
+    const auto format = file.metadata.find(prefix + ".format");
+    if (format == file.metadata.end() || format->second != "roel.dads_evaluation.v1")
+      throw Error::invalid(where, prefix + ".format", format == file.metadata.end() ? "(missing)" : format->second,
+                           "roel.dads_evaluation.v1");
+    DadsLearner copy = *this;
+    nn::load_tensors(copy.agent_.sac().actor(), file, prefix + ".actor", where);
+    copy.dynamics_.load(file, prefix + ".skill_dynamics", where);
+    if (!copy.dynamics_.finite()) throw Error(where + ": the skill dynamics hold non-finite parameters");
+    if (!copy.agent_.sac().actor().parameters().allFinite()) throw Error(where + ": the policy holds non-finite parameters");
+    *this = std::move(copy);
+  }
+
   /// Archived pairs are only evaluated: drop the replay buffer.
   void release_training_state() {
     agent_.release_training_state();
@@ -235,6 +304,8 @@ class DadsLearner {
   static DadsLearnerConfig prepared(DadsLearnerConfig config, const Prior& prior) {
     config.dynamics.observation_dim = Env::observation_dim;
     config.dynamics.skill_dim = prior.skill_dim();
+    // TF-Agents ≥ 0.4's default target entropy (DADS pins 0.4.0): −|A|/2.
+    if (!config.agent.sac.target_entropy) config.agent.sac.target_entropy = -0.5 * Env::action_dim;
     config.validate();
     return config;
   }

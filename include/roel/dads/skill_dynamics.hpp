@@ -324,7 +324,9 @@ class SkillDynamics {
   /// Network (as a PyTorch Linear stack, "<prefix>.<l>"), normalizer statistics and Adam
   /// state, appended to `file` under `prefix`; the shape-defining configuration goes into the
   /// metadata so a load into a differently shaped dynamics fails clearly.
-  void save(io::TensorFile& file, const std::string& prefix) const {
+  /// `with_optimizer` false writes what evaluation needs only (network and normalizers, a third
+  /// of the bytes); `load` of such a file leaves the optimizer state as it was.
+  void save(io::TensorFile& file, const std::string& prefix, bool with_optimizer = true) const {
     if constexpr (std::is_same_v<Scalar, float>)
       nn::append_tensors(file, network_, prefix);
     else
@@ -337,10 +339,11 @@ class SkillDynamics {
     vector_tensor("input_normalizer.variance", input_normalizer_.variance());
     vector_tensor("target_normalizer.mean", target_normalizer_.mean());
     vector_tensor("target_normalizer.variance", target_normalizer_.variance());
-    vector_tensor("optimizer.first_moment", adam_.first_moment());
-    vector_tensor("optimizer.second_moment", adam_.second_moment());
     file.metadata[prefix + ".format"] = "roel.skill_dynamics.v1";
     file.metadata[prefix + ".shape"] = shape_json().dump();
+    if (!with_optimizer) return;
+    vector_tensor("optimizer.first_moment", adam_.first_moment());
+    vector_tensor("optimizer.second_moment", adam_.second_moment());
     file.metadata[prefix + ".optimizer.steps"] = std::to_string(adam_.steps());
   }
 
@@ -366,9 +369,11 @@ class SkillDynamics {
     const Vec input_variance = vector_tensor("input_normalizer.variance", input_width());
     const Vec target_mean = vector_tensor("target_normalizer.mean", target_width());
     const Vec target_variance = vector_tensor("target_normalizer.variance", target_width());
-    const Vec first = vector_tensor("optimizer.first_moment", p);
-    const Vec second = vector_tensor("optimizer.second_moment", p);
-    std::int64_t steps = 0;
+    // Evaluation weights carry no optimizer state (save with_optimizer = false).
+    const bool with_optimizer = file.find(prefix + ".optimizer.first_moment") != nullptr;
+    const Vec first = with_optimizer ? vector_tensor("optimizer.first_moment", p) : adam_.first_moment();
+    const Vec second = with_optimizer ? vector_tensor("optimizer.second_moment", p) : adam_.second_moment();
+    std::int64_t steps = with_optimizer ? 0 : adam_.steps();
     if (const auto it = file.metadata.find(prefix + ".optimizer.steps"); it != file.metadata.end()) {
       try {
         steps = std::stoll(it->second);

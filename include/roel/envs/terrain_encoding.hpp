@@ -52,6 +52,19 @@ struct TerrainMutation {
   bool pit = true;
   bool stump = true;
   bool stair = false;
+  /// Upper bounds a mutation may reach (POET's: roughness 10, pit gap 8, stump and stair
+  /// height 5). The paper's ROEL "sees a max of 1.0" roughness in training (B.3): its
+  /// configuration bounds roughness at 1.
+  double max_ground_roughness = 10.0;
+  double max_pit_gap = 8.0;
+  double max_stump_height = 5.0;
+  double max_stair_height = 5.0;
+
+  /// Throws roel::Error naming the bound that lies outside [0, the encoding's maximum].
+  void validate(const std::string& where = "TerrainMutation") const;
+  nlohmann::json to_json() const;
+  static TerrainMutation from_json(const nlohmann::json& j, const std::string& where);
+  friend bool operator==(const TerrainMutation&, const TerrainMutation&) = default;
 };
 
 /// POET's environment encoding of a BipedalWalker terrain (see the file comment for the
@@ -173,7 +186,8 @@ struct TerrainEncoding {
   }
 
   /// A child encoding, as POET's `Reproducer.mutate` makes it, for every enabled category:
-  /// - roughness: round(r + U(−0.6, 0.6), 1), clipped to [0, 10];
+  /// - roughness: round(r + U(−0.6, 0.6), 1), clipped to [0, max_ground_roughness] (POET: 10);
+  ///   the range bounds below likewise stop at the categories' maxima;
   /// - pit: [0, 0.8] when absent, else each bound moves by −0.4, 0 or +0.4 (one of the valid
   ///   moves, uniformly, staying in [default, 8], low <= high, not both 0);
   /// - stump: stump_width [1, 2] and stump_height [0, 0.4] when absent, else stump_height's
@@ -189,17 +203,17 @@ struct TerrainEncoding {
       TerrainEncoding child = *this;
       if (categories.roughness) {
         double r = round_to_tenth(ground_roughness + rng.uniform(-0.6, 0.6));
-        if (r > max_ground_roughness) r = max_ground_roughness;
+        if (r > categories.max_ground_roughness) r = categories.max_ground_roughness;
         if (r <= 0.0) r = 0.0;
         child.ground_roughness = r;
       }
-      if (categories.pit) child.pit_gap = step_range(rng, pit_gap, {0.0, 0.8}, 0.0, 0.4, 8.0);
+      if (categories.pit) child.pit_gap = step_range(rng, pit_gap, {0.0, 0.8}, 0.0, 0.4, categories.max_pit_gap);
       if (categories.stump) {
         if (!has_stumps()) {
           child.stump_width = {1.0, 2.0};
           child.stump_height = {0.0, 0.4};
         } else {
-          child.stump_height = step_range(rng, stump_height, {0.0, 0.4}, 0.0, 0.2, 5.0);
+          child.stump_height = step_range(rng, stump_height, {0.0, 0.4}, 0.0, 0.2, categories.max_stump_height);
         }
         child.stump_float = {0.0, 1.0};
       }
@@ -208,7 +222,7 @@ struct TerrainEncoding {
           child.stair_steps = {1.0, 2.0};
           child.stair_height = {0.0, 0.4};
         } else {
-          child.stair_height = step_range(rng, stair_height, {0.0, 0.4}, 0.0, 0.2, 5.0);
+          child.stair_height = step_range(rng, stair_height, {0.0, 0.4}, 0.0, 0.2, categories.max_stair_height);
         }
         child.stair_width = {4.0, 5.0};
       }
@@ -356,6 +370,50 @@ struct TerrainEncoding {
     return out.str();
   }
 };
+
+inline void TerrainMutation::validate(const std::string& where) const {
+  const auto check = [&](const char* key, double value, double max) {
+    if (!(value >= 0.0 && value <= max))
+      throw Error::invalid(where, key, value, "a bound in [0, " + std::to_string(max) + "]");
+  };
+  check("max_ground_roughness", max_ground_roughness, TerrainEncoding::max_ground_roughness);
+  check("max_pit_gap", max_pit_gap, TerrainEncoding::max_pit_gap);
+  check("max_stump_height", max_stump_height, TerrainEncoding::max_stump_height);
+  check("max_stair_height", max_stair_height, TerrainEncoding::max_stair_height);
+  if (!roughness && !pit && !stump && !stair) throw Error(where + ": no mutation category enabled");
+}
+
+inline nlohmann::json TerrainMutation::to_json() const {
+  return {{"roughness", roughness},
+          {"pit", pit},
+          {"stump", stump},
+          {"stair", stair},
+          {"max_ground_roughness", max_ground_roughness},
+          {"max_pit_gap", max_pit_gap},
+          {"max_stump_height", max_stump_height},
+          {"max_stair_height", max_stair_height}};
+}
+
+inline TerrainMutation TerrainMutation::from_json(const nlohmann::json& j, const std::string& where) {
+  TerrainMutation m;
+  if (!j.is_object()) throw Error(where + ": the terrain mutation settings are not an object");
+  const nlohmann::json known = m.to_json();
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!known.contains(it.key())) throw Error::invalid(where, it.key(), it.value().dump(), "a terrain mutation setting");
+    if (known[it.key()].is_boolean() != it.value().is_boolean() || !(it.value().is_boolean() || it.value().is_number()))
+      throw Error::invalid(where, it.key(), it.value().dump(), known[it.key()].is_boolean() ? "true or false" : "a number");
+  }
+  m.roughness = j.value("roughness", m.roughness);
+  m.pit = j.value("pit", m.pit);
+  m.stump = j.value("stump", m.stump);
+  m.stair = j.value("stair", m.stair);
+  m.max_ground_roughness = j.value("max_ground_roughness", m.max_ground_roughness);
+  m.max_pit_gap = j.value("max_pit_gap", m.max_pit_gap);
+  m.max_stump_height = j.value("max_stump_height", m.max_stump_height);
+  m.max_stair_height = j.value("max_stair_height", m.max_stair_height);
+  m.validate(where);
+  return m;
+}
 
 /// Original POET's hand-designed novelty metric: the unnormalized Euclidean distance between
 /// [ground_roughness, pit_gap low, pit_gap high, stump_height low, stump_height high]

@@ -29,6 +29,15 @@ struct PoetConfig {
   int novelty_k = 5;                      ///< nearest neighbours in the novelty mean
   int transfer_window = 5;                ///< transfer threshold = best of the last N self-scores
   int max_mutation_attempts = 50;         ///< mutations per child before giving up on duplicates
+  /// Which transfers may be adopted. "proposals" (Enhanced POET's reference,
+  /// `update_dicts_after_transfer`): a direct transfer that beats the target's threshold only
+  /// screens its source in for a fine-tuned proposal; the best proposal above the threshold is
+  /// adopted. "direct_or_proposals" (roel 0.1): the best of direct and fine-tuned scores.
+  std::string transfer_rule = "proposals";
+  /// When the oldest pairs retire over capacity. "after_admissions" (the reference's
+  /// `adjust_envs_niches`: every child of a step chooses its initial agent among all pairs,
+  /// then the oldest retire); "on_admission" (roel 0.1: each admission retires at once).
+  std::string retire_rule = "after_admissions";
 
   bool operator==(const PoetConfig&) const = default;
 
@@ -52,6 +61,10 @@ struct PoetConfig {
     f("novelty_k", &PoetConfig::novelty_k, "nearest neighbours of the novelty score (paper: 5)");
     f("transfer_window", &PoetConfig::transfer_window, "self-scores the transfer threshold looks back on");
     f("max_mutation_attempts", &PoetConfig::max_mutation_attempts, "mutations per child before giving up");
+    f("transfer_rule", &PoetConfig::transfer_rule,
+      "proposals (Enhanced POET: only fine-tuned proposals are adopted) or direct_or_proposals (roel 0.1)");
+    f("retire_rule", &PoetConfig::retire_rule,
+      "after_admissions (reference: oldest pairs retire after a reproduction step) or on_admission (roel 0.1)");
   }
 
   /// Original POET's values for the ES learner on extrinsic return (poet.md), for comparison.
@@ -83,6 +96,10 @@ struct PoetConfig {
     positive("novelty_k", novelty_k);
     positive("transfer_window", transfer_window);
     positive("max_mutation_attempts", max_mutation_attempts);
+    if (transfer_rule != "proposals" && transfer_rule != "direct_or_proposals")
+      throw Error::invalid(where, "transfer_rule", transfer_rule, "'proposals' or 'direct_or_proposals'");
+    if (retire_rule != "after_admissions" && retire_rule != "on_admission")
+      throw Error::invalid(where, "retire_rule", retire_rule, "'after_admissions' or 'on_admission'");
     if (!std::isfinite(reproduction_threshold))
       throw Error::invalid(where, "reproduction_threshold", reproduction_threshold, "a finite number");
     if (!std::isfinite(mc_lower)) throw Error::invalid(where, "mc_lower", mc_lower, "a finite number");
@@ -113,7 +130,9 @@ struct PoetConfig {
       auto& field = c.*member;
       const auto& v = j.at(key);
       using T = std::remove_reference_t<decltype(field)>;
-      if constexpr (std::is_same_v<T, double>) {
+      if constexpr (std::is_same_v<T, std::string>) {
+        if (!v.is_string()) throw Error::invalid(where, key, v.dump(), "a string");
+      } else if constexpr (std::is_same_v<T, double>) {
         if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
       } else {
         if (!v.is_number_integer()) throw Error::invalid(where, key, v.dump(), "an integer");

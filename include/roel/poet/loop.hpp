@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -77,12 +78,21 @@ class POET {
   /// and later scored at or above the reproduction threshold by their own agent.
   int annecs() const noexcept { return annecs_; }
 
+  /// How a parent's encoding mutates: `f(parent, rng)` in place of `Encoding::mutate(rng)`,
+  /// e.g. with bounds (TerrainMutation). Not stored in the run: a program that sets it
+  /// stores its settings with the run's config and sets it again on resume.
+  using Mutation = std::function<Encoding(const Encoding&, Rng&)>;
+  void set_mutation(Mutation mutation) { mutation_ = std::move(mutation); }
+
   /// Runs iterations until `config.iterations`, logging and checkpointing into `run_dir`
   /// when given. A new run refuses a directory that already holds one (use resume).
   /// `extra_config` (an object) is stored in the new run's config.json beside the POET
   /// settings: what a program needs to rebuild its agents from the run (e.g. learner settings).
+  /// `on_iteration(line)` runs after each iteration's checkpoint (e.g. a pipeline's progress);
+  /// without it a progress bar is printed.
   void run(const std::optional<std::filesystem::path>& run_dir = std::nullopt,
-           const nlohmann::json& extra_config = nlohmann::json::object()) {
+           const nlohmann::json& extra_config = nlohmann::json::object(),
+           const std::function<void(const nlohmann::json&)>& on_iteration = {}) {
     std::optional<RunDirectory> dir;
     if (run_dir) {
       dir.emplace(*run_dir);
@@ -102,8 +112,19 @@ class POET {
         write_checkpoint(*dir);
         last_checkpoint_seconds_ = seconds_since(t0);
       }
-      progress.update(iteration_, status_text());
+      if (on_iteration) on_iteration(line);
+      else progress.update(iteration_, status_text());
     }
+  }
+
+  /// "pairs 3 (+1 archived), best score …, ANNECS …".
+  std::string status_text() const {
+    double best = -std::numeric_limits<double>::infinity();
+    for (const auto& p : active_) best = std::max(best, p.score());
+    char buffer[128];
+    std::snprintf(buffer, sizeof buffer, "pairs %zu (+%zu archived), best score %.3f, ANNECS %d", active_.size(),
+                  archive_.size(), best, annecs_);
+    return buffer;
   }
 
   /// Continues the run in `run_dir` from its latest checkpoint. `iterations` > 0 overrides how
@@ -234,7 +255,8 @@ class POET {
 
   nlohmann::json reproduce() {
     nlohmann::json log{{"eligible", nlohmann::json::array()}, {"candidates", nlohmann::json::array()},
-                       {"admitted", nlohmann::json::array()}, {"retired", nlohmann::json::array()}};
+                       {"admitted", nlohmann::json::array()}, {"refused", nlohmann::json::array()},
+                       {"retired", nlohmann::json::array()}};
     std::vector<std::size_t> eligible;
     for (std::size_t i = 0; i < active_.size(); ++i)
       if (active_[i].score() >= config_.reproduction_threshold) {
@@ -252,7 +274,7 @@ class POET {
                               Purpose::mutation);
         std::optional<Encoding> child;
         for (int attempt = 0; attempt < config_.max_mutation_attempts && !child; ++attempt) {
-          Encoding e = active_[parent].encoding.mutate(rng);
+          Encoding e = mutation_ ? mutation_(active_[parent].encoding, rng) : active_[parent].encoding.mutate(rng);
           if (!encoding_taken(e, taken)) child = std::move(e);
         }
         if (!child) continue;
@@ -272,7 +294,8 @@ class POET {
       candidates[i].parent_score = parent_scores[i];
       const bool pass = minimal_criterion(parent_scores[i], config_.mc_lower, config_.mc_upper);
       log["candidates"].push_back({{"name", candidates[i].encoding.name()}, {"parent", candidates[i].parent_id},
-                                   {"parent_score", parent_scores[i]}, {"passed_minimal_criterion", pass}});
+                                   {"parent_score", parent_scores[i]}, {"passed_minimal_criterion", pass},
+                                   {"refused_by", refused_by(parent_scores[i])}});
       if (pass) passing.push_back(candidates[i]);
     }
     if (passing.empty()) return log;
@@ -287,7 +310,12 @@ class POET {
     for (const auto& candidate : passing) {
       if (admitted >= config_.max_admitted) break;
       auto [agent, score, source] = best_initial_agent(candidate);
-      if (!minimal_criterion(score, config_.mc_lower, config_.mc_upper)) continue;
+      if (!minimal_criterion(score, config_.mc_lower, config_.mc_upper)) {
+        log["refused"].push_back({{"name", candidate.encoding.name()}, {"parent", candidate.parent_id},
+                                  {"novelty", candidate.novelty}, {"initial_agent", source}, {"score", score},
+                                  {"refused_by", refused_by(score)}});
+        continue;
+      }
       Pair child(next_id_++, candidate.encoding, candidate.terrain_seed, std::move(agent), iteration_);
       child.passed_minimal_criterion = true;
       child.record_score(score, config_.transfer_window);
@@ -295,16 +323,29 @@ class POET {
                                  {"novelty", candidate.novelty}, {"initial_agent", source}, {"score", score}});
       active_.push_back(std::move(child));
       ++admitted;
-      while (static_cast<int>(active_.size()) > config_.capacity) {
-        // The oldest pair retires (first in the list: pairs are appended in creation order).
-        log["retired"].push_back(active_.front().id);
-        // An archived agent is only evaluated again (PATA-EC): let it drop training state.
-        if constexpr (requires(Agent& a) { a.release_training_state(); }) active_.front().agent.release_training_state();
-        archive_.push_back(std::move(active_.front()));
-        active_.erase(active_.begin());
-      }
+      if (config_.retire_rule == "on_admission") retire_over_capacity(log);
     }
+    retire_over_capacity(log);
     return log;
+  }
+
+  /// Which bound of the minimal criterion refuses `score`: "mc_lower", "mc_upper" or null.
+  nlohmann::json refused_by(double score) const {
+    if (!(score >= config_.mc_lower)) return "mc_lower";
+    if (score > config_.mc_upper) return "mc_upper";
+    return nullptr;
+  }
+
+  /// The oldest pairs retire to the archive while the active list is over capacity (first in
+  /// the list: pairs are appended in creation order).
+  void retire_over_capacity(nlohmann::json& log) {
+    while (static_cast<int>(active_.size()) > config_.capacity) {
+      log["retired"].push_back(active_.front().id);
+      // An archived agent is only evaluated again (PATA-EC): let it drop training state.
+      if constexpr (requires(Agent& a) { a.release_training_state(); }) active_.front().agent.release_training_state();
+      archive_.push_back(std::move(active_.front()));
+      active_.erase(active_.begin());
+    }
   }
 
   std::vector<double> compute_novelty(const std::vector<Candidate>& candidates, nlohmann::json& log) {
@@ -413,7 +454,10 @@ class POET {
         if (index[k].first == t && (!best_direct || direct[k] > direct[*best_direct])) best_direct = k;
       for (std::size_t k = 0; k < screened.size(); ++k)
         if (screened[k].first == t && (!best_tuned || tuned[k].score > tuned[*best_tuned].score)) best_tuned = k;
-      const double direct_score = best_direct ? direct[*best_direct] : -std::numeric_limits<double>::infinity();
+      // Enhanced POET adopts only fine-tuned proposals; a direct transfer screened its source in.
+      const bool direct_adoptable = config_.transfer_rule == "direct_or_proposals";
+      const double direct_score = best_direct && direct_adoptable ? direct[*best_direct]
+                                                                  : -std::numeric_limits<double>::infinity();
       const double tuned_score = best_tuned ? tuned[*best_tuned].score : -std::numeric_limits<double>::infinity();
       if (std::max(direct_score, tuned_score) <= threshold) continue;
       if (tuned_score >= direct_score) {
@@ -491,15 +535,6 @@ class POET {
     if (active_.empty()) throw Error(where + ": checkpoint has no active pairs");
   }
 
-  std::string status_text() const {
-    double best = -std::numeric_limits<double>::infinity();
-    for (const auto& p : active_) best = std::max(best, p.score());
-    char buffer[128];
-    std::snprintf(buffer, sizeof buffer, "pairs %zu (+%zu archived), best score %.3f, ANNECS %d", active_.size(),
-                  archive_.size(), best, annecs_);
-    return buffer;
-  }
-
   static double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
     return std::chrono::duration<double>(b - a).count();
   }
@@ -517,6 +552,7 @@ class POET {
   int annecs_ = 0;
   bool resumed_ = false;
   double last_checkpoint_seconds_ = 0.0;
+  Mutation mutation_;
 };
 
 }  // namespace roel

@@ -28,6 +28,9 @@ struct TransitionBatch {
   Vector rewards;            ///< n: the environment's (extrinsic) reward
   Matrix next_observations;  ///< observation_dim × n: s'
   Vector terminated;         ///< n: 1 where s' is terminal (no bootstrap), else 0
+  /// n: the buffer slot each column was sampled from (filled by ReplayBuffer::sample; empty
+  /// for a batch built otherwise). A reward that has scored the whole buffer reads these.
+  Eigen::VectorXi slots;
 
   TransitionBatch() = default;
   /// Preallocated storage for `size` transitions of the given widths.
@@ -95,7 +98,9 @@ class ReplayBuffer {
   /// A batch of `size` columns with this buffer's widths, to pass to `sample` repeatedly.
   TransitionBatch make_batch(int size) const {
     if (size <= 0) throw Error::invalid("ReplayBuffer::make_batch", "size", size, "a positive batch size");
-    return TransitionBatch(observation_dim(), skill_dim(), action_dim(), size);
+    TransitionBatch batch(observation_dim(), skill_dim(), action_dim(), size);
+    batch.slots.resize(size);
+    return batch;
   }
 
   /// Fills `batch` (its column count is the batch size) with transitions drawn uniformly with
@@ -105,10 +110,12 @@ class ReplayBuffer {
     if (batch.observation_dim() != observation_dim() || batch.skill_dim() != skill_dim() ||
         batch.action_dim() != action_dim() || batch.next_observations.cols() != batch.size() ||
         batch.rewards.size() != batch.size() || batch.terminated.size() != batch.size() ||
-        batch.skills.cols() != batch.size() || batch.actions.cols() != batch.size())
+        batch.skills.cols() != batch.size() || batch.actions.cols() != batch.size() ||
+        batch.slots.size() != batch.size())
       throw Error("ReplayBuffer::sample: batch was not made by make_batch for this buffer");
     for (int j = 0; j < batch.size(); ++j) {
       const auto i = static_cast<Eigen::Index>(rng.integer(0, size_ - 1));
+      batch.slots[j] = static_cast<int>(i);
       batch.observations.col(j) = storage_.observations.col(i);
       batch.skills.col(j) = storage_.skills.col(i);
       batch.actions.col(j) = storage_.actions.col(i);

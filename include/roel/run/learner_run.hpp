@@ -1,0 +1,158 @@
+#pragma once
+/// LearnerRun<Env, Agent> — the lifecycle of a run of one learner on one environment (the DADS
+/// and DADS-DR baselines; SAC): create, resume, train, metrics and checkpoints, in the same
+/// run-directory format as a POET run (poet/run_directory.hpp), so `RunDirectory` tools, the
+/// checkpoint checks and the command's readers work on both.
+///
+/// Training runs in chunks of `chunk` training steps. A chunk starts fresh episodes and draws
+/// from its own stream Rng::stream(seed, {steps done}, training) — as a POET iteration trains
+/// a pair — so a run resumed from the checkpoint written after each chunk equals an
+/// uninterrupted one, bit for bit.
+///
+/// config.json holds `extra` (what a program needs to rebuild its agent) and, under "run", the
+/// LearnerRunConfig; metrics.jsonl one line per chunk: `iteration` = `steps_done`, the agent's
+/// `environment_steps` when it has them, the mean over the chunk's steps of every number the
+/// step reports hold (`Agent::train_step(env, rng).to_json()`), and the reports themselves.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "roel/core/error.hpp"
+#include "roel/core/rng.hpp"
+#include "roel/io/safetensors.hpp"
+#include "roel/poet/run_directory.hpp"
+
+namespace roel::run {
+
+struct LearnerRunConfig {
+  std::uint64_t seed = 0;
+  int steps = 5600;  ///< training steps in all (paper A.2: the baselines' 5600)
+  int chunk = 40;    ///< steps per chunk: fresh episodes, own stream, a checkpoint (a POET iteration's 40)
+
+  void validate(const std::string& where = "LearnerRunConfig") const {
+    if (steps <= 0) throw Error::invalid(where, "steps", steps, "a positive number of training steps");
+    if (chunk <= 0) throw Error::invalid(where, "chunk", chunk, "a positive number of training steps");
+  }
+  nlohmann::json to_json() const { return {{"seed", seed}, {"steps", steps}, {"chunk", chunk}}; }
+  static LearnerRunConfig from_json(const nlohmann::json& j, const std::string& where) {
+    LearnerRunConfig c;
+    try {
+      c.seed = j.at("seed").get<std::uint64_t>();
+      c.steps = j.at("steps").get<int>();
+      c.chunk = j.at("chunk").get<int>();
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(where + ": malformed 'run' settings (seed, steps, chunk): " + e.what());
+    }
+    c.validate(where);
+    return c;
+  }
+};
+
+/// @tparam Env the environment the learner trains on (one object for the whole run)
+/// @tparam Agent a learner with `train_step(Env&, Rng&)` returning a report with `to_json()`,
+///         `end_episode()` through `agent()` or itself, and `save`/`load` (the Learner seam)
+template <class Env, class Agent>
+class LearnerRun {
+ public:
+  /// A new run in `dir` (refused if it already holds one).
+  static LearnerRun create(const std::filesystem::path& dir, LearnerRunConfig config, Agent agent,
+                           nlohmann::json extra = nlohmann::json::object()) {
+    config.validate();
+    RunDirectory run(dir);
+    if (!extra.is_object()) extra = nlohmann::json::object();
+    extra["run"] = config.to_json();
+    run.create(extra);
+    return LearnerRun(std::move(run), config, std::move(agent), 0);
+  }
+
+  /// Continues the run in `dir` from its latest checkpoint (verified before anything changes);
+  /// `steps` > 0 extends or shortens its length. `agent_template` must be built as the run's
+  /// agent was (from its config.json).
+  static LearnerRun resume(const std::filesystem::path& dir, Agent agent_template, int steps = 0) {
+    RunDirectory run(dir);
+    if (!std::filesystem::exists(run.config_path()))
+      throw Error(dir.string() + ": holds no run to resume (no config.json); start a new run there");
+    const nlohmann::json stored = run.read_config();
+    const std::string where = run.config_path().string();
+    if (!stored.contains("run")) throw Error(where + ": no 'run' settings (not a single-learner run)");
+    LearnerRunConfig config = LearnerRunConfig::from_json(stored.at("run"), where);
+    if (steps > 0) config.steps = steps;
+    int done = 0;
+    if (const auto checkpoint = run.read_latest_checkpoint()) {
+      agent_template.load(checkpoint->agents, "agent");
+      try {
+        done = checkpoint->state.at("steps_done").get<int>();
+      } catch (const nlohmann::json::exception& e) {
+        throw Error((checkpoint->directory / "state.json").string() + ": malformed: " + e.what());
+      }
+    }
+    run.truncate_metrics_after(done);
+    run.remove_leftovers();
+    return LearnerRun(std::move(run), config, std::move(agent_template), done);
+  }
+
+  const LearnerRunConfig& config() const noexcept { return config_; }
+  const RunDirectory& directory() const noexcept { return run_; }
+  int steps_done() const noexcept { return done_; }
+  bool finished() const noexcept { return done_ >= config_.steps; }
+  Agent& agent() noexcept { return agent_; }
+  const Agent& agent() const noexcept { return agent_; }
+
+  /// Trains chunk by chunk to `config().steps`; after each chunk appends its metrics line,
+  /// writes the checkpoint, then calls `on_chunk(line)`.
+  void run(Env& env, const std::function<void(const nlohmann::json&)>& on_chunk = {}) {
+    while (done_ < config_.steps) {
+      const int n = std::min(config_.chunk, config_.steps - done_);
+      Rng rng = Rng::stream(config_.seed, {static_cast<std::uint64_t>(done_)}, Purpose::training);
+      end_episode();
+      nlohmann::json reports = nlohmann::json::array();
+      for (int s = 0; s < n; ++s) reports.push_back(agent_.train_step(env, rng).to_json());
+      done_ += n;
+      nlohmann::json line{{"iteration", done_}, {"steps_done", done_}};
+      if constexpr (requires(const Agent& a) { a.agent().environment_steps(); })
+        line["environment_steps"] = agent_.agent().environment_steps();
+      for (auto it = reports.front().begin(); it != reports.front().end(); ++it) {
+        double sum = 0.0;
+        int count = 0;
+        for (const auto& r : reports)
+          if (r.contains(it.key()) && r[it.key()].is_number()) {
+            sum += r[it.key()].get<double>();
+            ++count;
+          }
+        if (count > 0) line[it.key()] = sum / count;
+      }
+      line["steps"] = reports;
+      // Faults detected and rolled back (core/numerical_fault.hpp), as POET logs them.
+      if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
+        nlohmann::json faults = nlohmann::json::array();
+        for (const auto& fault : agent_.take_numerical_faults()) faults.push_back(fault.to_json());
+        if (!faults.empty()) line["numerical_faults"] = faults;
+      }
+      run_.append_metrics(line);
+      io::TensorFile agents;
+      agent_.save(agents, "agent");
+      run_.write_checkpoint(done_, {{"steps_done", done_}}, agents);
+      if (on_chunk) on_chunk(line);
+    }
+  }
+
+ private:
+  LearnerRun(RunDirectory run, LearnerRunConfig config, Agent agent, int done)
+      : run_(std::move(run)), config_(config), agent_(std::move(agent)), done_(done) {}
+
+  void end_episode() {
+    if constexpr (requires(Agent& a) { a.agent().end_episode(); }) agent_.agent().end_episode();
+    else agent_.end_episode();
+  }
+
+  RunDirectory run_;
+  LearnerRunConfig config_;
+  Agent agent_;
+  int done_ = 0;
+};
+
+}  // namespace roel::run
