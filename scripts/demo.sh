@@ -5,8 +5,8 @@
 # iterations of 3 training steps per pair so that it finishes in a few minutes. Reproduction is
 # attempted at iteration 3; after so little training the children usually fail the paper's
 # minimal criterion (intrinsic reward ≥ 0.05), which metrics.jsonl records with their scores.
-# Extra arguments go to `roel train` (e.g. --config configs/paper.toml for the paper's full
-# run, ≈2.3 h here). Outputs: runs/demo-<time>/{config.json, metrics.jsonl, checkpoints/}.
+# Extra arguments go to `roel train` (the paper's full experiment is
+# `roel experiment --config configs/paper.toml`, several hours here). Outputs: runs/demo-<time>/{config.json, metrics.jsonl, checkpoints/}.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$here"

@@ -680,3 +680,37 @@ TEST_CASE("DadsReward relabels a SAC batch with eq. 3 from the current skill dyn
   CHECK_THROWS_AS(Continuous(dynamics, ContinuousUniformPrior(4), 0, Rng(1)), roel::Error);
   CHECK_THROWS_AS(Continuous(dynamics, ContinuousUniformPrior(3), 10, Rng(1)), roel::Error);
 }
+
+TEST_CASE("DadsReward that scored the replay buffer relabels sampled batches with the same bits") {
+  // The paper's sizes where they matter for the kernel's chunking: 20 one-hot skills, a buffer
+  // of several chunks (1,500 transitions), batches of 256 sampled from it.
+  Rng rng(27);
+  auto dynamics = random_dynamics<float>(small_config(6, 20, {64, 64}), rng);
+  roel::rl::ReplayBuffer buffer(2000, 6, 20, 2);
+  DiscreteUniformPrior prior(20);
+  roel::Vector skill(20), action(2);
+  for (int i = 0; i < 1500; ++i) {
+    prior.sample(skill, rng);
+    const roel::Vector s = uniform_matrix<float>(rng, 6, 1, -1.0f, 1.0f).col(0);
+    const roel::Vector s2 = s + 0.1f * uniform_matrix<float>(rng, 6, 1, -1.0f, 1.0f).col(0);
+    action.setZero();
+    buffer.add(s, skill, action, 0.0f, s2, false);
+  }
+  roel::dads::DadsReward<SkillDynamics<float>, DiscreteUniformPrior> per_batch(dynamics, prior, 0, Rng(1));
+  roel::dads::DadsReward<SkillDynamics<float>, DiscreteUniformPrior> scored(dynamics, prior, 0, Rng(1));
+  scored.score_buffer(buffer.storage(), buffer.size());
+  auto batch = buffer.make_batch(256);
+  roel::Vector a(256), b(256);
+  for (int round = 0; round < 3; ++round) {
+    buffer.sample(rng, batch);
+    per_batch.relabel(batch, a);
+    scored.relabel(batch, b);
+    CHECK(a == b);
+  }
+  // After forget_buffer_scores the batch is computed again from the dynamics as it is now.
+  scored.forget_buffer_scores();
+  dynamics.network().weight(0).rightCols(20).setZero();
+  scored.relabel(batch, b);
+  CHECK(b.cwiseAbs().maxCoeff() < 1e-6f);
+  CHECK(a.cwiseAbs().maxCoeff() > 1e-3f);
+}

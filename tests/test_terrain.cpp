@@ -528,3 +528,39 @@ TEST_CASE("a hand-built terrain with non-increasing x is refused") {
   t.ground[5].x = t.ground[4].x;
   CHECK(contains(error_message([&] { t.validate(); }), "ground[5].x"));
 }
+
+TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 by default") {
+  roel::TerrainEncoding start;
+  start.ground_roughness = 0.8;
+  roel::TerrainMutation bounded;
+  bounded.max_ground_roughness = 1.0;
+  roel::Rng rng(11);
+  double highest_bounded = 0.0, highest_default = 0.0;
+  for (int i = 0; i < 400; ++i) {
+    highest_bounded = std::max(highest_bounded, start.mutate(rng, bounded).ground_roughness);
+    highest_default = std::max(highest_default, start.mutate(rng).ground_roughness);
+  }
+  CHECK(highest_bounded == 1.0);  // reached, never passed
+  CHECK(highest_default > 1.0);   // 0.8 + U(-0.6, 0.6) passes 1 often without the bound
+  // A walk of 200 generations never leaves [0, 1].
+  roel::TerrainEncoding e;
+  for (int i = 0; i < 200; ++i) {
+    e = e.mutate(rng, bounded);
+    REQUIRE(e.ground_roughness <= 1.0);
+    REQUIRE(e.pit_gap.high <= bounded.max_pit_gap);
+  }
+  bounded.max_pit_gap = 1.2;
+  for (int i = 0; i < 200; ++i) REQUIRE((e = e.mutate(rng, bounded)).pit_gap.high <= 1.2 + 1e-9);
+}
+
+TEST_CASE("mutation bounds are validated and read back from JSON, naming the key") {
+  roel::TerrainMutation m;
+  m.max_ground_roughness = 11.0;
+  CHECK_THROWS_WITH_AS(m.validate("t"), doctest::Contains("max_ground_roughness"), roel::Error);
+  m.max_ground_roughness = 1.0;
+  CHECK(roel::TerrainMutation::from_json(m.to_json(), "t") == m);
+  CHECK_THROWS_WITH_AS(roel::TerrainMutation::from_json({{"max_roughness", 1.0}}, "cfg.json"),
+                       doctest::Contains("max_roughness"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::TerrainMutation::from_json({{"max_pit_gap", "big"}}, "cfg.json"),
+                       doctest::Contains("a number"), roel::Error);
+}

@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
       --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
 
-for sub in "" train dads eval render select; do
+for sub in "" train dads eval render select experiment; do
   "$roel" $sub --help >/dev/null || fail "roel $sub --help"
 done
 
@@ -99,4 +99,51 @@ expect_bad "exactly one of them" select --run-dir roel --skill 1 --task extrinsi
 expect_bad "dads.variance" dads --dads.variance wide --run-dir x6
 expect_bad "settings of this evaluation" eval --run-dir dr --episodes 3 --max-steps 60 --dynamics-skills 2 --out eval --add
 expect_bad "from-run" dads --domain-randomization --run-dir x7
+# The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
+# one uninterrupted pipeline, bit for bit.
+cat > exp.toml <<'TOML'
+seed = 3
+[experiment]
+baseline_steps = 4
+chunk = 2
+episodes = 2
+dynamics_skills = 2
+render_steps = 40
+render_skills = 2
+[poet]
+iterations = 3
+training_steps_per_iteration = 1
+reproduce_every = 2
+reproduction_threshold = -1000.0
+mc_lower = -1000.0
+[dads]
+skills = 4
+hidden = [32, 32]
+collect_steps = 100
+gradient_steps = 4
+batch_size = 32
+replay_capacity = 500
+initial_collect_steps = 100
+evaluation_episodes = 1
+TOML
+"$roel" experiment --config exp.toml --run-dir exp_once --threads 2 > exp_once.log
+for stage in roel dads dads_dr eval render; do
+  [ -f "exp_once/$stage/final/stage.json" ] || fail "experiment: stage $stage has no final/stage.json"
+done
+for f in roel/final/evaluation.safetensors roel/final/visited.json eval/final/summary.json render/final/figure2.png; do
+  [ -s "exp_once/$f" ] || fail "experiment: $f missing"
+done
+kills=0
+for delay in 1.5 4; do
+  timeout -s KILL "$delay" "$roel" experiment --config exp.toml --run-dir exp_parts --threads 2 > /dev/null 2>&1 && continue
+  kills=$((kills + 1))
+done
+[ "$kills" -ge 1 ] || fail "experiment: no kill happened (the pipeline finished too soon to test resuming)"
+"$roel" experiment --config exp.toml --run-dir exp_parts --threads 1 > exp_parts.log
+for stage in roel dads dads_dr; do
+  cmp -s "exp_once/$stage/final/evaluation.safetensors" "exp_parts/$stage/final/evaluation.safetensors" ||
+    fail "experiment: $stage after kill -9 and resume differs from the uninterrupted pipeline"
+done
+expect_bad "other settings" experiment --config exp.toml --run-dir exp_once --experiment.episodes 3
+expect_bad "experiment.baseline_steps" experiment --run-dir x8 --experiment.baseline_steps 0
 echo "roel command end to end: all checks passed"
