@@ -30,7 +30,13 @@ roel::dads::DadsLearnerConfig small_config() {
   c.agent.gradient_steps = 32;
   c.agent.replay_capacity = 5000;
   c.agent.evaluation_episodes = 8;
+  // This test's own SAC: a fixed α = 0.1 on the unscaled reward, no initial collection, the
+  // score per step (the learned-α reference reading is the paper configuration's, not this test's).
   c.agent.sac.alpha = 0.1;
+  c.agent.sac.learn_alpha = false;
+  c.agent.sac.reward_scale = 1.0;
+  c.initial_collect_steps = 0;
+  c.score = roel::dads::DadsLearnerConfig::Score::step_mean;
   c.agent.sac.actor_learning_rate = 1e-3;
   c.agent.sac.critic_learning_rate = 1e-3;
   c.dynamics.hidden = {64, 64};
@@ -165,9 +171,9 @@ TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = s
   poet.training_steps_per_iteration = 2;
   poet.reproduce_every = 2;
   poet.transfer_every = 2;
-  poet.reproduction_threshold = -100;  // the untrained agents score ≈ 0
-  poet.mc_lower = -100;
-  poet.mc_upper = 100;
+  poet.reproduction_threshold = -1e9;  // every parent reproduces, every child passes
+  poet.mc_lower = -1e9;
+  poet.mc_upper = 1e9;
   roel::Rng init_a(1), init_b(1);
   roel::SerialExecutor serial;
   roel::ThreadExecutor threads(2);
@@ -256,9 +262,9 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   poet.training_steps_per_iteration = 1;
   poet.reproduce_every = 1;
   poet.transfer_every = 2;
-  poet.reproduction_threshold = -100;
-  poet.mc_lower = -100;
-  poet.mc_upper = 100;
+  poet.reproduction_threshold = -1e9;  // every parent reproduces, every child passes
+  poet.mc_lower = -1e9;
+  poet.mc_upper = 1e9;
   roel::Rng init(3);
   roel::ThreadExecutor threads(2);
   roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(

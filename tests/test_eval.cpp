@@ -45,6 +45,10 @@ const Learner& trained_learner() {
     c.agent.sac.actor_learning_rate = c.agent.sac.critic_learning_rate = c.dynamics.learning_rate = 1e-3;
     c.dynamics.steps_per_iteration = 16;
     c.dynamics.variance = roel::nn::MixtureVariance::learned;
+    c.agent.sac.alpha = 0.1;  // test_dads_learner's fixed-α SAC, no initial collection
+    c.agent.sac.learn_alpha = false;
+    c.agent.sac.reward_scale = 1.0;
+    c.initial_collect_steps = 0;
     roel::Rng init(7);
     Learner l(c, roel::dads::DiscreteUniformPrior(8), init);
     roel::PointMass env(wide_box(), 0);
