@@ -549,8 +549,16 @@ TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 b
     REQUIRE(e.ground_roughness <= 1.0);
     REQUIRE(e.pit_gap.high <= bounded.max_pit_gap);
   }
+  // From the flat start, a pit-gap bound of 1.2 holds the gaps' upper end at 1.2 and reaches it.
   bounded.max_pit_gap = 1.2;
-  for (int i = 0; i < 200; ++i) REQUIRE((e = e.mutate(rng, bounded)).pit_gap.high <= 1.2 + 1e-9);
+  roel::TerrainEncoding f;
+  double widest = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    f = f.mutate(rng, bounded);
+    REQUIRE(f.pit_gap.high <= 1.2 + 1e-9);
+    widest = std::max(widest, f.pit_gap.high);
+  }
+  CHECK(widest == doctest::Approx(1.2));
 }
 
 TEST_CASE("mutation bounds are validated and read back from JSON, naming the key") {
