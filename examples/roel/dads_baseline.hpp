@@ -68,6 +68,14 @@ class DadsCommand {
     return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt);
   }
 
+  /// A chunk's metrics line in a few words, for progress lines.
+  static std::string chunk_status(const nlohmann::json& line) {
+    char status[160];
+    std::snprintf(status, sizeof status, "dynamics loss %.3f, intrinsic reward %.3f, alpha %.3f",
+                  line.value("dynamics_loss", 0.0), line.value("intrinsic_reward", 0.0), line.value("alpha", 0.0));
+    return status;
+  }
+
   /// The run's settings as config.json stores them (a new run): learner, region, chunking.
   nlohmann::json new_run_config() const {
     settings_check();
@@ -108,11 +116,8 @@ class DadsCommand {
     const auto start = std::chrono::steady_clock::now();
     Progress progress(run.config().steps, run.steps_done());
     run.run(env, [&](const nlohmann::json& line) {
-      char status[160];
-      std::snprintf(status, sizeof status, "dynamics loss %.3f, intrinsic reward %.3f, alpha %.3f",
-                    line.value("dynamics_loss", 0.0), line.value("intrinsic_reward", 0.0), line.value("alpha", 0.0));
       if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
-      else progress.update(run.steps_done(), status);
+      else progress.update(run.steps_done(), chunk_status(line));
     });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("\n%s: %d DADS steps done (%.1f s this session)\n", label.c_str(), run.steps_done(), seconds);

@@ -172,10 +172,7 @@ class ExperimentCommand {
     exec::LanePool lanes(cores);
     const bool resume = std::filesystem::exists(RunDirectory(dads.run_dir_).config_path());
     dads.train(lanes, resume ? std::optional<int>(0) : std::nullopt, [&](const nlohmann::json& line, int done, int steps) {
-      char status[160];
-      std::snprintf(status, sizeof status, "dynamics loss %.3f, intrinsic reward %.3f, alpha %.3f",
-                    line.value("dynamics_loss", 0.0), line.value("intrinsic_reward", 0.0), line.value("alpha", 0.0));
-      ctx.progress(done, steps, status);
+      ctx.progress(done, steps, DadsCommand::chunk_status(line));
     });
     const auto run = open_run(dads.run_dir_);
     const WalkerAgent agent = load_agent(run);

@@ -331,9 +331,8 @@ class POET {
 
   /// Which bound of the minimal criterion refuses `score`: "mc_lower", "mc_upper" or null.
   nlohmann::json refused_by(double score) const {
-    if (!(score >= config_.mc_lower)) return "mc_lower";
-    if (score > config_.mc_upper) return "mc_upper";
-    return nullptr;
+    if (minimal_criterion(score, config_.mc_lower, config_.mc_upper)) return nullptr;
+    return score > config_.mc_upper ? "mc_upper" : "mc_lower";  // NaN counts as below
   }
 
   /// The oldest pairs retire to the archive while the active list is over capacity (first in
