@@ -16,6 +16,8 @@
 
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
+#include <roel/run/learner_run.hpp>
+#include <stdexcept>
 
 #include "support/fixtures.hpp"
 
@@ -318,4 +320,71 @@ TEST_CASE("the metrics reader skips a torn last line and a damaged line without 
   CHECK(roel::io::read_file(run.metrics_path()) == "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n");
   run.truncate_metrics_after(0);
   CHECK(roel::io::read_file(run.metrics_path()) == "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n");
+}
+
+namespace {
+
+/// PointMass that stops the process's work (throws) after a given number of steps: a kill in
+/// the middle of a DADS training step, as far as the run directory can tell.
+struct StoppingPointMass : roel::PointMass {
+  using roel::PointMass::PointMass;
+  long steps_left = -1;  ///< < 0: never stop
+  roel::StepResult step(roel::ConstVectorRef action) {
+    if (steps_left == 0) throw std::runtime_error("stopped");
+    if (steps_left > 0) --steps_left;
+    return roel::PointMass::step(action);
+  }
+};
+
+using DadsRun = roel::run::LearnerRun<StoppingPointMass, roel::dads::DadsLearner<StoppingPointMass>>;
+
+roel::dads::DadsLearner<StoppingPointMass> tiny_dads_learner() {
+  roel::Rng init(4);
+  auto c = roel::testing::tiny_dads_config();
+  c.initial_collect_steps = 30;
+  return roel::dads::DadsLearner<StoppingPointMass>(c, roel::dads::DiscreteUniformPrior(3), init);
+}
+
+}  // namespace
+
+TEST_CASE("a single-learner run stopped in the middle of a step resumes to the uninterrupted run") {
+  // 7 DADS steps of 60 environment steps in chunks of 3; PointMass episodes last 100 steps, so
+  // episodes run across steps and the stops fall inside episodes and inside chunks.
+  const roel::run::LearnerRunConfig config{9, 7, 3};
+  const auto straight_dir = fresh_dir("learner_run_straight");
+  {
+    auto run = DadsRun::create(straight_dir, config, tiny_dads_learner());
+    StoppingPointMass env(roel::PointMassEncoding{}, 0);
+    run.run(env);
+    CHECK(run.steps_done() == 7);
+  }
+  const auto parts_dir = fresh_dir("learner_run_parts");
+  DadsRun::create(parts_dir, config, tiny_dads_learner());
+  int stops = 0;
+  for (long after : {150L, 200L, 190L, 1000L}) {  // environment steps until the stop, per session
+    auto run = DadsRun::resume(parts_dir, tiny_dads_learner());
+    const int before = run.steps_done();
+    StoppingPointMass env(roel::PointMassEncoding{}, 0);
+    env.steps_left = after;
+    try {
+      run.run(env);
+    } catch (const std::runtime_error&) {
+      ++stops;
+      // Every step finished before the stop was checkpointed (a session's budget also pays for
+      // rebuilding the episode in progress, at most 100 steps, and the first step collects 30
+      // more): at least ⌊(after − 130) / 60⌋ + … steps; here each session keeps ≥ 1.
+      const auto resumed = DadsRun::resume(parts_dir, tiny_dads_learner());
+      CHECK(resumed.steps_done() >= before + 1);
+      CHECK(resumed.steps_done() < 7);
+    }
+  }
+  CHECK(stops == 3);  // the last session ran to the end
+  auto a = roel::RunDirectory(straight_dir).read_latest_checkpoint();
+  auto b = roel::RunDirectory(parts_dir).read_latest_checkpoint();
+  REQUIRE(a);
+  REQUIRE(b);
+  CHECK(a->state == b->state);
+  CHECK(roel::io::serialize_safetensors(a->agents) == roel::io::serialize_safetensors(b->agents));
+  CHECK(roel::RunDirectory(straight_dir).read_metrics() == roel::RunDirectory(parts_dir).read_metrics());
+  CHECK(roel::RunDirectory(parts_dir).read_metrics().size() == 3);  // chunks ending at 3, 6, 7
 }

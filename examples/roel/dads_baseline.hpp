@@ -39,6 +39,10 @@ class DadsCommand {
         ->capture_default_str();
     app_->add_option("--steps", steps_, "DADS training steps (each: collect, dynamics, SAC updates)")
         ->capture_default_str();
+    app_->add_option("--checkpoint-steps", checkpoint_steps_,
+                     "also checkpoint every N steps inside a chunk (1: a stop loses at most the step under way; "
+                     "0: at chunk ends only); results do not depend on it")
+        ->capture_default_str();
     app_->add_option("--checkpoint-every", checkpoint_every_, "DADS steps per chunk: one metrics line and checkpoint")
         ->capture_default_str();
     app_->add_option("--seed", seed_, "master seed")->capture_default_str();
@@ -115,10 +119,13 @@ class DadsCommand {
     const exec::LaneScope lane_scope(&lanes);
     const auto start = std::chrono::steady_clock::now();
     Progress progress(run.config().steps, run.steps_done());
-    run.run(env, [&](const nlohmann::json& line) {
-      if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
-      else progress.update(run.steps_done(), chunk_status(line));
-    });
+    run.run(
+        env,
+        [&](const nlohmann::json& line) {
+          if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
+          else progress.update(run.steps_done(), chunk_status(line));
+        },
+        checkpoint_steps_);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("\n%s: %d DADS steps done (%.1f s this session)\n", label.c_str(), run.steps_done(), seconds);
     std::printf("outputs: %s/config.json, %s/metrics.jsonl, %s/checkpoints/\n", dir.c_str(), dir.c_str(), dir.c_str());
@@ -129,6 +136,7 @@ class DadsCommand {
   std::string run_dir_ = "runs/dads";
   int steps_ = 5600;  // paper A.2: "The baseline is trained for 5600 steps"
   int checkpoint_every_ = 40;
+  int checkpoint_steps_ = 1;
   std::uint64_t seed_ = 0;
   bool resume_ = false;
   std::string encoding_ = "normal";

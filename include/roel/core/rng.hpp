@@ -15,6 +15,8 @@
 
 #include "roel/core/error.hpp"
 
+#include <nlohmann/json.hpp>
+
 namespace roel {
 
 /// SplitMix64 finalizer: a bijective 64-bit mix, used to derive stream seeds.
@@ -137,5 +139,19 @@ class Rng {
   bool has_spare_ = false;
   double spare_ = 0.0;
 };
+
+/// An Rng's state as JSON ({"words": [4 integers], "has_spare", "spare"}), the form checkpoints
+/// store; `spare` round-trips exactly (nlohmann writes the shortest exact decimal).
+inline nlohmann::json to_json(const Rng::State& s) {
+  return {{"words", s.words}, {"has_spare", s.has_spare}, {"spare", s.spare}};
+}
+/// Reads `to_json`'s form; throws nlohmann::json::exception on a malformed one (callers name the file).
+inline Rng::State rng_state_from_json(const nlohmann::json& j) {
+  Rng::State s;
+  s.words = j.at("words").get<std::array<std::uint64_t, 4>>();
+  s.has_spare = j.at("has_spare").get<bool>();
+  s.spare = j.at("spare").get<double>();
+  return s;
+}
 
 }  // namespace roel

@@ -243,7 +243,7 @@ class DadsLearner {
     agent_.save(file, prefix + ".agent");
     dynamics_.save(file, prefix + ".skill_dynamics");
     const Rng::State r = agent_.sac().reward().rng().state();
-    file.metadata[prefix + ".reward_rng"] = nlohmann::json{{"words", r.words}, {"has_spare", r.has_spare}, {"spare", r.spare}}.dump();
+    file.metadata[prefix + ".reward_rng"] = to_json(r).dump();
   }
 
   void load(const io::TensorFile& file, const std::string& prefix) {
@@ -255,12 +255,7 @@ class DadsLearner {
     const auto it = file.metadata.find(prefix + ".reward_rng");
     if (it == file.metadata.end()) throw Error(where + ": reward_rng is missing");
     try {
-      const auto j = nlohmann::json::parse(it->second);
-      Rng::State r;
-      r.words = j.at("words").get<std::array<std::uint64_t, 4>>();
-      r.has_spare = j.at("has_spare").get<bool>();
-      r.spare = j.at("spare").get<double>();
-      copy.agent_.sac().reward().rng().set_state(r);
+      copy.agent_.sac().reward().rng().set_state(rng_state_from_json(nlohmann::json::parse(it->second)));
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": malformed reward_rng: " + e.what());
     }

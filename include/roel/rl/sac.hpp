@@ -544,8 +544,7 @@ class Sac {
                             {"updates", updates_}};
     for (const auto& [name, opt] : optimizers()) state["adam_steps"][name] = opt->steps();
     state["adam_steps"]["alpha"] = alpha_optimizer_.steps();
-    const Rng::State rs = noise_rng_.state();
-    state["noise_rng"] = {{"words", rs.words}, {"has_spare", rs.has_spare}, {"spare", rs.spare}};
+    state["noise_rng"] = to_json(noise_rng_.state());
     file.metadata[p + "sac"] = state.dump();
   }
 
@@ -594,10 +593,7 @@ class Sac {
       alpha_optimizer.set_steps(state.at("adam_steps").at("alpha").get<std::int64_t>());
       const float log_alpha = state.at("log_alpha").get<float>();
       const auto updates = state.at("updates").get<std::int64_t>();
-      Rng::State rs;
-      rs.words = state.at("noise_rng").at("words").get<std::array<std::uint64_t, 4>>();
-      rs.has_spare = state.at("noise_rng").at("has_spare").get<bool>();
-      rs.spare = state.at("noise_rng").at("spare").get<double>();
+      const Rng::State rs = rng_state_from_json(state.at("noise_rng"));
       // Everything parsed: commit.
       for (std::size_t i = 0; i < nets.size(); ++i) *nets[i].second = std::move(net_copies[i]);
       for (std::size_t i = 0; i < opts.size(); ++i) *opts[i].second = std::move(opt_copies[i]);

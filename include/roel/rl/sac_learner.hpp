@@ -146,7 +146,11 @@ class SacLearner {
     if (config_.environment_copies > 1) return collect_with_copies(env, steps, rng);
     TrainStepReport report;
     double finished_return_sum = 0.0;
-    if (training_env_ != &env) episode_active_ = false;
+    if (training_env_ != &env) {
+      // A checkpoint taken mid-episode continues that episode in this (freshly built) env.
+      if (episode_journaled_) replay_episode(env);
+      else episode_active_ = false;
+    }
     training_env_ = &env;
     for (int t = 0; t < steps; ++t) {
       if (!episode_active_) begin_episode(env, rng);
@@ -164,6 +168,7 @@ class SacLearner {
         action_ = sac_.act(observation_, skill_, rng, /*deterministic=*/false).col(0);
       }
       const StepResult result = env.step(action_);
+      episode_actions_.insert(episode_actions_.end(), action_.data(), action_.data() + action_.size());
       if (!env.observation().allFinite() || !std::isfinite(result.reward)) {
         ++environment_steps_;
         drop_episode(std::isfinite(result.reward) ? "observation" : "reward");
@@ -250,6 +255,7 @@ class SacLearner {
   /// Forgets the running episode: the next collection resets its environment first.
   void end_episode() noexcept {
     episode_active_ = false;
+    episode_journaled_ = false;
     training_env_ = nullptr;
     copies_.clear();
   }
@@ -277,11 +283,24 @@ class SacLearner {
     return total / config_.evaluation_episodes;
   }
 
-  /// Complete learner state under `prefix`: SAC, replay buffer, counters.
+  /// Complete learner state under `prefix`: SAC, replay buffer, counters, and the training
+  /// episode in progress (one environment): the stream its reset drew from and the actions
+  /// since, so that `load` + the next `collect` continue it in a freshly built environment —
+  /// a run checkpointed mid-episode resumes exactly (the environment must be deterministic).
   void save(io::TensorFile& file, const std::string& prefix) const {
     sac_.save(file, prefix + ".sac");
     replay_.save(file, prefix + ".replay");
     file.metadata[prefix + ".environment_steps"] = std::to_string(environment_steps_);
+    if (episode_active_ && config_.environment_copies == 1) {
+      file.metadata[prefix + ".episode"] =
+          nlohmann::json{{"reset_rng", to_json(episode_reset_rng_.state())},
+                         {"skill", std::vector<float>(skill_.data(), skill_.data() + skill_.size())},
+                         {"step", episode_step_},
+                         {"return", episode_return_}}
+              .dump();
+      const auto n = static_cast<std::int64_t>(episode_actions_.size()) / Env::action_dim;
+      file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, episode_actions_});
+    }
     // Faults not yet reported travel with the agent (e.g. between processes).
     if (!faults_.empty()) file.metadata[prefix + ".numerical_faults"] = faults_.dump();
   }
@@ -308,6 +327,33 @@ class SacLearner {
     } catch (const std::logic_error&) {
       throw Error::invalid(where, "environment_steps", steps->second, "an integer");
     }
+    // The episode in progress, if the checkpoint was taken during one.
+    bool journaled = false;
+    Rng reset_rng;
+    Vector skill = Vector::Zero(skills_.skill_dim());
+    std::int64_t step = 0;
+    double episode_return = 0.0;
+    std::vector<float> actions;
+    if (const auto e = file.metadata.find(prefix + ".episode"); e != file.metadata.end()) {
+      const io::Tensor* a = file.find(prefix + ".episode_actions");
+      try {
+        const auto j = nlohmann::json::parse(e->second);
+        reset_rng.set_state(rng_state_from_json(j.at("reset_rng")));
+        const auto z = j.at("skill").get<std::vector<float>>();
+        if (static_cast<Eigen::Index>(z.size()) != skill.size())
+          throw Error::invalid(where, "episode.skill", z.size(), "a skill of width " + std::to_string(skill.size()));
+        skill = Eigen::Map<const Vector>(z.data(), skill.size());
+        step = j.at("step").get<std::int64_t>();
+        episode_return = j.at("return").get<double>();
+      } catch (const nlohmann::json::exception& ex) {
+        throw Error::invalid(where, "episode", e->second.substr(0, 80), std::string("the episode in progress (") + ex.what() + ")");
+      }
+      if (a == nullptr || a->shape.size() != 2 || a->shape[1] != Env::action_dim || a->shape[0] < step)
+        throw Error::invalid(where, "episode_actions", a == nullptr ? "(missing)" : std::to_string(a->element_count()),
+                             "the episode's actions, steps × " + std::to_string(Env::action_dim));
+      actions = a->data;
+      journaled = true;
+    }
     sac_ = std::move(sac);
     replay_ = std::move(replay);
     environment_steps_ = count;
@@ -316,6 +362,12 @@ class SacLearner {
     episode_active_ = false;
     training_env_ = nullptr;
     copies_.clear();
+    episode_journaled_ = journaled;
+    episode_reset_rng_ = reset_rng;
+    skill_ = skill;
+    episode_step_ = step;
+    episode_return_ = episode_return;
+    episode_actions_ = std::move(actions);
   }
 
   /// Drops what only training needs (the replay buffer): POET calls it when a pair retires to
@@ -361,11 +413,31 @@ class SacLearner {
   }
 
   void begin_episode(Env& env, Rng& rng) {
+    episode_reset_rng_ = rng;
+    episode_actions_.clear();
     env.reset(rng);
     skills_.sample(rng, skill_);
     episode_return_ = 0.0;
     episode_step_ = 0;
     episode_active_ = true;
+  }
+
+  /// Rebuilds the journaled episode in `env`: the same reset, then the same actions. The last
+  /// observation must be the one the replay buffer holds for the episode's last transition.
+  void replay_episode(Env& env) {
+    Rng rng = episode_reset_rng_;
+    env.reset(rng);
+    const Eigen::Index steps = static_cast<Eigen::Index>(episode_actions_.size()) / Env::action_dim;
+    for (Eigen::Index t = 0; t < steps; ++t)
+      env.step(Eigen::Map<const Vector>(episode_actions_.data() + t * Env::action_dim, Env::action_dim));
+    if (steps > 0 && replay_.size() > 0) {
+      const auto last = static_cast<Eigen::Index>((replay_.added() - 1) % replay_.capacity());
+      if (!(env.observation() == replay_.storage().next_observations.col(last)))
+        throw Error("SacLearner: the episode in progress could not be rebuilt: the environment is not the one "
+                    "checkpointed, or not deterministic (its last observation differs)");
+    }
+    episode_active_ = true;
+    episode_journaled_ = false;
   }
 
   /// `collect` over `environment_copies` environments in lockstep: copy 0 is `env`, the others
@@ -509,6 +581,11 @@ class SacLearner {
   double episode_return_ = 0.0;
   std::int64_t episode_step_ = 0;
   bool episode_active_ = false;
+  // The training episode's journal: the stream its reset drew from and its actions, so a
+  // checkpoint taken mid-episode continues it (replay_episode).
+  Rng episode_reset_rng_;
+  std::vector<float> episode_actions_;
+  bool episode_journaled_ = false;  ///< loaded from a checkpoint, not yet replayed
   const Env* training_env_ = nullptr;
   LastGood<typename Sac<R>::TrainingState> good_;
   NumericalFaultLog faults_;

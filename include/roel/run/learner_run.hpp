@@ -6,8 +6,8 @@
 ///
 /// Training runs in chunks of `chunk` training steps. A chunk starts fresh episodes and draws
 /// from its own stream Rng::stream(seed, {steps done}, training) — as a POET iteration trains
-/// a pair — so a run resumed from the checkpoint written after each chunk equals an
-/// uninterrupted one, bit for bit.
+/// a pair. Checkpoints come after every step (by default): a resumed run equals an
+/// uninterrupted one, bit for bit, wherever it stopped.
 ///
 /// config.json holds `extra` (what a program needs to rebuild its agent) and, under "run", the
 /// LearnerRunConfig; metrics.jsonl one line per chunk: `iteration` = `steps_done`, the agent's
@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -82,17 +83,22 @@ class LearnerRun {
     LearnerRunConfig config = LearnerRunConfig::from_json(stored.at("run"), where);
     if (steps > 0) config.steps = steps;
     int done = 0;
+    std::optional<Chunk> chunk;
     if (const auto checkpoint = run.read_latest_checkpoint()) {
       agent_template.load(checkpoint->agents, "agent");
       try {
         done = checkpoint->state.at("steps_done").get<int>();
+        if (const auto c = checkpoint->state.find("chunk"); c != checkpoint->state.end()) {
+          chunk = Chunk{c->at("start").get<int>(), Rng{}, c->at("reports")};
+          chunk->rng.set_state(rng_state_from_json(c->at("rng")));
+        }
       } catch (const nlohmann::json::exception& e) {
         throw Error((checkpoint->directory / "state.json").string() + ": malformed: " + e.what());
       }
     }
     run.truncate_metrics_after(done);
     run.remove_leftovers();
-    return LearnerRun(std::move(run), config, std::move(agent_template), done);
+    return LearnerRun(std::move(run), config, std::move(agent_template), done, std::move(chunk));
   }
 
   const LearnerRunConfig& config() const noexcept { return config_; }
@@ -103,46 +109,74 @@ class LearnerRun {
   const Agent& agent() const noexcept { return agent_; }
 
   /// Trains chunk by chunk to `config().steps`; after each chunk appends its metrics line,
-  /// writes the checkpoint, then calls `on_chunk(line)`.
-  void run(Env& env, const std::function<void(const nlohmann::json&)>& on_chunk = {}) {
+  /// writes the checkpoint, then calls `on_chunk(line)`. Inside a chunk a checkpoint is also
+  /// written every `checkpoint_every` steps (0: only at chunk ends), holding the chunk's stream,
+  /// its step reports so far and the agent's episode in progress: a stop anywhere loses at
+  /// most the training step under way, and the resumed run equals the uninterrupted one.
+  void run(Env& env, const std::function<void(const nlohmann::json&)>& on_chunk = {}, int checkpoint_every = 1) {
     while (done_ < config_.steps) {
-      const int n = std::min(config_.chunk, config_.steps - done_);
-      Rng rng = Rng::stream(config_.seed, {static_cast<std::uint64_t>(done_)}, Purpose::training);
-      end_episode();
-      nlohmann::json reports = nlohmann::json::array();
-      for (int s = 0; s < n; ++s) reports.push_back(agent_.train_step(env, rng).to_json());
-      done_ += n;
-      nlohmann::json line{{"iteration", done_}, {"steps_done", done_}};
-      if constexpr (requires(const Agent& a) { a.agent().environment_steps(); })
-        line["environment_steps"] = agent_.agent().environment_steps();
-      for (auto it = reports.front().begin(); it != reports.front().end(); ++it) {
-        double sum = 0.0;
-        int count = 0;
-        for (const auto& r : reports)
-          if (r.contains(it.key()) && r[it.key()].is_number()) {
-            sum += r[it.key()].get<double>();
-            ++count;
-          }
-        if (count > 0) line[it.key()] = sum / count;
+      if (!chunk_) {
+        chunk_ = Chunk{done_, Rng::stream(config_.seed, {static_cast<std::uint64_t>(done_)}, Purpose::training),
+                       nlohmann::json::array()};
+        end_episode();
       }
-      line["steps"] = reports;
-      // Faults detected and rolled back (core/numerical_fault.hpp), as POET logs them.
-      if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
-        nlohmann::json faults = nlohmann::json::array();
-        for (const auto& fault : agent_.take_numerical_faults()) faults.push_back(fault.to_json());
-        if (!faults.empty()) line["numerical_faults"] = faults;
+      const int end = std::min(chunk_->start + config_.chunk, config_.steps);
+      while (done_ < end) {
+        chunk_->reports.push_back(agent_.train_step(env, chunk_->rng).to_json());
+        ++done_;
+        if (done_ < end && checkpoint_every > 0 && (done_ - chunk_->start) % checkpoint_every == 0)
+          checkpoint({{"steps_done", done_},
+                      {"chunk", {{"start", chunk_->start}, {"rng", to_json(chunk_->rng.state())}, {"reports", chunk_->reports}}}});
       }
+      const nlohmann::json line = chunk_line(chunk_->reports);
+      chunk_.reset();
       run_.append_metrics(line);
-      io::TensorFile agents;
-      agent_.save(agents, "agent");
-      run_.write_checkpoint(done_, {{"steps_done", done_}}, agents);
+      checkpoint({{"steps_done", done_}});
       if (on_chunk) on_chunk(line);
     }
   }
 
  private:
-  LearnerRun(RunDirectory run, LearnerRunConfig config, Agent agent, int done)
-      : run_(std::move(run)), config_(config), agent_(std::move(agent)), done_(done) {}
+  /// The chunk under way: where it started, its stream, the reports of its steps so far.
+  struct Chunk {
+    int start = 0;
+    Rng rng;
+    nlohmann::json reports;
+  };
+
+  LearnerRun(RunDirectory run, LearnerRunConfig config, Agent agent, int done, std::optional<Chunk> chunk = {})
+      : run_(std::move(run)), config_(config), agent_(std::move(agent)), done_(done), chunk_(std::move(chunk)) {}
+
+  void checkpoint(const nlohmann::json& state) const {
+    io::TensorFile agents;
+    agent_.save(agents, "agent");
+    run_.write_checkpoint(done_, state, agents);
+  }
+
+  /// A chunk's metrics line: steps done, environment steps, the mean of every number the step
+  /// reports hold, the reports, and the numerical faults rolled back from.
+  nlohmann::json chunk_line(const nlohmann::json& reports) {
+    nlohmann::json line{{"iteration", done_}, {"steps_done", done_}};
+    if constexpr (requires(const Agent& a) { a.agent().environment_steps(); })
+      line["environment_steps"] = agent_.agent().environment_steps();
+    for (auto it = reports.front().begin(); it != reports.front().end(); ++it) {
+      double sum = 0.0;
+      int count = 0;
+      for (const auto& r : reports)
+        if (r.contains(it.key()) && r[it.key()].is_number()) {
+          sum += r[it.key()].get<double>();
+          ++count;
+        }
+      if (count > 0) line[it.key()] = sum / count;
+    }
+    line["steps"] = reports;
+    if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
+      nlohmann::json faults = nlohmann::json::array();
+      for (const auto& fault : agent_.take_numerical_faults()) faults.push_back(fault.to_json());
+      if (!faults.empty()) line["numerical_faults"] = faults;
+    }
+    return line;
+  }
 
   void end_episode() {
     if constexpr (requires(Agent& a) { a.agent().end_episode(); }) agent_.agent().end_episode();
@@ -153,6 +187,7 @@ class LearnerRun {
   LearnerRunConfig config_;
   Agent agent_;
   int done_ = 0;
+  std::optional<Chunk> chunk_;
 };
 
 }  // namespace roel::run
