@@ -279,3 +279,21 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   CHECK(lines[1]["reproduction"].contains("pata_ec_scores"));
   for (const auto& p : run.active()) CHECK(std::isfinite(p.score()));
 }
+
+TEST_CASE("the POET score: reward per step (paper reading) or episode return, the same rewards") {
+  // PointMass episodes last 100 steps, so over 2 episodes the mean episode return is 100 times
+  // the reward per step pooled over them — an oracle independent of the reward kernel.
+  auto config = roel::testing::tiny_dads_config();
+  config.agent.evaluation_episodes = 2;
+  CHECK(config.score == roel::dads::DadsLearnerConfig::Score::step_mean);  // the paper configuration's
+  roel::Rng init_a(5), init_b(5);
+  Learner per_step(config, roel::dads::DiscreteUniformPrior(4), init_a);
+  config.score = roel::dads::DadsLearnerConfig::Score::episode_return;
+  Learner per_episode(config, roel::dads::DiscreteUniformPrior(4), init_b);
+  roel::PointMass env(wide_box(), 0);
+  roel::Rng ra(6), rb(6);
+  const double step_mean = per_step.score(env, ra);
+  const double episode_return = per_episode.score(env, rb);
+  CHECK(std::abs(step_mean) > 1e-4);
+  CHECK(episode_return == doctest::Approx(100.0 * step_mean).epsilon(1e-9));
+}

@@ -304,3 +304,71 @@ TEST_CASE("a TOML config refuses wrong types and malformed text with file and li
   CHECK_THROWS_WITH_AS(TomlFixture().parse("[dads]\nlearning_rate = 1e-3\nlearning_rate = 2e-3\n", {}),
                        doctest::Contains("malformed TOML"), roel::Error);
 }
+
+namespace {
+
+/// A course of one coordinate: each step moves the walker by its action; the first obstacle is
+/// at 5. What a skill "travels" and whether it "reaches the first obstacle" is known exactly.
+struct Line {
+  static constexpr int observation_dim = 1;
+  static constexpr int action_dim = 1;
+  roel::Vector x = roel::Vector::Zero(1);
+  int steps = 0;
+  int limit = 8;
+  void reset(roel::Rng&) {
+    x.setZero();
+    steps = 0;
+  }
+  roel::StepResult step(roel::ConstVectorRef a) {
+    x[0] += a[0];
+    return {0.0f, false, ++steps >= limit};
+  }
+  const roel::Vector& observation() const { return x; }
+  double course_position() const { return x[0]; }
+  double first_obstacle_position() const { return 5.0; }
+};
+
+/// Acts a = 0.5 · z (deterministic), whatever the observation.
+struct SkillTimesHalf {
+  int skill_dim() const { return 1; }
+  void act_deterministic(roel::ConstMatrixRef, roel::ConstMatrixRef skills, roel::nn::Mlp<float>::Workspace&,
+                         roel::Matrix&, roel::Matrix& actions) const {
+    actions = 0.5f * skills;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("skill rollouts measure how far each episode travels and whether it meets the first obstacle") {
+  roel::Rng rng(3);
+  roel::Vector z(1);
+  z << 1.0f;  // 8 steps of 0.5: 4 m, short of the obstacle at 5
+  auto slow = roel::eval::rollout_skill(SkillTimesHalf{}, z, 3, [](int) { return Line{}; }, rng);
+  REQUIRE(slow.displacements.size() == 3);
+  for (std::size_t e = 0; e < 3; ++e) {
+    CHECK(slow.displacements[e] == doctest::Approx(4.0));
+    CHECK_FALSE(slow.reached_first_obstacle[e]);
+  }
+  z << 1.6f;  // 8 × 0.8 = 6.4 m: past it
+  auto fast = roel::eval::rollout_skill(SkillTimesHalf{}, z, 2, [](int) { return Line{}; }, rng);
+  CHECK(fast.displacements[0] == doctest::Approx(6.4));
+  CHECK(fast.reached_first_obstacle[1]);
+  z << -2.0f;  // backwards: −8 m, never reaches it
+  auto back = roel::eval::rollout_skill(SkillTimesHalf{}, z, 1, [](int) { return Line{}; }, rng);
+  CHECK(back.displacements[0] == doctest::Approx(-8.0));
+  CHECK_FALSE(back.reached_first_obstacle[0]);
+}
+
+TEST_CASE("the walker's first obstacle: none on flat terrain, past the start pad on the out-of-sample terrain") {
+  roel::Rng rng(1);
+  roel::BipedalWalker flat(roel::TerrainEncoding::flat(), 2);
+  flat.reset(rng);
+  CHECK(std::isinf(flat.first_obstacle_position()));
+  roel::BipedalWalker oos(roel::TerrainEncoding::out_of_sample_test(), 2);
+  oos.reset(rng);
+  const double start = oos.course_position();
+  CHECK(std::isfinite(oos.first_obstacle_position()));
+  // gym's walker starts mid start pad (TERRAIN_STARTPAD = 20 steps of 14/30 m); obstacles follow it.
+  CHECK(oos.first_obstacle_position() > start);
+  CHECK(oos.first_obstacle_position() >= 20 * 14.0 / 30.0);
+}

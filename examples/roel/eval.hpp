@@ -101,7 +101,7 @@ class EvalCommand {
       const WalkerAgent agent = load_agent(runs[r], pair_, &pair_used);
       std::ostringstream returns_csv, fits_csv, error_csv;
       returns_csv << "run,encoding,skill,episode,return\n";
-      fits_csv << "run,encoding,skill,mean,sd,episodes,mean_length\n";
+      fits_csv << "run,encoding,skill,mean,sd,episodes,mean_length,mean_displacement,reached_first_obstacle\n";
       error_csv << "run,encoding,step,entry,mean,sd,skills\n";
       nlohmann::json run_summary{{"run_dir", runs[r].dir.string()}, {"kind", runs[r].label}};
       if (runs[r].label == "ROEL") run_summary["pair"] = pair_used;
@@ -115,7 +115,8 @@ class EvalCommand {
             returns_csv << labels[r] << ',' << enc << ',' << k << ',' << i << ',' << result.returns[k][i] << '\n';
           const auto& f = result.skill_returns[k];
           fits_csv << labels[r] << ',' << enc << ',' << k << ',' << f.mean << ',' << f.sd << ',' << f.samples << ','
-                   << result.mean_episode_length[k] << '\n';
+                   << result.mean_episode_length[k] << ',' << result.mean_displacement[k] << ','
+                   << result.reached_first_obstacle[k] << '\n';
         }
         const auto& curve = result.dynamics_error;
         for (std::size_t t = 0; t < curve.skills_at_step.size(); ++t)
@@ -129,6 +130,12 @@ class EvalCommand {
         double length = 0.0;
         for (double l : result.mean_episode_length) length += l;
         s["mean_episode_length"] = length / static_cast<double>(result.mean_episode_length.size());
+        // What the skills do: how far they go (hull x, m) and whether they meet the terrain.
+        s["mean_displacement"] = result.mean_displacement;
+        s["skills_travelling_over_5m"] =
+            std::count_if(result.mean_displacement.begin(), result.mean_displacement.end(), [](double d) { return d > 5.0; });
+        s["skills_reaching_first_obstacle"] = std::count_if(
+            result.reached_first_obstacle.begin(), result.reached_first_obstacle.end(), [](double f) { return f >= 0.5; });
         run_summary[enc] = s;
         write_figure3_data(out, labels[r], enc, result);
         write_figure4_data(out, labels[r], enc, result);
@@ -242,17 +249,18 @@ class EvalCommand {
   }
 
   static void print_summary(const nlohmann::json& summary, const std::vector<std::string>& labels) {
-    std::printf("\n%-9s %-14s %12s %12s %10s %10s %10s %9s\n", "run", "terrain", "dispersion", "mean shift", "err x-vel",
-                "err y-vel", "err angle", "length");
+    std::printf("\n%-9s %-14s %12s %12s %10s %10s %10s %9s %6s %9s\n", "run", "terrain", "dispersion", "mean shift",
+                "err x-vel", "err y-vel", "err angle", "length", ">5 m", "obstacle");
     for (const auto& label : labels) {
       const auto& s = summary.at(label);
       for (const char* enc : {"in_sample", "out_of_sample"}) {
         const auto& e = s.at(enc);
-        std::printf("%-9s %-14s %12.3f %12s %10.4f %10.4f %10.4f %9.1f\n", label.c_str(), enc,
+        std::printf("%-9s %-14s %12.3f %12s %10.4f %10.4f %10.4f %9.1f %6d %9d\n", label.c_str(), enc,
                     e.at("dispersion_of_skill_means").get<double>(),
                     std::string(enc) == "in_sample" ? "" : std::to_string(s.at("mean_shift_of_skill_means").get<double>()).c_str(),
                     e.at("dynamics_error_x_velocity").get<double>(), e.at("dynamics_error_y_velocity").get<double>(),
-                    e.at("dynamics_error_angle").get<double>(), e.at("mean_episode_length").get<double>());
+                    e.at("dynamics_error_angle").get<double>(), e.at("mean_episode_length").get<double>(),
+                    e.value("skills_travelling_over_5m", 0), e.value("skills_reaching_first_obstacle", 0));
       }
     }
   }

@@ -6,6 +6,7 @@
 //   dads_dr  DADS-DR over the region ROEL visited              final: its agent
 //   eval     figures 3 and 4 (`roel eval` on the three finals)  final: CSVs, summary.json, PNGs
 //   render   figures 1 and 2 (`roel render`)                    final: filmstrips
+//   summary  what the skills do, the POET run, claims, compute   final: summary.json (`roel summary` writes .md too)
 // Running the same command again continues where it stopped (each training stage resumes from
 // its latest checkpoint); later stages read only the earlier stages' final/ directories.
 #include <algorithm>
@@ -25,6 +26,7 @@
 #include "render.hpp"
 #include "runs.hpp"
 #include "settings.hpp"
+#include "summary.hpp"
 
 namespace roel::cli {
 
@@ -38,6 +40,10 @@ class ExperimentCommand {
     app_->add_option("--threads", threads_, "cores to use in every stage (0: all); results do not depend on it")
         ->capture_default_str();
     app_->add_option("--seed", poet_.seed, "master seed of every stage")->capture_default_str();
+    app_->add_option("--checkpoint-steps", checkpoint_steps_,
+                     "baselines: checkpoint every N steps inside a chunk (1: a stop loses at most the step under way; "
+                     "0: at chunk ends only); results do not depend on it")
+        ->capture_default_str();
     app_->add_option("--experiment.baseline_steps", baseline_steps_, "DADS steps of DADS and DADS-DR (paper A.2: 5600)")
         ->capture_default_str();
     app_->add_option("--experiment.chunk", chunk_, "baseline steps per chunk: fresh episodes and a checkpoint")
@@ -87,6 +93,13 @@ class ExperimentCommand {
                   [&](const run::StageContext& ctx) { return dads_stage(ctx, cores, true); }});
     pipeline.add({"eval", 150.0 * episodes_ / 100.0, "DADS steps", [&](const run::StageContext& ctx) { return eval_stage(ctx, cores); }});
     pipeline.add({"render", 10.0, "DADS steps", [&](const run::StageContext& ctx) { return render_stage(ctx); }});
+    pipeline.add({"summary", 1.0, "DADS steps", [&](const run::StageContext& ctx) {
+                    const nlohmann::json summary = SummaryCommand::summarize(root, static_cast<int>(cores));
+                    std::filesystem::create_directories(ctx.final_directory());
+                    io::write_file_atomically(ctx.final_directory() / "summary.json", summary.dump(1) + "\n");
+                    io::write_file_atomically(ctx.final_directory() / "summary.md", SummaryCommand::markdown(summary));
+                    return nlohmann::json{{"claims", summary.at("claims")}, {"compute", summary.at("compute")}};
+                  }});
     pipeline.run();
     std::printf("experiment done: %s (stages' final outputs in %s/<stage>/final/)\n", root.c_str(), root.c_str());
     return 0;
@@ -165,6 +178,7 @@ class ExperimentCommand {
     dads.run_dir_ = (ctx.directory() / "run").string();
     dads.steps_ = baseline_steps_;
     dads.checkpoint_every_ = chunk_;
+    dads.checkpoint_steps_ = checkpoint_steps_;
     dads.seed_ = poet_.seed;
     dads.dads_ = dads_;
     dads.domain_randomization_ = domain_randomization;
@@ -239,6 +253,7 @@ class ExperimentCommand {
   DadsSettings dads_;
   std::string run_dir_;
   std::size_t threads_ = 0;
+  int checkpoint_steps_ = 1;
   int baseline_steps_ = 5600;
   int chunk_ = 40;
   int episodes_ = 100;

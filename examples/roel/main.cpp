@@ -15,6 +15,7 @@
 #include "experiment.hpp"
 #include "render.hpp"
 #include "select.hpp"
+#include "summary.hpp"
 #include "train.hpp"
 
 #ifdef EIGEN_USE_BLAS
@@ -41,12 +42,14 @@ int main(int argc, char** argv) {
   roel::cli::RenderCommand render;
   roel::cli::SelectCommand select;
   roel::cli::ExperimentCommand experiment;
+  roel::cli::SummaryCommand summary;
   train.add(app);
   dads.add(app);
   eval.add(app);
   render.add(app);
   select.add(app);
   experiment.add(app);
+  summary.add(app);
   try {
     app.parse(argc, argv);
     if (train.app()->parsed()) return train.run();
@@ -55,6 +58,7 @@ int main(int argc, char** argv) {
     if (render.app()->parsed()) return render.run();
     if (select.app()->parsed()) return select.run();
     if (experiment.app()->parsed()) return experiment.run();
+    if (summary.app()->parsed()) return summary.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

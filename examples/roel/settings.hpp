@@ -34,7 +34,7 @@ struct DadsSettings {
   int replay_capacity = 10000;
   int initial_collect_steps = 2000;        ///< untrained-policy steps before the first DADS step's
   int evaluation_episodes = 5;             ///< episodes of a POET score
-  std::string score = "episode_return";    ///< POET score: mean intrinsic episode return, or step_mean
+  std::string score = "step_mean";         ///< POET score: intrinsic reward per step, or episode_return
   std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
   bool reward_once_per_step = true;        ///< score the buffer once per DADS step (same rewards, faster)
 
@@ -58,7 +58,7 @@ struct DadsSettings {
     f("initial_collect_steps", &DadsSettings::initial_collect_steps,
       "environment steps collected before the first DADS step (reference: 2000)");
     f("evaluation_episodes", &DadsSettings::evaluation_episodes, "episodes per POET score (paper: 5)");
-    f("score", &DadsSettings::score, "POET score: episode_return (mean intrinsic return, paper) or step_mean");
+    f("score", &DadsSettings::score, "POET score: step_mean (intrinsic reward per step, paper) or episode_return");
     f("variance", &DadsSettings::variance, "skill-dynamics variance: fixed (reference) or learned");
     f("reward_once_per_step", &DadsSettings::reward_once_per_step,
       "score the replay buffer once per DADS step rather than every batch (bit-identical rewards)");

@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
       --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
 
-for sub in "" train dads eval render select experiment; do
+for sub in "" train dads eval render select experiment summary; do
   "$roel" $sub --help >/dev/null || fail "roel $sub --help"
 done
 
@@ -127,12 +127,21 @@ initial_collect_steps = 100
 evaluation_episodes = 1
 TOML
 "$roel" experiment --config exp.toml --run-dir exp_once --threads 2 > exp_once.log
-for stage in roel dads dads_dr eval render; do
+for stage in roel dads dads_dr eval render summary; do
   [ -f "exp_once/$stage/final/stage.json" ] || fail "experiment: stage $stage has no final/stage.json"
 done
-for f in roel/final/evaluation.safetensors roel/final/visited.json eval/final/summary.json render/final/figure2.png; do
+for f in roel/final/evaluation.safetensors roel/final/visited.json eval/final/summary.json render/final/figure2.png \
+         summary/final/summary.json summary/final/summary.md; do
   [ -s "exp_once/$f" ] || fail "experiment: $f missing"
 done
+grep -q "The paper's claims beside ours" exp_once/summary/final/summary.md || fail "summary: no claims table"
+grep -q '"skills_reaching_first_obstacle"' exp_once/summary/final/summary.json || fail "summary: no skill travel counts"
+# The summary from the finals alone, elsewhere: a copy of the finals only.
+mkdir -p finals_only
+for stage in roel dads dads_dr eval render; do mkdir -p "finals_only/$stage"; cp -r "exp_once/$stage/final" "finals_only/$stage/"; done
+"$roel" summary --run-dir finals_only > summary.log
+cmp -s finals_only/summary/final/summary.md exp_once/summary/final/summary.md || fail "summary from the finals alone differs"
+expect_bad "missing" summary --run-dir nowhere
 kills=0
 for delay in 1.5 4; do
   timeout -s KILL "$delay" "$roel" experiment --config exp.toml --run-dir exp_parts --threads 2 > /dev/null 2>&1 && continue

@@ -10,9 +10,9 @@
 ///      on batches from the replay buffer;
 ///   3. `gradient_steps` (64) SAC updates, each batch relabelled with the intrinsic reward of
 ///      the current dynamics.
-/// Its POET score (paper A.2) is the intrinsic return of the deterministic policy averaged
+/// Its POET score (paper A.2) is the intrinsic reward per step of the deterministic policy
 /// over `evaluation_episodes` (5) episodes, one prior skill per episode (or, as a setting, the
-/// reward per step).
+/// mean episode return).
 #include <cmath>
 #include <string>
 #include <utility>
@@ -55,11 +55,12 @@ struct DadsLearnerConfig {
   /// ≈ 40% less reward work at the paper's sizes (10k stored vs 64 × 256 sampled).
   bool reward_once_per_step = true;
   /// What `score` averages over its episodes (paper A.2: "average intrinsic reward over 5
-  /// episodes", read as POET's score, the mean episode return): the intrinsic return of each
-  /// episode (`episode_return`), or the reward per step pooled over the episodes (`step_mean`,
-  /// bounded by log D: the reading roel used before; the MC's upper bound 100 never binds).
+  /// episodes"): the intrinsic reward per step pooled over the episodes (`step_mean`, bounded by
+  /// log D), or each episode's intrinsic return (`episode_return`, POET's form of score). The
+  /// paper's account of its run decides for the first (docs/architecture.md, "Readings"): with
+  /// episode returns its MC upper bound of 100 refuses almost every child.
   enum class Score { episode_return, step_mean };
-  Score score = Score::episode_return;
+  Score score = Score::step_mean;
 
   /// Environment steps collected before the first training step's own collection, by the
   /// untrained skill-conditioned policy (the reference's `initial_collect_steps`: 2000 in its
@@ -194,7 +195,7 @@ class DadsLearner {
     agent_.end_episode();
   }
 
-  /// Mean intrinsic episode return (or reward per step, `config.score`) of the deterministic
+  /// Intrinsic reward per step (or mean episode return, `config.score`) of the deterministic
   /// policy over `evaluation_episodes`, each with one skill from the prior, rewards from the
   /// current (frozen) skill dynamics. Const with local buffers: safe to run concurrently.
   double score(Env& env, Rng& rng) const {

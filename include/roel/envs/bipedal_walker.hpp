@@ -17,6 +17,7 @@
 /// world's broad-phase tree that also holds the walker's own fixtures.
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -313,6 +314,14 @@ class BipedalWalker {
     return *checked(physics_->joints.at(static_cast<std::size_t>(index)));
   }
   b2Vec2 hull_position() const { return hull().GetPosition(); }
+  /// Where the walker is along the course (the hull's x, meters): what "how far a skill
+  /// travels" is measured in.
+  double course_position() const { return hull().GetPosition().x; }
+  /// Where the first obstacle of this terrain starts (meters), or +∞ on a terrain without one.
+  double first_obstacle_position() const {
+    if (terrain_.placements.empty()) return std::numeric_limits<double>::infinity();
+    return terrain_.ground.at(static_cast<std::size_t>(terrain_.placements.front().ground_index)).x;
+  }
   const std::array<LidarRay, lidar_rays>& lidar() const noexcept { return lidar_; }
   /// The ground polyline (TERRAIN_LENGTH points), meters.
   const std::vector<TerrainPoint>& ground() const noexcept { return terrain_.ground; }

@@ -43,6 +43,8 @@ struct PaperEvaluation {
   std::vector<NormalFit> skill_returns;        ///< per skill k (figure 3)
   std::vector<std::vector<double>> returns;    ///< per skill, per episode
   std::vector<double> mean_episode_length;     ///< per skill
+  std::vector<double> mean_displacement;       ///< per skill: mean hull x travelled (m)
+  std::vector<double> reached_first_obstacle;  ///< per skill: fraction of episodes that got to it
   std::vector<int> dynamics_skills;            ///< the skills of figure 4
   DynamicsErrorCurve dynamics_error;           ///< mean ± SD over those skills (figure 4)
 };
@@ -110,6 +112,11 @@ PaperEvaluation evaluate_like_the_paper(const Agent& agent, int skill_count, con
     double length = 0.0;
     for (int l : r.episodes.lengths) length += l;
     out.mean_episode_length.push_back(length / static_cast<double>(r.episodes.lengths.size()));
+    const auto& d = r.episodes.displacements;
+    out.mean_displacement.push_back(std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size()));
+    const auto& reached = r.episodes.reached_first_obstacle;
+    out.reached_first_obstacle.push_back(static_cast<double>(std::count(reached.begin(), reached.end(), true)) /
+                                         static_cast<double>(reached.size()));
     if (!r.error.empty()) {
       errors.push_back(r.error);
       counts.push_back(r.episodes_at_step);

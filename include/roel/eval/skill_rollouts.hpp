@@ -4,6 +4,8 @@
 /// The skill-conditioned policy acts deterministically (a = tanh μ(s, z)); all episodes of the
 /// skill step together, so each step is one batched policy forward over the episodes still
 /// running (features × episodes), not one small product per episode.
+#include <algorithm>
+#include <concepts>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -23,6 +25,18 @@ struct SkillEpisodes {
   std::vector<double> returns;       ///< extrinsic (environment) return of each episode
   std::vector<int> lengths;          ///< steps of each episode
   std::vector<Matrix> observations;  ///< per episode observation_dim × (length + 1), if kept
+  /// For an environment with a `course_position()` (the walker's hull x): how far each episode
+  /// went (last − first position), and whether it got to `first_obstacle_position()` (max
+  /// position ≥ it). Empty for other environments.
+  std::vector<double> displacements;
+  std::vector<bool> reached_first_obstacle;
+};
+
+/// An environment whose episodes travel along a course (BipedalWalker).
+template <class E>
+concept CourseEnvironment = requires(const E& e) {
+  { e.course_position() } -> std::convertible_to<double>;
+  { e.first_obstacle_position() } -> std::convertible_to<double>;
 };
 
 /// `episodes` episodes of the deterministic policy of `sac` with skill `skill`. Episode e runs
@@ -44,10 +58,15 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
   out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
   out.lengths.assign(static_cast<std::size_t>(episodes), 0);
   std::vector<std::vector<float>> trace(keep_observations ? episodes : 0);
+  std::vector<double> start, farthest;
   for (int e = 0; e < episodes; ++e) {
     envs.push_back(make_env(e));
     Rng episode_rng(rng.next());
     envs.back().reset(episode_rng);
+    if constexpr (CourseEnvironment<Env>) {
+      start.push_back(envs.back().course_position());
+      farthest.push_back(start.back());
+    }
     if (keep_observations) {
       const ConstVectorRef o = envs.back().observation();
       trace[e].assign(o.data(), o.data() + obs_dim);
@@ -70,6 +89,7 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
       const StepResult r = envs[e].step(actions.col(i));
       out.returns[e] += r.reward;
       ++out.lengths[e];
+      if constexpr (CourseEnvironment<Env>) farthest[e] = std::max(farthest[e], envs[e].course_position());
       if (keep_observations) {
         const ConstVectorRef o = envs[e].observation();
         trace[e].insert(trace[e].end(), o.data(), o.data() + obs_dim);
@@ -78,6 +98,11 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
     }
     running = std::move(still);
   }
+  if constexpr (CourseEnvironment<Env>)
+    for (int e = 0; e < episodes; ++e) {
+      out.displacements.push_back(envs[e].course_position() - start[e]);
+      out.reached_first_obstacle.push_back(farthest[e] >= envs[e].first_obstacle_position());
+    }
   if (keep_observations)
     for (int e = 0; e < episodes; ++e)
       out.observations.push_back(Eigen::Map<const Matrix>(trace[e].data(), obs_dim, out.lengths[e] + 1));
