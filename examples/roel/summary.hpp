@@ -67,17 +67,14 @@ class SummaryCommand {
                         {"archived", line.value("archive", nlohmann::json::array()).size()}};
       const auto repro = line.value("reproduction", nlohmann::json());
       if (repro.is_object()) {
+        // Refusals by either check: the parent's agent (candidates), the best initial agent (refused).
         int lower = 0, upper = 0;
-        for (const auto& c : repro.value("candidates", nlohmann::json::array())) {
-          const auto by = c.value("refused_by", nlohmann::json());
-          if (by == "mc_lower") ++lower;
-          if (by == "mc_upper") ++upper;
-        }
-        for (const auto& c : repro.value("refused", nlohmann::json::array())) {
-          const auto by = c.value("refused_by", nlohmann::json());
-          if (by == "mc_lower") ++lower;
-          if (by == "mc_upper") ++upper;
-        }
+        for (const char* list : {"candidates", "refused"})
+          for (const auto& c : repro.value(list, nlohmann::json::array())) {
+            const auto by = c.value("refused_by", nlohmann::json());
+            lower += by == "mc_lower";
+            upper += by == "mc_upper";
+          }
         it["candidates"] = repro.value("candidates", nlohmann::json::array()).size();
         it["admitted"] = repro.value("admitted", nlohmann::json::array()).size();
         it["refused_mc_lower"] = lower;
