@@ -287,6 +287,83 @@ TEST_CASE("transfer adopts a better agent and keeps a worse one out") {
   CHECK(poet.active()[1].agent.quality == doctest::Approx(5));
 }
 
+namespace {
+/// An agent that only improves at home (a corridor of length 1): a training step adds 1 there
+/// and costs 3 anywhere else, so fine-tuning a transferred agent makes it worse than it came.
+struct HomeAgent {
+  double quality = 0;
+  void train(Corridor& env, int steps, roel::Rng&) { quality += env.encoding().length == 1.0 ? steps : -3.0 * steps; }
+  double score(Corridor&, roel::Rng&) const { return quality; }
+  void save(roel::io::TensorFile& f, const std::string& p) const {
+    f.tensors.push_back({p + ".quality", {1}, {static_cast<float>(quality)}});
+  }
+  void load(const roel::io::TensorFile& f, const std::string& p) { quality = f.find(p + ".quality")->data[0]; }
+};
+using HomePoet = roel::POET<Corridor, HomeAgent, roel::EncodingDistance, roel::SerialExecutor>;
+}  // namespace
+
+TEST_CASE("transfer rules: 'proposals' adopts only fine-tuned agents, 'direct_or_proposals' also direct ones") {
+  // Worked by hand. Iterations 0-1: pair 0 trains at home to 2. Iteration 2: the child (away
+  // from home) starts from pair 0's agent as it is (2; fine-tuned it would be -1), then trains
+  // to -1 while pair 0 reaches 3. Iteration 3: pair 0 → 4, the child → -4; the child's recent
+  // best is its admission score 2. Pair 0's agent scores 4 > 2 there directly (screened in) but
+  // 4 - 3 = 1 < 2 once fine-tuned; the child's agent (-4) is screened out of pair 0's home.
+  for (const std::string rule : {"proposals", "direct_or_proposals"}) {
+    CAPTURE(rule);
+    roel::SerialExecutor serial;
+    auto config = two_pair_config();
+    config.transfer_rule = rule;
+    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{0}, serial);
+    for (int i = 0; i < 3; ++i) poet.step();
+    REQUIRE(poet.active().size() == 2);
+    REQUIRE(poet.active()[1].recent_best() == doctest::Approx(2));
+    const auto line = poet.step();
+    REQUIRE(line.contains("transfers"));
+    if (rule == "proposals") {
+      CHECK(line["transfers"].empty());
+      CHECK(poet.active()[1].agent.quality == doctest::Approx(-4));
+    } else {
+      REQUIRE(line["transfers"].size() == 1);
+      CHECK(line["transfers"][0]["target"] == poet.active()[1].id);
+      CHECK(line["transfers"][0]["source"] == poet.active()[0].id);
+      CHECK_FALSE(line["transfers"][0]["fine_tuned"].get<bool>());
+      CHECK(line["transfers"][0]["score"].get<double>() == doctest::Approx(4));
+      CHECK(poet.active()[1].agent.quality == doctest::Approx(4));
+    }
+    CHECK(poet.active()[0].agent.quality == doctest::Approx(4));
+  }
+}
+
+TEST_CASE("retire rules: 'on_admission' retires before the next child picks its agent, 'after_admissions' after all") {
+  // Capacity 1, two children admitted at iteration 2, both away from home so each starts from
+  // an agent as it is (quality 2: pair 0's, or the first child's copy of it; ties go to the
+  // oldest source). Retiring on admission removes pair 0 before the second child chooses, so
+  // its agent comes from the first child; retiring after the admissions leaves pair 0 a source.
+  for (const std::string rule : {"after_admissions", "on_admission"}) {
+    CAPTURE(rule);
+    roel::SerialExecutor serial;
+    auto config = two_pair_config();
+    config.capacity = 1;
+    config.children_per_parent = 2;
+    config.max_admitted = 2;
+    config.retire_rule = rule;
+    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{0}, serial);
+    poet.step();
+    poet.step();
+    const auto line = poet.step();
+    const auto& r = line["reproduction"];
+    REQUIRE(r["admitted"].size() == 2);
+    const auto first = r["admitted"][0]["id"].get<std::uint64_t>();
+    CHECK(r["admitted"][0]["initial_agent"]["source"] == 0);
+    CHECK_FALSE(r["admitted"][0]["initial_agent"]["fine_tuned"].get<bool>());
+    CHECK(r["admitted"][1]["initial_agent"]["source"] == (rule == "on_admission" ? first : 0));
+    CHECK(r["retired"] == nlohmann::json::array({0, first}));  // the oldest first, down to capacity
+    REQUIRE(poet.active().size() == 1);
+    CHECK(poet.active()[0].id == r["admitted"][1]["id"].get<std::uint64_t>());
+    CHECK(poet.archive().size() == 2);
+  }
+}
+
 TEST_CASE("ThreadExecutor returns results in job order and rethrows the first failing job") {
   roel::ThreadExecutor pool(2);
   const auto squares = pool.map(100, [](std::size_t i) { return static_cast<double>(i * i); });
