@@ -92,7 +92,6 @@ class EvalCommand {
       }
     }
     for (const auto& l : labels) shown.push_back(l);
-    const char* entry_names[] = {"x_velocity", "y_velocity", "angle"};
     Progress progress(static_cast<int>(runs.size() * encodings.size()));
     int done = 0;
     std::map<std::string, std::vector<eval::PaperEvaluation>> results;
@@ -121,22 +120,9 @@ class EvalCommand {
         const auto& curve = result.dynamics_error;
         for (std::size_t t = 0; t < curve.skills_at_step.size(); ++t)
           for (std::size_t d = 0; d < curve.dimensions.size(); ++d)
-            error_csv << labels[r] << ',' << enc << ',' << t << ',' << entry_names[d] << ',' << curve.mean[d][t] << ','
+            error_csv << labels[r] << ',' << enc << ',' << t << ',' << eval::PaperEvaluation::entry_name(curve.dimensions[d]) << ',' << curve.mean[d][t] << ','
                       << curve.sd[d][t] << ',' << curve.skills_at_step[t] << '\n';
-        nlohmann::json s{{"dispersion_of_skill_means", eval::dispersion_of_means(result.skill_returns)},
-                         {"dynamics_skills", result.dynamics_skills}};
-        for (std::size_t d = 0; d < curve.dimensions.size(); ++d)
-          s["dynamics_error_" + std::string(entry_names[d])] = curve.overall(d);
-        double length = 0.0;
-        for (double l : result.mean_episode_length) length += l;
-        s["mean_episode_length"] = length / static_cast<double>(result.mean_episode_length.size());
-        // What the skills do: how far they go (hull x, m) and whether they meet the terrain.
-        s["mean_displacement"] = result.mean_displacement;
-        s["skills_travelling_over_5m"] =
-            std::count_if(result.mean_displacement.begin(), result.mean_displacement.end(), [](double d) { return d > 5.0; });
-        s["skills_reaching_first_obstacle"] = std::count_if(
-            result.reached_first_obstacle.begin(), result.reached_first_obstacle.end(), [](double f) { return f >= 0.5; });
-        run_summary[enc] = s;
+        run_summary[enc] = result.summary();
         write_figure3_data(out, labels[r], enc, result);
         write_figure4_data(out, labels[r], enc, result);
         results[labels[r]].push_back(std::move(result));

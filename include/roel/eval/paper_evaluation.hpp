@@ -10,7 +10,10 @@
 #include <algorithm>
 #include <cstdint>
 #include <numeric>
+#include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
@@ -47,6 +50,33 @@ struct PaperEvaluation {
   std::vector<double> reached_first_obstacle;  ///< per skill: fraction of episodes that got to it
   std::vector<int> dynamics_skills;            ///< the skills of figure 4
   DynamicsErrorCurve dynamics_error;           ///< mean ± SD over those skills (figure 4)
+
+  /// The name of observation entry `dimension` in figure 4 and the summaries.
+  static std::string entry_name(int dimension) {
+    switch (dimension) {
+      case 0: return "angle";
+      case 2: return "x_velocity";
+      case 3: return "y_velocity";
+      default: return "observation_" + std::to_string(dimension);
+    }
+  }
+
+  /// What the evaluation found, in the numbers `roel eval`'s summary.json reports per terrain:
+  /// figure 3's dispersion, figure 4's mean error per entry, and what the skills do — how far
+  /// they go (hull x, m) and whether they meet the terrain.
+  nlohmann::json summary() const {
+    nlohmann::json s{{"dispersion_of_skill_means", dispersion_of_means(skill_returns)}, {"dynamics_skills", dynamics_skills}};
+    for (std::size_t d = 0; d < dynamics_error.dimensions.size(); ++d)
+      s["dynamics_error_" + entry_name(dynamics_error.dimensions[d])] = dynamics_error.overall(d);
+    s["mean_episode_length"] = std::accumulate(mean_episode_length.begin(), mean_episode_length.end(), 0.0) /
+                               static_cast<double>(mean_episode_length.size());
+    s["mean_displacement"] = mean_displacement;
+    s["skills_travelling_over_5m"] =
+        std::count_if(mean_displacement.begin(), mean_displacement.end(), [](double d) { return d > 5.0; });
+    s["skills_reaching_first_obstacle"] =
+        std::count_if(reached_first_obstacle.begin(), reached_first_obstacle.end(), [](double f) { return f >= 0.5; });
+    return s;
+  }
 };
 
 /// The skills of figure 4: `count` distinct skills drawn from the evaluation's own stream.
