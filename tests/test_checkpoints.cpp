@@ -3,12 +3,17 @@
 // checkpoint is refused with a clear error and nothing on disk changes; what a crash can leave
 // behind (staging directories, half-removed checkpoints, temporary files, a torn metrics line, a
 // checkpoint that `latest` does not name yet) never stops a resume, and the resumed run equals
-// the uninterrupted one.
+// the uninterrupted one. One process writes a run directory at a time; a second is refused.
 #include <doctest/doctest.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -387,4 +392,78 @@ TEST_CASE("a single-learner run stopped in the middle of a step resumes to the u
   CHECK(roel::io::serialize_safetensors(a->agents) == roel::io::serialize_safetensors(b->agents));
   CHECK(roel::RunDirectory(straight_dir).read_metrics() == roel::RunDirectory(parts_dir).read_metrics());
   CHECK(roel::RunDirectory(parts_dir).read_metrics().size() == 3);  // chunks ending at 3, 6, 7
+}
+
+namespace {
+/// Another process that holds `dir`'s writer lock as a roel process would (flock on
+/// <dir>/.lock, its pid inside) until it is killed. Only system calls after the fork.
+pid_t hold_lock_in_child(const fs::path& dir) {
+  const std::string path = (dir / ".lock").string();
+  int ready[2];
+  REQUIRE(::pipe(ready) == 0);
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT, 0644);
+    if (fd < 0 || ::flock(fd, LOCK_EX) != 0) ::_exit(1);
+    char pid[32];
+    const int n = std::snprintf(pid, sizeof pid, "%d\n", static_cast<int>(::getpid()));
+    if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid, static_cast<std::size_t>(n), 0) != n) ::_exit(1);
+    if (::write(ready[1], "x", 1) != 1) ::_exit(1);
+    for (;;) ::pause();
+  }
+  ::close(ready[1]);
+  char c = 0;
+  REQUIRE(::read(ready[0], &c, 1) == 1);
+  ::close(ready[0]);
+  return child;
+}
+}  // namespace
+
+TEST_CASE("a second writer of a run directory is refused at once and changes nothing; a kill -9 leaves no stale lock") {
+  const fs::path dir = finished_run("two_writers", 2);
+  const pid_t holder = hold_lock_in_child(dir);
+  const auto before = snapshot(dir);
+  const std::string message = "another process (pid " + std::to_string(holder) + ") is writing this run";
+  roel::SerialExecutor serial;
+  CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(), serial, 4), doctest::Contains(message.c_str()), roel::Error);
+  CHECK(snapshot(dir) == before);
+  // A new run there, and a single-learner run, meet the same lock.
+  Poet fresh(tiny_config(2), roel::PointMassEncoding{}, tiny_learner(), serial);
+  CHECK_THROWS_WITH_AS(fresh.run(dir), doctest::Contains(message.c_str()), roel::Error);
+  CHECK_THROWS_WITH_AS(DadsRun::create(dir, {9, 2, 1}, tiny_dads_learner()), doctest::Contains(message.c_str()),
+                       roel::Error);
+  CHECK(snapshot(dir) == before);
+  // The kernel drops the lock with its process, however it dies.
+  ::kill(holder, SIGKILL);
+  int status = 0;
+  REQUIRE(::waitpid(holder, &status, 0) == holder);
+  CHECK(WIFSIGNALED(status));
+  auto resumed = Poet::resume(dir, tiny_learner(), serial, 3);
+  // Inside one process the lock is taken once: the resumed object writes, a second opener waits its turn.
+  CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(), serial, 3),
+                       doctest::Contains(("pid " + std::to_string(::getpid())).c_str()), roel::Error);
+  resumed.run(dir);
+  CHECK(resumed.iteration() == 3);
+  CHECK(Poet::resume(dir, tiny_learner(), serial, 3).iteration() == 3);  // released when run() returned
+}
+
+TEST_CASE("a run directory that cannot be written is refused with a clear error") {
+  if (::geteuid() == 0) {
+    // root writes anywhere; a path under a regular file cannot be a directory for anyone.
+    const fs::path file = fresh_dir("not_a_dir");
+    write_bytes(file, "a file");
+    roel::SerialExecutor serial;
+    Poet poet(tiny_config(1), roel::PointMassEncoding{}, tiny_learner(), serial);
+    CHECK_THROWS_WITH_AS(poet.run(file / "run"), doctest::Contains("cannot create the run directory"), roel::Error);
+    fs::remove(file);
+    return;
+  }
+  const fs::path dir = fresh_dir("read_only");
+  fs::create_directories(dir);
+  fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
+  roel::SerialExecutor serial;
+  Poet poet(tiny_config(1), roel::PointMassEncoding{}, tiny_learner(), serial);
+  CHECK_THROWS_WITH_AS(poet.run(dir), doctest::Contains("cannot write here"), roel::Error);
+  fs::permissions(dir, fs::perms::owner_all);
 }

@@ -81,6 +81,16 @@ expect_bad() {
   [ "$(wc -l < bad.err)" -eq 1 ] || fail "expected one error line from: roel $* — got: $(cat bad.err)"
   grep -q -- "$pattern" bad.err || fail "error of 'roel $*' lacks '$pattern': $(cat bad.err)"
 }
+# One writer per run directory: while `roel train` runs, a second `roel train --resume` there is
+# refused (exit 2, one line naming the first's pid) and the first ends as the uninterrupted run.
+"$roel" train --config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5 --threads 1 --run-dir two > two.log 2>&1 &
+first=$!
+for _ in $(seq 600); do [ -f two/config.json ] && break; sleep 0.05; done
+kill -0 "$first" 2>/dev/null || fail "the first writer ended before the second could try"
+expect_bad "another process (pid $first) is writing this run" train --resume --threads 1 --run-dir two
+wait "$first" || fail "the first writer failed after a second was refused: $(cat two.log)"
+cmp -s straight/checkpoints/iteration_000004/agents.safetensors two/checkpoints/iteration_000004/agents.safetensors \
+  || fail "a refused second writer changed the run"
 printf '[poet]\niteratons = 3\n' > typo.toml
 expect_bad "did you mean 'poet.iterations'" train --config typo.toml --run-dir x1
 printf '[poet\n' > broken.toml

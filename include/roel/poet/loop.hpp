@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -38,6 +39,7 @@
 #include "roel/core/progress.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/exec/threads.hpp"
+#include "roel/io/directory_lock.hpp"
 #include "roel/poet/config.hpp"
 #include "roel/poet/ea_pair.hpp"
 #include "roel/poet/jobs.hpp"
@@ -93,6 +95,9 @@ class POET {
   void run(const std::optional<std::filesystem::path>& run_dir = std::nullopt,
            const nlohmann::json& extra_config = nlohmann::json::object(),
            const std::function<void(const nlohmann::json&)>& on_iteration = {}) {
+    // One writer per run directory (resume() took the lock when it opened this one).
+    std::optional<io::WritingScope> writing;
+    if (run_dir) writing.emplace(writer_lock_, *run_dir);
     std::optional<RunDirectory> dir;
     if (run_dir) {
       dir.emplace(*run_dir);
@@ -137,6 +142,8 @@ class POET {
     RunDirectory dir(run_dir);
     if (!std::filesystem::exists(dir.config_path()))
       throw Error(run_dir.string() + ": holds no run to resume (no config.json); start a new run there");
+    // Before anything is read to change: a second process must leave the run as it is.
+    auto lock = std::make_shared<io::DirectoryLock>(run_dir);
     const nlohmann::json stored = dir.read_config();
     if (!stored.contains("poet")) throw Error(dir.config_path().string() + ": no 'poet' settings");
     PoetConfig config = PoetConfig::from_json(stored.at("poet"), dir.config_path().string());
@@ -148,6 +155,7 @@ class POET {
     POET poet(config, Encoding{}, agent_template, executor);
     if (checkpoint) poet.load_state(*checkpoint);
     poet.resumed_ = true;
+    poet.writer_lock_ = std::move(lock);
     dir.truncate_metrics_after(poet.iteration_ - 1);
     dir.remove_leftovers();  // verified: now a crash's hidden leftovers may go
     return poet;
@@ -550,6 +558,7 @@ class POET {
   std::uint64_t next_id_ = 0;
   int annecs_ = 0;
   bool resumed_ = false;
+  std::shared_ptr<io::DirectoryLock> writer_lock_;  ///< from resume() to the end of run()
   double last_checkpoint_seconds_ = 0.0;
   Mutation mutation_;
 };

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -24,6 +25,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/io/directory_lock.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/poet/run_directory.hpp"
 
@@ -63,11 +65,14 @@ class LearnerRun {
   static LearnerRun create(const std::filesystem::path& dir, LearnerRunConfig config, Agent agent,
                            nlohmann::json extra = nlohmann::json::object()) {
     config.validate();
+    auto lock = std::make_shared<io::DirectoryLock>(dir);  // one writer per run directory
     RunDirectory run(dir);
     if (!extra.is_object()) extra = nlohmann::json::object();
     extra["run"] = config.to_json();
     run.create(extra);
-    return LearnerRun(std::move(run), config, std::move(agent), 0);
+    LearnerRun created(std::move(run), config, std::move(agent), 0);
+    created.lock_ = std::move(lock);
+    return created;
   }
 
   /// Continues the run in `dir` from its latest checkpoint (verified before anything changes);
@@ -77,6 +82,8 @@ class LearnerRun {
     RunDirectory run(dir);
     if (!std::filesystem::exists(run.config_path()))
       throw Error(dir.string() + ": holds no run to resume (no config.json); start a new run there");
+    // Before anything is read to change: a second process must leave the run as it is.
+    auto lock = std::make_shared<io::DirectoryLock>(dir);
     const nlohmann::json stored = run.read_config();
     const std::string where = run.config_path().string();
     if (!stored.contains("run")) throw Error(where + ": no 'run' settings (not a single-learner run)");
@@ -98,7 +105,9 @@ class LearnerRun {
     }
     run.truncate_metrics_after(done);
     run.remove_leftovers();
-    return LearnerRun(std::move(run), config, std::move(agent_template), done, std::move(chunk));
+    LearnerRun resumed(std::move(run), config, std::move(agent_template), done, std::move(chunk));
+    resumed.lock_ = std::move(lock);
+    return resumed;
   }
 
   const LearnerRunConfig& config() const noexcept { return config_; }
@@ -114,6 +123,7 @@ class LearnerRun {
   /// its step reports so far and the agent's episode in progress: a stop anywhere loses at
   /// most the training step under way, and the resumed run equals the uninterrupted one.
   void run(Env& env, const std::function<void(const nlohmann::json&)>& on_chunk = {}, int checkpoint_every = 1) {
+    const io::WritingScope writing(lock_, run_.root());  // one writer per run directory
     while (done_ < config_.steps) {
       if (!chunk_) {
         chunk_ = Chunk{done_, Rng::stream(config_.seed, {static_cast<std::uint64_t>(done_)}, Purpose::training),
@@ -184,6 +194,7 @@ class LearnerRun {
   }
 
   RunDirectory run_;
+  std::shared_ptr<io::DirectoryLock> lock_;  ///< from create()/resume() to the end of run()
   LearnerRunConfig config_;
   Agent agent_;
   int done_ = 0;

@@ -26,6 +26,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/io/atomic_file.hpp"
+#include "roel/io/directory_lock.hpp"
 #include "roel/version.hpp"
 
 namespace roel::run {
@@ -75,7 +76,7 @@ class Pipeline {
 
   /// Runs every stage not done, in order. Returns when all are done.
   void run() {
-    std::filesystem::create_directories(root_);
+    const io::DirectoryLock lock(root_);  // one pipeline per experiment directory
     nlohmann::json state = load_state();
     const auto session_start = std::chrono::steady_clock::now();
     double total_units = 0.0;
