@@ -11,11 +11,13 @@ packages=(
   libopenblas-dev libopenblas0-pthread
   libcairo2-dev
   gnuplot-nox
+  python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
+  chromium  # the report page's test in a real browser (tests/python/test_report.py)
   clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
 )
 # Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
 if [[ "${ROEL_DEPS_EXTRA:-0}" == "1" ]]; then
-  packages+=(python3-torch python3-numpy ffmpeg)
+  packages+=(python3-torch ffmpeg)
 fi
 
 missing=()

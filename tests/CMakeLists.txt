@@ -70,3 +70,12 @@ add_test(NAME kill_resume
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reliability/kill_resume.sh $<TARGET_FILE:roel_crash_run>
     ${CMAKE_CURRENT_BINARY_DIR}/kill_resume 25)
 set_tests_properties(kill_resume PROPERTIES LABELS "reliability" TIMEOUT 120)
+
+# The Python module with pytest (tests/python/): Gymnasium conventions, training from Python,
+# and `roel report` loaded in headless Chromium. Only when the module is built (ROEL_BUILD_PYTHON).
+if(TARGET roel_python)
+  add_test(NAME python
+    COMMAND ${ROEL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python PROPERTIES LABELS "python" TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+endif()

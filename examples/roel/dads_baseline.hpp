@@ -26,6 +26,7 @@
 
 #include "runs.hpp"
 #include "settings.hpp"
+#include "subcommand.hpp"
 
 namespace roel::cli {
 
@@ -66,10 +67,11 @@ class DadsCommand {
     dads_.learner_config("roel dads settings");
   }
 
-  int run() {
+  /// `on_chunk` sees each chunk's metrics line (the progress line is printed without it).
+  int run(const ProgressCallback& on_chunk = {}) {
     io::apply_toml_config(*app_);
     exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
-    return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt);
+    return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt, on_chunk);
   }
 
   /// A chunk's metrics line in a few words, for progress lines.
@@ -104,8 +106,7 @@ class DadsCommand {
 
   /// Trains (a new run, or `resume_steps`: resume, extending to that many steps when > 0) with
   /// `lanes` for the one learner's job. `on_chunk` sees each chunk's metrics line.
-  int train(exec::LanePool& lanes, std::optional<int> resume_steps,
-            const std::function<void(const nlohmann::json&, int done, int steps)>& on_chunk = {}) const {
+  int train(exec::LanePool& lanes, std::optional<int> resume_steps, const ProgressCallback& on_chunk = {}) const {
     const std::filesystem::path dir(run_dir_);
     auto run = open(dir, resume_steps);
     const nlohmann::json config = run.directory().read_config();

@@ -26,6 +26,7 @@
 #include "render.hpp"
 #include "runs.hpp"
 #include "settings.hpp"
+#include "subcommand.hpp"
 #include "summary.hpp"
 
 namespace roel::cli {
@@ -234,17 +235,6 @@ class ExperimentCommand {
     run_subcommand<RenderCommand>(fig2);
     ctx.progress(2, 2, "done");
     return {{"figure1", "figure1.png"}, {"figure2", "figure2.png"}};
-  }
-
-  /// Runs another subcommand of this program with `args` (its options, as on the command line).
-  template <class Command>
-  static void run_subcommand(const std::vector<std::string>& args) {
-    CLI::App app;
-    Command command;
-    command.add(app);
-    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 parses a reversed vector
-    app.parse(reversed);
-    command.run();
   }
 
   CLI::App* app_ = nullptr;

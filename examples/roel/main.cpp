@@ -14,6 +14,7 @@
 #include "eval.hpp"
 #include "experiment.hpp"
 #include "render.hpp"
+#include "report.hpp"
 #include "select.hpp"
 #include "summary.hpp"
 #include "train.hpp"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
              "  roel eval --run-dir runs/quick\n"
              "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
              "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
+             "  roel report --run-dir runs/quick   # a page: tree of environments, ANNECS, skills\n"
              "  roel experiment --config configs/paper.toml --run-dir ~/roel-paper");
 #ifdef EIGEN_USE_BLAS
   openblas_set_num_threads(1);  // parallelism lives in the executors; BLAS runs single-threaded
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
   roel::cli::SelectCommand select;
   roel::cli::ExperimentCommand experiment;
   roel::cli::SummaryCommand summary;
+  roel::cli::ReportCommand report;
   train.add(app);
   dads.add(app);
   eval.add(app);
@@ -50,6 +53,7 @@ int main(int argc, char** argv) {
   select.add(app);
   experiment.add(app);
   summary.add(app);
+  report.add(app);
   try {
     app.parse(argc, argv);
     if (train.app()->parsed()) return train.run();
@@ -59,6 +63,7 @@ int main(int argc, char** argv) {
     if (select.app()->parsed()) return select.run();
     if (experiment.app()->parsed()) return experiment.run();
     if (summary.app()->parsed()) return summary.run();
+    if (report.app()->parsed()) return report.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

@@ -23,6 +23,74 @@
 
 namespace roel::cli {
 
+/// How a skill's rollout is drawn: at most `steps` steps, `frames` filmstrip panels of
+/// `width_px × height_px`, and every second step's frame too when `animate` (for a GIF).
+struct RolloutDrawing {
+  int steps = 400;
+  int frames = 8;
+  int width_px = 300;
+  int height_px = 200;
+  bool animate = false;
+};
+
+/// A skill's rollout as pictures: the filmstrip panels (the first labelled), the animation
+/// frames, and the observations (what `roel select --demo` reads back).
+struct SkillRollout {
+  std::vector<render::Frame> panels;
+  std::vector<render::Frame> animation;
+  std::vector<float> observations;  ///< observation_dim per step, the reset observation first
+  int steps = 0;
+  double episode_return = 0.0;
+  bool ended = false;  ///< the episode terminated or was truncated before `steps`
+};
+
+/// Skill `k`'s deterministic policy on (encoding, terrain_seed), drawn. The reset stream is
+/// (terrain_seed, k): every run's skill k meets the same start on the same terrain, so rows of
+/// different runs compare.
+inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, const TerrainEncoding& encoding,
+                                   std::uint64_t terrain_seed, const RolloutDrawing& drawing, const std::string& label) {
+  const Vector z = eval::one_hot_skill(k, skills);
+  BipedalWalker walker(encoding, terrain_seed);
+  Rng rng = Rng::stream(terrain_seed, {static_cast<std::uint64_t>(k)}, Purpose::evaluation);
+  walker.reset(rng);
+  nn::Mlp<float>::Workspace ws;
+  Matrix input, action;
+  SkillRollout out;
+  const auto record = [&] {
+    out.observations.insert(out.observations.end(), walker.observation().data(),
+                            walker.observation().data() + BipedalWalker::observation_dim);
+  };
+  record();
+  const render::Color color = render::skill_color(k);
+  int drawn = 0;
+  auto snapshot = [&] {
+    render::Frame f = render::walker_frame(walker, color, drawing.width_px, drawing.height_px);
+    if (drawn == 0) {
+      const auto& v = f.viewport.world;
+      f.shapes.push_back(render::Text{{v.x_min + 0.3, v.y_max - 0.8}, label, render::black, 14.0f});
+    }
+    ++drawn;
+    return f;
+  };
+  out.panels.push_back(snapshot());
+  if (drawing.animate) out.animation.push_back(out.panels.back());
+  const int stride = std::max(1, drawing.steps / drawing.frames);
+  int t = 1;
+  for (; t <= drawing.steps && !out.ended; ++t) {
+    agent.agent().sac().act_deterministic(walker.observation(), z, ws, input, action);
+    const StepResult r = walker.step(action.col(0));
+    out.episode_return += r.reward;
+    record();
+    out.ended = r.terminated || r.truncated;
+    if (drawing.animate && t % 2 == 0)
+      out.animation.push_back(render::walker_frame(walker, color, drawing.width_px, drawing.height_px));
+    if (t % stride == 0 && drawn < drawing.frames) out.panels.push_back(snapshot());
+  }
+  while (drawn < drawing.frames) out.panels.push_back(snapshot());  // an episode that ended early: hold the last pose
+  out.steps = t - 1;
+  return out;
+}
+
 class RenderCommand {
  public:
   void add(CLI::App& root) {
@@ -51,51 +119,23 @@ class RenderCommand {
     if (frames_ <= 0) throw Error::invalid("roel render", "frames", frames_, "a positive number of panels");
     const TerrainEncoding encoding = parse_encoding(encoding_, "roel render --encoding");
     std::vector<render::Frame> panels, animation;
-    const int stride = std::max(1, steps_ / frames_);
     int row = 0;
     for (const auto& d : run_dirs_) {
       const TrainedRun run = open_run(d);
       std::uint64_t pair_used = 0;
       const WalkerAgent agent = load_agent(run, pair_, &pair_used);
       for (int k : skills_) {
-        const Vector z = eval::one_hot_skill(k, run.dads.skills);
-        BipedalWalker walker(encoding, terrain_seed_);
-        Rng rng = Rng::stream(terrain_seed_, {static_cast<std::uint64_t>(k)}, Purpose::evaluation);
-        walker.reset(rng);
-        nn::Mlp<float>::Workspace ws;
-        Matrix input, action;
-        std::vector<float> trace(walker.observation().data(), walker.observation().data() + BipedalWalker::observation_dim);
-        const render::Color color = render::skill_color(k);
         const std::string label = run.label + (run.label == "ROEL" ? " pair " + std::to_string(pair_used) : "") +
                                   ", skill " + std::to_string(k);
-        double episode_return = 0.0;
-        int t = 0, drawn = 0;
-        auto snapshot = [&] {
-          render::Frame f = render::walker_frame(walker, color, width_px_, height_px_);
-          if (drawn == 0) {
-            const auto& v = f.viewport.world;
-            f.shapes.push_back(render::Text{{v.x_min + 0.3, v.y_max - 0.8}, label, render::black, 14.0f});
-          }
-          ++drawn;
-          return f;
-        };
-        panels.push_back(snapshot());
-        if (!gif_.empty()) animation.push_back(panels.back());
-        bool ended = false;
-        for (t = 1; t <= steps_ && !ended; ++t) {
-          agent.agent().sac().act_deterministic(walker.observation(), z, ws, input, action);
-          const StepResult r = walker.step(action.col(0));
-          episode_return += r.reward;
-          trace.insert(trace.end(), walker.observation().data(), walker.observation().data() + BipedalWalker::observation_dim);
-          ended = r.terminated || r.truncated;
-          if (!gif_.empty() && t % 2 == 0) animation.push_back(render::walker_frame(walker, color, width_px_, height_px_));
-          if (t % stride == 0 && drawn < frames_) panels.push_back(snapshot());
-        }
-        while (drawn < frames_) panels.push_back(snapshot());  // an episode that ended early: hold the last pose
-        std::printf("  %-28s %4d steps, return %8.2f%s\n", label.c_str(), t - 1, episode_return, ended ? " (episode ended)" : "");
+        SkillRollout r = roll_out_skill(agent, k, run.dads.skills, encoding, terrain_seed_,
+                                        {steps_, frames_, width_px_, height_px_, !gif_.empty()}, label);
+        panels.insert(panels.end(), r.panels.begin(), r.panels.end());
+        animation.insert(animation.end(), r.animation.begin(), r.animation.end());
+        std::printf("  %-28s %4d steps, return %8.2f%s\n", label.c_str(), r.steps, r.episode_return,
+                    r.ended ? " (episode ended)" : "");
         if (row == 0 && !observations_.empty()) {
-          const Eigen::Map<const Matrix> o(trace.data(), BipedalWalker::observation_dim,
-                                           static_cast<Eigen::Index>(trace.size() / BipedalWalker::observation_dim));
+          const Eigen::Map<const Matrix> o(r.observations.data(), BipedalWalker::observation_dim,
+                                           static_cast<Eigen::Index>(r.observations.size() / BipedalWalker::observation_dim));
           io::write_file_atomically(observations_, eval::demonstration_csv(o));
         }
         ++row;

@@ -59,6 +59,13 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
   return r;
 }
 
+/// The agent of pair `id` in a ROEL run's checkpoint.
+inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Checkpoint& checkpoint, std::uint64_t id) {
+  WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed);
+  agent.load(checkpoint.agents, "pair" + std::to_string(id));
+  return agent;
+}
+
 /// The agent of a run. ROEL: the active pair `pair` (an id), or by default the oldest active
 /// pair — the lineage trained from the run's start. DADS runs have one agent.
 inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t> pair = std::nullopt,
@@ -77,8 +84,8 @@ inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t
   RunDirectory dir(run.dir);
   const auto checkpoint = dir.read_latest_checkpoint();
   if (!checkpoint) throw Error(run.dir.string() + ": no checkpoint yet (train longer)");
-  WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed);
   if (run.label != "ROEL") {
+    WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed);
     agent.load(checkpoint->agents, "agent");
     return agent;
   }
@@ -94,9 +101,8 @@ inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t
     }
     id = *pair;
   }
-  agent.load(checkpoint->agents, "pair" + std::to_string(id));
   if (chosen_pair) *chosen_pair = id;
-  return agent;
+  return load_pair_agent(run, *checkpoint, id);
 }
 
 /// Every encoding a ROEL run's pairs held (from metrics.jsonl), without repeats.

@@ -15,6 +15,7 @@
 #endif
 
 #include "settings.hpp"
+#include "subcommand.hpp"
 
 namespace roel::cli {
 
@@ -58,13 +59,14 @@ class TrainCommand {
     dads_.learner_config("roel train settings");
   }
 
-  int run() {
+  /// `on_iteration` sees each iteration's metrics line (the progress line is printed without it).
+  int run(const ProgressCallback& on_iteration = {}) {
     io::apply_toml_config(*app_);
     if (executor_ == "mpi") return run_mpi();
     if (executor_ != "threads")
       throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");
     ThreadExecutor executor(threads_);
-    return train(executor, resolve());
+    return train(executor, resolve(), on_iteration);
   }
 
  private:
@@ -96,7 +98,7 @@ class TrainCommand {
   }
 
   template <class Executor>
-  int train(Executor& executor, const Resolved& settings) {
+  int train(Executor& executor, const Resolved& settings, const ProgressCallback& on_iteration = {}) {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
     if (settings.learner == "dads") {
@@ -106,8 +108,9 @@ class TrainCommand {
       const TerrainMutation terrain = settings.terrain;
       poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
-      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()},
-                     {"terrain", terrain.to_json()}});
+      poet.run(dir,
+               {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()}, {"terrain", terrain.to_json()}},
+               iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     } else {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
@@ -115,10 +118,17 @@ class TrainCommand {
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
                           : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
       announce("original POET (ES)", poet.config(), poet.iteration(), executor);
-      poet.run(dir, {{"command", "train"}, {"learner", "es"}});
+      poet.run(dir, {{"command", "train"}, {"learner", "es"}}, iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     }
     return 0;
+  }
+
+  /// POET's per-iteration hook from a ProgressCallback (none: POET prints its progress line).
+  template <class Poet>
+  static std::function<void(const nlohmann::json&)> iteration_callback(const Poet& poet, const ProgressCallback& callback) {
+    if (!callback) return {};
+    return [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
   }
 
   static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {

@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
       --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
 
-for sub in "" train dads eval render select experiment summary; do
+for sub in "" train dads eval render select experiment summary report; do
   "$roel" $sub --help >/dev/null || fail "roel $sub --help"
 done
 
@@ -49,6 +49,13 @@ grep -q '"how": "demonstration"' sel_demo/selection.json || fail "select --demo"
 "$roel" select --run-dir dads --task extrinsic --encoding normal --episodes 2 --fine-tune 1 --out sel_task > select_task.log
 grep -q '"fine_tuning"' sel_task/selection.json || fail "select --task --fine-tune"
 [ -s sel_task/fine_tuned/sac.safetensors ] && [ -s sel_task/policy.safetensors ] || fail "select did not save policies"
+
+# The run as a static page (tests/python/test_report.py loads one in headless Chromium).
+"$roel" report --run-dir roel --steps 20 --frames 2 --no-gif > report.log
+[ -s roel/report/index.html ] || fail "report did not write roel/report/index.html"
+[ "$(grep -c '<div class="env-node' roel/report/index.html)" -ge 1 ] || fail "report: no environment in the tree"
+"$roel" report --run-dir dads --steps 20 --frames 2 --no-gif --out dads_report > /dev/null
+grep -q "intrinsic_reward" dads_report/index.html || fail "report of a DADS run lacks its curves"
 
 # kill -9 of `roel train` at random moments: `--resume` always continues from the last complete
 # checkpoint, and the finished run's agents equal an uninterrupted run's, byte for byte.
@@ -99,6 +106,8 @@ expect_bad "exactly one of them" select --run-dir roel --skill 1 --task extrinsi
 expect_bad "dads.variance" dads --dads.variance wide --run-dir x6
 expect_bad "settings of this evaluation" eval --run-dir dr --episodes 3 --max-steps 60 --dynamics-skills 2 --out eval --add
 expect_bad "from-run" dads --domain-randomization --run-dir x7
+expect_bad "not a run directory" report --run-dir nowhere
+expect_bad "key 'steps' = 0" report --run-dir roel --steps 0
 # The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
 # one uninterrupted pipeline, bit for bit.
 cat > exp.toml <<'TOML'

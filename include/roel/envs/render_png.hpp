@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -124,24 +125,33 @@ inline void draw(cairo_t* cr, const Frame& frame) {
   cairo_restore(cr);
 }
 
-/// The frame rendered (antialiased, 32-bit ARGB) and encoded as PNG bytes.
-inline std::string encode_png(const Frame& frame) {
+namespace detail {
+
+using CairoSurface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
+
+// The frame drawn on a new image surface (antialiased, 32-bit ARGB); `where` names the caller.
+inline CairoSurface draw_on_image(const Frame& frame, const char* where) {
   frame.viewport.validate();
-  std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
-      cairo_image_surface_create(CAIRO_FORMAT_ARGB32, frame.viewport.width_px,
-                                 frame.viewport.height_px),
-      &cairo_surface_destroy);
+  CairoSurface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, frame.viewport.width_px, frame.viewport.height_px),
+                       &cairo_surface_destroy);
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
-    throw Error(std::string("render::encode_png: cannot create the image: ") +
+    throw Error(std::string(where) + ": cannot create the image: " +
                 cairo_status_to_string(cairo_surface_status(surface.get())));
   {
     std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()), &cairo_destroy);
     draw(cr.get(), frame);
     if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS)
-      throw Error(std::string("render::encode_png: drawing failed: ") +
-                  cairo_status_to_string(cairo_status(cr.get())));
+      throw Error(std::string(where) + ": drawing failed: " + cairo_status_to_string(cairo_status(cr.get())));
   }
   cairo_surface_flush(surface.get());
+  return surface;
+}
+
+}  // namespace detail
+
+/// The frame rendered and encoded as PNG bytes.
+inline std::string encode_png(const Frame& frame) {
+  const detail::CairoSurface surface = detail::draw_on_image(frame, "render::encode_png");
   std::string bytes;
   const auto append = [](void* closure, const unsigned char* data, unsigned int length) {
     static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
@@ -151,6 +161,35 @@ inline std::string encode_png(const Frame& frame) {
   if (status != CAIRO_STATUS_SUCCESS)
     throw Error(std::string("render::encode_png: PNG encoding failed: ") + cairo_status_to_string(status));
   return bytes;
+}
+
+/// Pixels of a rendered frame: rows top to bottom, 3 bytes (R, G, B) per pixel — the layout of
+/// an RGB array (height, width, 3), what Gymnasium's render() returns.
+struct RgbImage {
+  int width_px = 0;
+  int height_px = 0;
+  std::vector<std::uint8_t> pixels;
+};
+
+/// The frame rendered into RGB pixels (the background is opaque, so alpha is dropped).
+inline RgbImage rasterize(const Frame& frame) {
+  const detail::CairoSurface surface = detail::draw_on_image(frame, "render::rasterize");
+  RgbImage image{frame.viewport.width_px, frame.viewport.height_px, {}};
+  image.pixels.resize(static_cast<std::size_t>(image.width_px) * static_cast<std::size_t>(image.height_px) * 3);
+  const unsigned char* data = cairo_image_surface_get_data(surface.get());
+  const int stride = cairo_image_surface_get_stride(surface.get());
+  std::uint8_t* out = image.pixels.data();
+  for (int y = 0; y < image.height_px; ++y) {
+    // Cairo's ARGB32 is one native-endian 32-bit word per pixel, alpha premultiplied.
+    const auto* row = reinterpret_cast<const std::uint32_t*>(data + static_cast<std::ptrdiff_t>(y) * stride);
+    for (int x = 0; x < image.width_px; ++x) {
+      const std::uint32_t p = row[x];
+      *out++ = static_cast<std::uint8_t>((p >> 16) & 0xff);
+      *out++ = static_cast<std::uint8_t>((p >> 8) & 0xff);
+      *out++ = static_cast<std::uint8_t>(p & 0xff);
+    }
+  }
+  return image;
 }
 
 /// Writes the frame as a PNG file, atomically.

@@ -1,0 +1,110 @@
+"""Training from Python: ROEL and DADS runs with the command's settings, resumed, loaded, used."""
+import json
+
+import numpy as np
+import pytest
+
+import roel
+from conftest import QUICK, TINY_DADS
+
+
+def metrics(run_dir):
+    return [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+
+
+def test_a_roel_run_reports_progress_after_every_iteration(roel_run):
+    run_dir, calls = roel_run
+    assert [(done, total) for _, done, total in calls] == [(1, 3), (2, 3), (3, 3)]
+    assert [line["iteration"] for line, _, _ in calls] == [0, 1, 2]
+    assert len(metrics(run_dir)) == 3
+    assert json.loads((run_dir / "config.json").read_text())["dads"]["skills"] == 4
+
+
+def test_a_roel_run_resumes_and_extends(tmp_path):
+    run_dir = tmp_path / "roel"
+    roel.train(run_dir, config=QUICK, dads=TINY_DADS, poet={"iterations": 2}, threads=1)
+    calls = []
+    roel.train(run_dir, resume=True, poet={"iterations": 3}, threads=1, progress=lambda l, d, t: calls.append((d, t)))
+    assert calls == [(3, 3)]
+    assert [line["iteration"] for line in metrics(run_dir)] == [0, 1, 2]
+
+
+def test_a_progress_callback_that_raises_stops_the_run_after_a_checkpoint(tmp_path):
+    run_dir = tmp_path / "roel"
+
+    def stop(line, done, total):
+        if done == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        roel.train(run_dir, config=QUICK, dads=TINY_DADS, poet={"iterations": 2}, threads=1, progress=stop)
+    assert len(metrics(run_dir)) == 1
+    roel.train(run_dir, resume=True, threads=1)
+    assert len(metrics(run_dir)) == 2
+
+
+def test_bad_settings_raise_roel_error_with_the_commands_message(tmp_path):
+    with pytest.raises(roel.Error, match="key 'capacity' = 0"):
+        roel.train(tmp_path / "a", poet={"capacity": 0})
+    with pytest.raises(roel.Error, match="dads.variance"):
+        roel.train_dads(tmp_path / "b", dads={"variance": "wide"})
+    with pytest.raises(roel.Error, match="poet.iteratons"):
+        roel.train(tmp_path / "c", poet={"iteratons": 3})
+    roel.train(tmp_path / "d", config=QUICK, dads=TINY_DADS, poet={"iterations": 1}, threads=1)
+    with pytest.raises(roel.Error, match="already holds a run"):
+        roel.train(tmp_path / "d", config=QUICK, dads=TINY_DADS, poet={"iterations": 1}, threads=1)
+
+
+def test_a_dads_run_reports_progress_per_chunk(dads_run):
+    run_dir, calls = dads_run
+    assert calls == [(1, 2), (2, 2)]
+    assert metrics(run_dir)[-1]["steps_done"] == 2
+
+
+def test_a_loaded_roel_agent_acts_per_skill(roel_run):
+    run_dir, _ = roel_run
+    agent = roel.load(run_dir)
+    assert agent.label == "ROEL" and agent.pair == 0 and agent.skills == 4
+    obs, _ = roel.BipedalWalker().reset(seed=0)
+    a = agent.action(obs, 2)
+    assert a.shape == (4,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+    np.testing.assert_array_equal(a, agent.action(obs, 2))
+    assert not np.array_equal(a, agent.action(obs, 3))
+    batch = agent.action(np.stack([obs, obs, obs]), [0, 2, 3])
+    assert batch.shape == (3, 4)
+    np.testing.assert_allclose(batch[1], a, rtol=1e-6)
+    sampled = roel.load(run_dir, seed=1).action(obs, 2, deterministic=False)
+    np.testing.assert_array_equal(sampled, roel.load(run_dir, seed=1).action(obs, 2, deterministic=False))
+    assert not np.array_equal(sampled, a)
+
+
+def test_an_agent_drives_the_walker(dads_run):
+    run_dir, _ = dads_run
+    agent = roel.load(run_dir)
+    assert agent.label == "DADS" and agent.pair is None
+    env = roel.BipedalWalker(episode_steps=20)
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):
+        obs, reward, terminated, truncated, _ = env.step(agent.action(obs, 1))
+        if terminated or truncated:
+            break
+    assert truncated or terminated
+
+
+def test_loading_refuses_what_is_not_a_run(tmp_path, roel_run):
+    with pytest.raises(roel.Error, match="not a run directory"):
+        roel.load(tmp_path)
+    with pytest.raises(roel.Error, match="key 'pair' = 99"):
+        roel.load(roel_run[0], pair=99)
+    with pytest.raises(roel.Error, match="key 'skill' = 7"):
+        roel.load(roel_run[0]).action(np.zeros(24, np.float32), 7)
+
+
+def test_other_subcommands_run_in_process(tmp_path, dads_run):
+    # SAC fine-tuning of a chosen skill, exactly as `roel select --fine-tune` does it.
+    out = tmp_path / "select"
+    roel.run_command(["select", "--run-dir", dads_run[0], "--task", "extrinsic", "--encoding", "flat",
+                      "--episodes", "1", "--fine-tune", "1", "--out", out])
+    assert json.loads((out / "selection.json").read_text())["fine_tuning"]
+    with pytest.raises(roel.Error, match="subcommand"):
+        roel.run_command(["fly"])
