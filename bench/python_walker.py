@@ -1,5 +1,6 @@
 """Walker steps per second from Python: roel.BipedalWalker one call per step, and
-roel.VectorBipedalWalker with N walkers per call (1 and 2 threads). Uniform random actions in
+roel.VectorBipedalWalker with N walkers per call (1 and 2 threads; at N = 256 the Python call is
+spread over so many steps that the row is the C++ loop's own rate). Uniform random actions in
 [-1, 1]^4 drawn beforehand; episodes reset when they end (the vectorised walker autoresets).
 Prints a Markdown table for docs/benchmarks.md with the load average it ran under.
 
@@ -45,7 +46,7 @@ def main():
     rows = []
     for encoding in ("flat", "hardcore"):
         rows.append((f"`roel.BipedalWalker`, {encoding}", "1 per call", 1, lambda e=encoding: single(args.steps, e)))
-        for n, threads in ((16, 1), (16, 2)):
+        for n, threads in ((16, 1), (256, 1), (16, 2), (256, 2)):
             rows.append((f"`roel.VectorBipedalWalker({n}, threads={threads})`, {encoding}", f"{n} per call", threads,
                          lambda e=encoding, n=n, t=threads: vector(args.steps, e, n, t)))
     load_before = os.getloadavg()[0]

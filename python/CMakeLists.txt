@@ -14,7 +14,8 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 
 set(_roel_python_dir ${PROJECT_BINARY_DIR}/python/roel)
-pybind11_add_module(roel_python MODULE module.cpp)
+# NO_EXTRAS: no link-time optimization (the roel command has none either; LTO doubled the link time).
+pybind11_add_module(roel_python MODULE NO_EXTRAS module.cpp)
 set_target_properties(roel_python PROPERTIES OUTPUT_NAME _roel LIBRARY_OUTPUT_DIRECTORY ${_roel_python_dir})
 # The command's headers (examples/roel/): the binding runs the same subcommands.
 target_include_directories(roel_python PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)

@@ -28,6 +28,7 @@
 
 #include "dads_baseline.hpp"
 #include "eval.hpp"
+#include "experiment.hpp"
 #include "render.hpp"
 #include "report.hpp"
 #include "runs.hpp"
@@ -350,9 +351,11 @@ int run_command(const std::vector<std::string>& args) {
   if (name == "eval") return cli::run_subcommand<cli::EvalCommand>(args);
   if (name == "render") return cli::run_subcommand<cli::RenderCommand>(args);
   if (name == "select") return cli::run_subcommand<cli::SelectCommand>(args);
+  if (name == "experiment") return cli::run_subcommand<cli::ExperimentCommand>(args);
   if (name == "summary") return cli::run_subcommand<cli::SummaryCommand>(args);
   if (name == "report") return cli::run_subcommand<cli::ReportCommand>(args);
-  throw Error::invalid("roel.run_command", "subcommand", name, "train, dads, eval, render, select, summary or report");
+  throw Error::invalid("roel.run_command", "subcommand", name,
+                       "train, dads, eval, render, select, experiment, summary or report");
 }
 
 }  // namespace roel::python

@@ -66,3 +66,12 @@ def test_a_run_still_going_is_reported_as_far_as_it_got(tmp_path, roel_run):
 def test_report_refuses_a_directory_without_a_run(tmp_path):
     with pytest.raises(roel.Error, match="not a run directory"):
         roel.report(tmp_path)
+
+
+def test_the_report_of_an_experiment_shows_its_roel_stage_and_the_evaluation_figures(experiment, tmp_path):
+    html = open(roel.report(experiment, steps=20, frames=2, no_gif=True)).read()
+    assert (experiment / "report" / "index.html").exists()
+    assert 'id="evaluation"' in html
+    for figure in ("figure3.png", "figure4.png"):
+        assert f'src="img/{figure}"' in html and (experiment / "report" / "img" / figure).exists()
+    assert len(re.findall(r'<div class="env-node', html)) == admitted(experiment / "roel" / "run")

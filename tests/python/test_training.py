@@ -108,3 +108,13 @@ def test_other_subcommands_run_in_process(tmp_path, dads_run):
     assert json.loads((out / "selection.json").read_text())["fine_tuning"]
     with pytest.raises(roel.Error, match="subcommand"):
         roel.run_command(["fly"])
+
+
+def test_an_exported_agent_loads_like_a_models_entry(experiment):
+    final = experiment / "roel" / "final"  # evaluation.safetensors + config.json, as models/ holds
+    assert (final / "evaluation.safetensors").exists()
+    agent = roel.load(final)
+    evaluated = json.loads((final / "config.json").read_text())["evaluated_pair"]
+    assert agent.label == "ROEL" and agent.pair == evaluated and agent.skills == 4
+    assert agent.action(np.zeros(24, np.float32), 1).shape == (4,)
+    assert roel.load(experiment / "dads" / "final").label == "DADS"
