@@ -261,7 +261,7 @@ class ReportCommand {
 
   /// A line chart as inline SVG: axes with their ranges, one colored line per series, a legend.
   static std::string line_chart(const std::string& title, const std::string& x_label, const std::vector<Series>& series) {
-    constexpr double width = 420, height = 240, left = 52, right = 12, top = 24, bottom = 36;
+    constexpr double width = 440, height = 240, left = 72, right = 12, top = 24, bottom = 36;  // left: room for "-0.005378"
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (const auto& one : series)
       for (const auto& [x, y] : one.points) {

@@ -71,21 +71,26 @@ class TrainCommand {
 
  private:
   /// What a run trains, from the flags (a new run) or the run's config.json (--resume).
+  /// The seed too: the initial agent is built from it, and a run stopped before its first
+  /// checkpoint resumes from that agent, so --resume must take the run's seed, not the flag's.
   struct Resolved {
     std::string learner = "dads";
     DadsSettings dads;
     TerrainMutation terrain;
-    nlohmann::json to_json() const { return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}}; }
+    std::uint64_t seed = 0;
+    nlohmann::json to_json() const {
+      return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}, {"seed", seed}};
+    }
     static Resolved from_json(const nlohmann::json& j) {
       return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
-              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0")};
+              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
     }
   };
 
   Resolved resolve() const {
     if (!resume_) {
       settings_check();
-      return {learner_, dads_, terrain_};
+      return {learner_, dads_, terrain_, poet_.seed};
     }
     const std::filesystem::path dir(run_dir_);
     const auto config = RunDirectory(dir).read_config();
@@ -94,6 +99,7 @@ class TrainCommand {
     r.learner = config.value("learner", std::string("dads"));
     if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
     if (config.contains("terrain")) r.terrain = TerrainMutation::from_json(config.at("terrain"), where);
+    r.seed = config.at("poet").value("seed", std::uint64_t{0});
     return r;
   }
 
@@ -102,7 +108,7 @@ class TrainCommand {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
     if (settings.learner == "dads") {
-      auto agent = settings.dads.make_learner<BipedalWalker>(poet_.seed);
+      auto agent = settings.dads.make_learner<BipedalWalker>(settings.seed);
       auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
                           : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
       const TerrainMutation terrain = settings.terrain;
@@ -114,7 +120,7 @@ class TrainCommand {
       summary(poet, dir, start);
     } else {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
-      auto agent = es_learner(c.seed);
+      auto agent = es_learner(settings.seed);
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
                           : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
       announce("original POET (ES)", poet.config(), poet.iteration(), executor);
@@ -161,8 +167,8 @@ class TrainCommand {
     if (message.contains("error")) return 2;  // rank 0 reports it
     const Resolved settings = Resolved::from_json(message);
     if (!executor.is_coordinator()) {
-      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(poet_.seed));
-      else executor.serve<BipedalWalker>(es_learner(poet_.seed));
+      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
+      else executor.serve<BipedalWalker>(es_learner(settings.seed));
       return 0;
     }
     train(executor, settings);

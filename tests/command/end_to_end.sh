@@ -110,31 +110,7 @@ expect_bad "not a run directory" report --run-dir nowhere
 expect_bad "key 'steps' = 0" report --run-dir roel --steps 0
 # The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
 # one uninterrupted pipeline, bit for bit.
-cat > exp.toml <<'TOML'
-seed = 3
-[experiment]
-baseline_steps = 4
-chunk = 2
-episodes = 2
-dynamics_skills = 2
-render_steps = 40
-render_skills = 2
-[poet]
-iterations = 3
-training_steps_per_iteration = 1
-reproduce_every = 2
-reproduction_threshold = -1000.0
-mc_lower = -1000.0
-[dads]
-skills = 4
-hidden = [32, 32]
-collect_steps = 100
-gradient_steps = 4
-batch_size = 32
-replay_capacity = 500
-initial_collect_steps = 100
-evaluation_episodes = 1
-TOML
+cp "$src/tests/support/tiny_experiment.toml" exp.toml
 "$roel" experiment --config exp.toml --run-dir exp_once --threads 2 > exp_once.log
 for stage in roel dads dads_dr eval render summary; do
   [ -f "exp_once/$stage/final/stage.json" ] || fail "experiment: stage $stage has no final/stage.json"

@@ -38,34 +38,7 @@ def experiment(tmp_path_factory):
     """A tiny `roel experiment` (ROEL, DADS, DADS-DR, evaluation, renders): its stages' final/
     directories are exported agents, as models/ entries are."""
     root = tmp_path_factory.mktemp("runs") / "experiment"
-    config = root.parent / "experiment.toml"
-    config.write_text(EXPERIMENT_TOML)
-    roel.run_command(["experiment", "--config", config, "--run-dir", root, "--threads", "2"])
+    roel.run_command(["experiment", "--config", SOURCE_DIR / "tests" / "support" / "tiny_experiment.toml",
+                      "--run-dir", root, "--threads", "2"])
     return root
 
-
-EXPERIMENT_TOML = """
-seed = 3
-[experiment]
-baseline_steps = 2
-chunk = 2
-episodes = 2
-dynamics_skills = 2
-render_steps = 20
-render_skills = 2
-[poet]
-iterations = 3
-training_steps_per_iteration = 1
-reproduce_every = 2
-reproduction_threshold = -1000.0
-mc_lower = -1000.0
-[dads]
-skills = 4
-hidden = [32, 32]
-collect_steps = 100
-gradient_steps = 4
-batch_size = 32
-replay_capacity = 500
-initial_collect_steps = 100
-evaluation_episodes = 1
-"""

@@ -1,5 +1,6 @@
 """Training from Python: ROEL and DADS runs with the command's settings, resumed, loaded, used."""
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -118,3 +119,15 @@ def test_an_exported_agent_loads_like_a_models_entry(experiment):
     assert agent.label == "ROEL" and agent.pair == evaluated and agent.skills == 4
     assert agent.action(np.zeros(24, np.float32), 1).shape == (4,)
     assert roel.load(experiment / "dads" / "final").label == "DADS"
+
+
+def test_a_run_stopped_before_its_first_checkpoint_resumes_with_its_own_seed(tmp_path):
+    # configs/quick.toml has seed 1, the flag's default is 0: the resumed run must build its
+    # initial agent from the run's seed, or it is another run.
+    straight, stopped = tmp_path / "straight", tmp_path / "stopped"
+    roel.train(straight, config=QUICK, dads=TINY_DADS, poet={"iterations": 1}, threads=1)
+    roel.train(stopped, config=QUICK, dads=TINY_DADS, poet={"iterations": 1}, threads=1)
+    shutil.rmtree(stopped / "checkpoints")
+    (stopped / "metrics.jsonl").unlink()  # as if killed after config.json, before the first checkpoint
+    roel.train(stopped, resume=True, threads=1)
+    assert [p["score"] for p in metrics(stopped)[0]["pairs"]] == [p["score"] for p in metrics(straight)[0]["pairs"]]
