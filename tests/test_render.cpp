@@ -526,6 +526,26 @@ TEST_CASE("PNG pixels show a filled polygon where the viewport puts it") {
   CHECK(image.pixel(80, 80) == std::array<int, 4>{255, 255, 255, 255});
 }
 
+TEST_CASE("rasterized RGB pixels are the PNG's, row by row from the top") {
+  Frame frame = unit_frame(100, 60);
+  frame.background = render::white;
+  frame.shapes.push_back(render::Polygon{{{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}},
+                                         Color::rgb(0x20, 0x80, 0xe0)});
+  const render::RgbImage rgb = render::rasterize(frame);
+  REQUIRE(rgb.pixels.size() == 100u * 60u * 3u);
+  const auto path = scratch() / "rgb.png";
+  render::write_png(frame, path);
+  const Image image(path);
+  REQUIRE(image.ok());
+  for (int y = 0; y < 60; y += 7)
+    for (int x = 0; x < 100; x += 9) {
+      const std::size_t i = (static_cast<std::size_t>(y) * 100 + static_cast<std::size_t>(x)) * 3;
+      const auto png = image.pixel(x, y);
+      CHECK(std::array<int, 3>{rgb.pixels[i], rgb.pixels[i + 1], rgb.pixels[i + 2]} ==
+            std::array<int, 3>{png[0], png[1], png[2]});
+    }
+}
+
 TEST_CASE("PNG clipping hides what lies outside the clip rectangle") {
   Frame frame = unit_frame(100, 100);
   frame.shapes.push_back(render::Clip{render::Rect{0.0, 0.0, 0.5, 1.0}});

@@ -159,8 +159,9 @@ class ReportCommand {
     int archived = 0;
     for (const auto& n : history.at("tree")) archived += n.at("archived").get<bool>();
     std::ostringstream s;
-    s << "<section id=\"tree\">\n<h2>The tree of environments</h2>\n<p>" << history.at("tree").size()
-      << " environments admitted (the start included), " << archived
+    const std::size_t admitted = history.at("tree").size();
+    s << "<section id=\"tree\">\n<h2>The tree of environments</h2>\n<p>" << admitted
+      << (admitted == 1 ? " environment" : " environments") << " admitted (the start included), " << archived
       << " archived. Each child was mutated from its parent and passed the minimal criterion.</p>\n<ul class=\"tree\">\n";
     std::function<void(const nlohmann::json&)> node = [&](const nlohmann::json& n) {
       const auto id = n.at("id").get<std::uint64_t>();
