@@ -15,6 +15,7 @@
 #endif
 
 #include "settings.hpp"
+#include "subcommand.hpp"
 
 namespace roel::cli {
 
@@ -58,32 +59,38 @@ class TrainCommand {
     dads_.learner_config("roel train settings");
   }
 
-  int run() {
+  /// `on_iteration` sees each iteration's metrics line (the progress line is printed without it).
+  int run(const ProgressCallback& on_iteration = {}) {
     io::apply_toml_config(*app_);
     if (executor_ == "mpi") return run_mpi();
     if (executor_ != "threads")
       throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");
     ThreadExecutor executor(threads_);
-    return train(executor, resolve());
+    return train(executor, resolve(), on_iteration);
   }
 
  private:
   /// What a run trains, from the flags (a new run) or the run's config.json (--resume).
+  /// The seed too: the initial agent is built from it, and a run stopped before its first
+  /// checkpoint resumes from that agent, so --resume must take the run's seed, not the flag's.
   struct Resolved {
     std::string learner = "dads";
     DadsSettings dads;
     TerrainMutation terrain;
-    nlohmann::json to_json() const { return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}}; }
+    std::uint64_t seed = 0;
+    nlohmann::json to_json() const {
+      return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}, {"seed", seed}};
+    }
     static Resolved from_json(const nlohmann::json& j) {
       return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
-              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0")};
+              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
     }
   };
 
   Resolved resolve() const {
     if (!resume_) {
       settings_check();
-      return {learner_, dads_, terrain_};
+      return {learner_, dads_, terrain_, poet_.seed};
     }
     const std::filesystem::path dir(run_dir_);
     const auto config = RunDirectory(dir).read_config();
@@ -92,33 +99,42 @@ class TrainCommand {
     r.learner = config.value("learner", std::string("dads"));
     if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
     if (config.contains("terrain")) r.terrain = TerrainMutation::from_json(config.at("terrain"), where);
+    r.seed = config.at("poet").value("seed", std::uint64_t{0});
     return r;
   }
 
   template <class Executor>
-  int train(Executor& executor, const Resolved& settings) {
+  int train(Executor& executor, const Resolved& settings, const ProgressCallback& on_iteration = {}) {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
     if (settings.learner == "dads") {
-      auto agent = settings.dads.make_learner<BipedalWalker>(poet_.seed);
+      auto agent = settings.dads.make_learner<BipedalWalker>(settings.seed);
       auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
                           : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
       const TerrainMutation terrain = settings.terrain;
       poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
-      poet.run(dir, {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()},
-                     {"terrain", terrain.to_json()}});
+      poet.run(dir,
+               {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()}, {"terrain", terrain.to_json()}},
+               iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     } else {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
-      auto agent = es_learner(c.seed);
+      auto agent = es_learner(settings.seed);
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
                           : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
       announce("original POET (ES)", poet.config(), poet.iteration(), executor);
-      poet.run(dir, {{"command", "train"}, {"learner", "es"}});
+      poet.run(dir, {{"command", "train"}, {"learner", "es"}}, iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     }
     return 0;
+  }
+
+  /// POET's per-iteration hook from a ProgressCallback (none: POET prints its progress line).
+  template <class Poet>
+  static std::function<void(const nlohmann::json&)> iteration_callback(const Poet& poet, const ProgressCallback& callback) {
+    if (!callback) return {};
+    return [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
   }
 
   static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {
@@ -151,8 +167,8 @@ class TrainCommand {
     if (message.contains("error")) return 2;  // rank 0 reports it
     const Resolved settings = Resolved::from_json(message);
     if (!executor.is_coordinator()) {
-      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(poet_.seed));
-      else executor.serve<BipedalWalker>(es_learner(poet_.seed));
+      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
+      else executor.serve<BipedalWalker>(es_learner(settings.seed));
       return 0;
     }
     train(executor, settings);
