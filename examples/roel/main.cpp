@@ -5,6 +5,7 @@
 // Exit codes: 0 done, 2 bad input (one line on stderr naming file, key, value, expected).
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -54,6 +55,20 @@ int main(int argc, char** argv) {
   experiment.add(app);
   summary.add(app);
   report.add(app);
+  // A first word that names no subcommand is a mistyped one: CLI11 would take `roel sac --help`
+  // for the top-level help (exit 0) and `roel sac` for a stray argument.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (auto* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+      found = found || sub->check_name(argv[1]);
+    }
+    if (!found) {
+      std::fprintf(stderr, "error: unknown subcommand '%s': expected one of %s (see roel --help)\n", argv[1], known.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
     if (train.app()->parsed()) return train.run();

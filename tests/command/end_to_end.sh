@@ -98,6 +98,9 @@ expect_bad "another process (pid $first) is writing this run" train --resume --t
 wait "$first" || fail "the first writer failed after a second was refused: $(cat two.log)"
 cmp -s straight/checkpoints/iteration_000004/agents.safetensors two/checkpoints/iteration_000004/agents.safetensors \
   || fail "a refused second writer changed the run"
+# A mistyped subcommand is an error, with or without --help.
+expect_bad "unknown subcommand 'sac': expected one of train, dads" sac --help
+expect_bad "unknown subcommand 'trian'" trian --run-dir x0
 printf '[poet]\niteratons = 3\n' > typo.toml
 expect_bad "did you mean 'poet.iterations'" train --config typo.toml --run-dir x1
 printf '[poet\n' > broken.toml
