@@ -21,3 +21,9 @@ scripts/install-python.sh "$build_dir"  # `import roel` in Debian's python3 (REA
 run_dir="runs/demo-$(date +%Y%m%d-%H%M%S)"
 "$build_dir"/examples/roel train --poet.iterations 4 --poet.training_steps_per_iteration 3 --run-dir "$run_dir" "$@"
 "$build_dir"/examples/roel report --run-dir "$run_dir"   # the run as a page: open $run_dir/report/index.html
+# What the paper-scale run found, without training: skill 10 of the ROEL agent shipped in
+# models/roel (it stays up for 400 steps on gym's normal terrain and shuffles 2.4 m forward,
+# the furthest of the skills that do not fall: models/README.md).
+"$build_dir"/examples/roel render --run-dir models/roel --skill 10 --encoding normal --steps 400 \
+  --out "$run_dir/shipped_roel_skill.png"
+echo "demo: the run's page: $run_dir/report/index.html; a shipped ROEL skill: $run_dir/shipped_roel_skill.png"

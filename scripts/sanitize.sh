@@ -15,7 +15,7 @@ build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
 flags="-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
 # test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
-exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*"
+exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*,*committed check evaluation*"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
   -DROEL_BUILD_TESTS=ON -DROEL_BUILD_EXAMPLES=OFF -DROEL_BUILD_BENCH=OFF >/dev/null

@@ -37,6 +37,10 @@ endforeach()
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 target_link_libraries(roel_test_eval PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
+# The shipped skills (models/) load as the command loads runs (examples/roel/runs.hpp).
+target_link_libraries(roel_test_models PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
+target_include_directories(roel_test_models PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)
+target_compile_definitions(roel_test_models PRIVATE ROEL_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 # The roel command end to end: train → dads → eval → render → select on tiny settings, and
 # bad inputs that must exit with code 2 and one error line.
