@@ -290,14 +290,8 @@ TEST_CASE("transfer adopts a better agent and keeps a worse one out") {
 namespace {
 /// An agent that only improves at home (a corridor of length 1): a training step adds 1 there
 /// and costs 3 anywhere else, so fine-tuning a transferred agent makes it worse than it came.
-struct HomeAgent {
-  double quality = 0;
+struct HomeAgent : QualityAgent {
   void train(Corridor& env, int steps, roel::Rng&) { quality += env.encoding().length == 1.0 ? steps : -3.0 * steps; }
-  double score(Corridor&, roel::Rng&) const { return quality; }
-  void save(roel::io::TensorFile& f, const std::string& p) const {
-    f.tensors.push_back({p + ".quality", {1}, {static_cast<float>(quality)}});
-  }
-  void load(const roel::io::TensorFile& f, const std::string& p) { quality = f.find(p + ".quality")->data[0]; }
 };
 using HomePoet = roel::POET<Corridor, HomeAgent, roel::EncodingDistance, roel::SerialExecutor>;
 }  // namespace
@@ -313,7 +307,7 @@ TEST_CASE("transfer rules: 'proposals' adopts only fine-tuned agents, 'direct_or
     roel::SerialExecutor serial;
     auto config = two_pair_config();
     config.transfer_rule = rule;
-    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{0}, serial);
+    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{}, serial);
     for (int i = 0; i < 3; ++i) poet.step();
     REQUIRE(poet.active().size() == 2);
     REQUIRE(poet.active()[1].recent_best() == doctest::Approx(2));
@@ -347,7 +341,7 @@ TEST_CASE("retire rules: 'on_admission' retires before the next child picks its 
     config.children_per_parent = 2;
     config.max_admitted = 2;
     config.retire_rule = rule;
-    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{0}, serial);
+    HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{}, serial);
     poet.step();
     poet.step();
     const auto line = poet.step();
