@@ -95,8 +95,9 @@ TEST_CASE("every shipped file matches its SHA-256 in models/SHA256SUMS") {
   }
   // Each shipped agent: its weights and config; and the check evaluation.
   CHECK(files >= 3);
-  for (const auto& label : check_summary().at("runs")) {
-    const fs::path run = check_summary().at(label.get<std::string>()).at("run_dir").get<std::string>();
+  const auto summary = check_summary();  // the loop below reads into it: keep it alive
+  for (const auto& label : summary.at("runs")) {
+    const fs::path run = summary.at(label.get<std::string>()).at("run_dir").get<std::string>();
     CAPTURE(run);
     CHECK(fs::exists(dir / run.filename() / roel::cli::evaluation_weights_file));
   }
