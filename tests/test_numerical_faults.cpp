@@ -46,8 +46,12 @@ struct PoisonedPointMass {
     poisoned = false;
   }
   roel::StepResult step(roel::ConstVectorRef action) {
-    const auto result = env.step(action);
+    auto result = env.step(action);
     poisoned = ++steps == poison_step;
+    if (poisoned && truncate_instead) {  // the oracle's twin: a clean episode that ends here
+      poisoned = false;
+      result.truncated = true;
+    }
     return result;
   }
   const roel::PointMass::Observation& observation() const { return poisoned ? nan_observation : env.observation(); }
@@ -55,6 +59,7 @@ struct PoisonedPointMass {
 
   roel::PointMass env;
   int poison_step;
+  bool truncate_instead = false;
   int steps = 0;
   bool poisoned = false;
   roel::PointMass::Observation nan_observation = roel::PointMass::Observation::Constant(not_a_number);
@@ -214,17 +219,40 @@ TEST_CASE("unreported faults travel with a saved agent") {
   roel::Rng other(12);
   roel::rl::SacLearner<PoisonedPointMass> restored(tiny_sac(), other);
   restored.load(roel::io::parse_safetensors(roel::io::serialize_safetensors(file), "mem"), "a");
-  CHECK(restored.take_numerical_faults() == learner.take_numerical_faults());
+  const auto faults = learner.take_numerical_faults();
+  REQUIRE(faults.size() == 1);  // the NaN observation at step 5
+  CHECK(faults[0].detail == "non-finite observation");
+  CHECK(restored.take_numerical_faults() == faults);
+  CHECK(restored.take_numerical_faults().empty());
 }
 
 TEST_CASE("scoring ends an episode at a non-finite observation instead of acting on it") {
   using Dads = roel::dads::DadsLearner<PoisonedPointMass>;
-  roel::Rng init(14), rng(15);
-  Dads dads(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init);
-  roel::rl::SacLearner<PoisonedPointMass> sac(tiny_sac(), init);
+  roel::Rng init(14);
+  auto dads_config = tiny_dads();
+  auto sac_config = tiny_sac();
+  dads_config.agent.evaluation_episodes = sac_config.evaluation_episodes = 3;
+  Dads dads(dads_config, roel::dads::DiscreteUniformPrior(4), init);
+  roel::rl::SacLearner<PoisonedPointMass> sac(sac_config, init);
+  // Oracle: the same episodes on a twin environment that truncates where the fault strikes — the
+  // first episode cut short, the other two whole. The SAC score keeps the reward of the step
+  // that produced the NaN observation (it was earned; only acting on the NaN is refused), so
+  // its twin ends after step 3; a DADS transition into a NaN observation has no reward, so its
+  // twin ends after step 2.
+  auto twin = [](int end) {
+    PoisonedPointMass env(roel::PointMassEncoding{}, 0, end);
+    env.truncate_instead = true;
+    return env;
+  };
   PoisonedPointMass a(roel::PointMassEncoding{}, 0, 3), b(roel::PointMassEncoding{}, 0, 3);
-  CHECK(std::isfinite(dads.score(a, rng)));
-  CHECK(std::isfinite(sac.score(b, rng)));
+  auto a_twin = twin(2), b_twin = twin(3);
+  roel::Rng r1(15), r2(15), r3(15), r4(15);
+  const double dads_score = dads.score(a, r1), sac_score = sac.score(b, r3);
+  CHECK(dads_score == dads.score(a_twin, r2));
+  CHECK(sac_score == sac.score(b_twin, r4));
+  CHECK(sac_score != 0.0);
+  CHECK(r1.state().words == r2.state().words);  // the same draws: resets, skills and alternatives
+  CHECK(a.steps > 3);  // the later episodes were played
 }
 
 TEST_CASE("a POET run whose environments emit NaN observations goes on and logs each fault") {

@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -553,8 +554,24 @@ TEST_CASE("SacLearner draws the skill at each episode start and stores it with e
   // Consecutive transitions chain: s'_t = s_{t+1} within an episode.
   CHECK(st.next_observations.col(10) == st.observations.col(11));
   // Evaluating on the training env resets it, so the next train_step starts a new episode.
+  // Oracle: the same episode played by hand on a second pendulum from a copy of the stream, its
+  // cost summed from gym's formula on the state before each step (not from the reward returned).
+  Rng replay_rng = rng;
+  Pendulum by_hand;
+  by_hand.reset(replay_rng);
+  Vector skill = Vector::Zero(3);
+  skill[replay_rng.integer(0, 2)] = 1.0f;  // CountingSkills' draw
+  double expected = 0.0;
+  for (int t = 0; t < 200; ++t) {
+    const Matrix action = learner.sac().act(by_hand.observation(), skill, replay_rng, true);
+    const double u = std::clamp(2.0 * static_cast<double>(action(0, 0)), -2.0, 2.0);
+    const double theta = std::remainder(by_hand.angle(), 2.0 * std::numbers::pi);
+    expected -= theta * theta + 0.1 * by_hand.angular_velocity() * by_hand.angular_velocity() + 0.001 * u * u;
+    by_hand.step(action.col(0));
+  }
   const double mean_return = learner.evaluate(env, 1, rng);
-  CHECK(mean_return < 0.0);
+  CHECK(expected < -1.0);  // a real episode, not an empty sum
+  CHECK(mean_return == doctest::Approx(expected).epsilon(1e-5));
   CHECK(learner.skills().draws == 4);
   // 450 steps from a fresh episode start 3 episodes (continuing the one at step 50 would
   // start only 2).
