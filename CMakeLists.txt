@@ -48,10 +48,21 @@ target_compile_options(roel_build_flags INTERFACE -Wall -Wextra -Wpedantic)
 if(ROEL_NATIVE)
   target_compile_options(roel_build_flags INTERFACE -march=native)
 else()
-  # Portable but vectorized: AVX2 + FMA, what Eigen is fast with on this class of machine.
-  include(CheckCXXCompilerFlag)
-  check_cxx_compiler_flag("-mavx2 -mfma" _roel_has_avx2)
-  if(_roel_has_avx2)
+  # Vectorized where the CPU can run it: AVX2 + FMA, what Eigen is fast with on this class of
+  # machine — only when the building CPU has them (a compiler that accepts the flags is not
+  # enough: the tests run here and would die with an illegal instruction). Cross builds and
+  # ROEL_AVX2=OFF get the compiler's baseline.
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
+  check_cxx_source_runs([=[
+    int main() {
+      __builtin_cpu_init();
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? 0 : 1;
+    }]=] ROEL_CPU_HAS_AVX2_FMA)
+  unset(CMAKE_REQUIRED_FLAGS)
+  option(ROEL_AVX2 "Compile roel's own targets with -mavx2 -mfma (default: when this CPU has them)"
+         ${ROEL_CPU_HAS_AVX2_FMA})
+  if(ROEL_AVX2)
     target_compile_options(roel_build_flags INTERFACE -mavx2 -mfma)
   endif()
 endif()
@@ -80,6 +91,40 @@ if(MPI_CXX_FOUND)
   target_link_libraries(roel_mpi INTERFACE MPI::MPI_CXX)
   target_compile_definitions(roel_mpi INTERFACE ROEL_HAVE_MPI)
 endif()
+
+# Optional components whose absence must not pass silently: each one named here fails the
+# configure when missing (scripts/test.sh, and so CI, names them all). Without this a machine
+# lacking, say, MPI would build fine and quietly run fewer tests.
+set(ROEL_REQUIRE "" CACHE STRING
+    "Optional components that must be found, a ;-list of: cairo mpi blas python ffmpeg")
+find_program(ROEL_FFMPEG ffmpeg)
+foreach(_roel_component IN LISTS ROEL_REQUIRE)
+  if(_roel_component STREQUAL "cairo")
+    set(_roel_found ${CAIRO_FOUND})
+    set(_roel_packages "libcairo2-dev")
+  elseif(_roel_component STREQUAL "mpi")
+    set(_roel_found ${MPI_CXX_FOUND})
+    set(_roel_packages "libopenmpi-dev openmpi-bin")
+  elseif(_roel_component STREQUAL "blas")
+    set(BLA_VENDOR OpenBLAS)
+    find_package(BLAS QUIET)
+    set(_roel_found ${BLAS_FOUND})
+    set(_roel_packages "libopenblas-dev")
+  elseif(_roel_component STREQUAL "python")
+    set(_roel_found ${ROEL_BUILD_PYTHON})  # python/ fails the configure itself when pybind11 is missing
+    set(_roel_packages "python3-dev pybind11-dev python3-numpy, and -DROEL_BUILD_PYTHON=ON")
+  elseif(_roel_component STREQUAL "ffmpeg")
+    set(_roel_found ${ROEL_FFMPEG})
+    set(_roel_packages "ffmpeg")
+  else()
+    message(FATAL_ERROR "ROEL_REQUIRE: unknown component '${_roel_component}'; "
+                        "expected one of cairo, mpi, blas, python, ffmpeg")
+  endif()
+  if(NOT _roel_found)
+    message(FATAL_ERROR "ROEL_REQUIRE names '${_roel_component}' but it was not found "
+                        "(Debian: ${_roel_packages}; scripts/install-deps.sh installs it)")
+  endif()
+endforeach()
 
 # Examples first: the tests drive the `roel` command end to end when it is built.
 if(ROEL_BUILD_EXAMPLES)

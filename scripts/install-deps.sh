@@ -14,10 +14,11 @@ packages=(
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   chromium  # the report page's test in a real browser (tests/python/test_report.py)
   clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
+  ffmpeg  # GIFs (roel render --gif, roel report); the tests exercise that path
 )
-# Optional extras: the PyTorch reference for benchmarks, ffmpeg for GIFs.
+# Optional extra: the PyTorch reference for benchmarks.
 if [[ "${ROEL_DEPS_EXTRA:-0}" == "1" ]]; then
-  packages+=(python3-torch ffmpeg)
+  packages+=(python3-torch)
 fi
 
 missing=()

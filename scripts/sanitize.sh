@@ -39,4 +39,11 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$here/tests/sanitizers/lsan.supp:print_suppressions=0"
 cd "$build_dir"
 regex="^($(IFS='|'; echo "${suites[*]}"))\$"
+# Every suite asked for must be a test ctest knows: a suite that failed to register would
+# otherwise just not run.
+known=$(ctest -N -L unit -R "$regex" | grep -c '^ *Test *#' || true)
+if ((known != ${#suites[@]})); then
+  echo "sanitize.sh: ctest knows $known of the ${#suites[@]} suites ${suites[*]}" >&2
+  exit 1
+fi
 ctest --output-on-failure -j "$jobs" -L unit -R "$regex" "$@"

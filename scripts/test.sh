@@ -12,10 +12,29 @@ cd "$here"
 scripts/install-deps.sh
 jobs=$(nproc)
 build_dir=${ROEL_BUILD_DIR:-build}
+# Every optional component is required here (ROEL_REQUIRE): a machine without one fails the
+# configure instead of building fewer tests.
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROEL_BUILD_TESTS=ON \
-  -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF -DROEL_BUILD_PYTHON=ON >/dev/null
+  -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF -DROEL_BUILD_PYTHON=ON \
+  "-DROEL_REQUIRE=cairo;mpi;blas;python;ffmpeg" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 scripts/install-python.sh "$build_dir"  # `import roel` in Debian's python3 (README)
+# The tests this checkout defines, counted from its sources: a suite per tests/test_*.cpp and
+# the named programs below. ctest must know every one of them before anything runs.
+expected=(command_end_to_end consumer_project kill_resume python
+          mpi_matches_serial mpi_matches_serial_coordinator_only mpi_worker_death command_mpi)
+for source in tests/test_*.cpp; do
+  name=${source#tests/test_}
+  expected+=("${name%.cpp}")
+done
+known=$(cd "$build_dir" && ctest -N | sed -n 's/^ *Test *#[0-9]*: //p')
+for name in "${expected[@]}"; do
+  grep -qx "$name" <<<"$known" || { echo "test.sh: ctest does not know the test '$name'" >&2; exit 1; }
+done
+if (($(wc -l <<<"$known") != ${#expected[@]})); then
+  echo "test.sh: ctest knows $(wc -l <<<"$known") tests, this script expects ${#expected[@]}: update the list" >&2
+  exit 1
+fi
 (cd "$build_dir" && ctest --output-on-failure -j "$jobs" "$@")
 if [[ "${ROEL_RELIABILITY:-$(($# == 0))}" == 1 ]]; then
   scripts/sanitize.sh

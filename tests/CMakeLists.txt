@@ -33,6 +33,11 @@ foreach(source IN LISTS _roel_test_sources)
   add_test(NAME ${area} COMMAND roel_test_${area} ${_roel_test_args})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
+# With ffmpeg required (ROEL_REQUIRE), the GIF tests must find it instead of testing the
+# "ffmpeg is not on PATH" branch.
+if("ffmpeg" IN_LIST ROEL_REQUIRE)
+  target_compile_definitions(roel_test_render PRIVATE ROEL_EXPECT_FFMPEG)
+endif()
 # The roel command's TOML reader (include/roel/io/toml_config.hpp) is tested in test_eval.
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)

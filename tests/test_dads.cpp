@@ -247,9 +247,9 @@ void check_mixture_gradient(MixtureVariance variance) {
   MatD out = uniform_matrix<double>(rng, head.output_size(), 5, -2.0, 2.0);
   const MatD t = uniform_matrix<double>(rng, 3, 5, -2.0, 2.0);
   if (head.learned()) out(head.std_row(1), 0) = -3.0;  // σ clipped at 0.3: no gradient there
-  MatD gradient, scratch;
+  MatD gradient, g2;
+  MixtureGaussianHead<double>::Scratch scratch, s2;
   head.negative_log_likelihood(out, t, gradient, scratch);
-  MatD g2, s2;
   const double h = 1e-6;
   double worst = 0;
   for (Eigen::Index i = 0; i < out.size(); ++i) {

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -278,6 +279,58 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   CHECK(lines[1].contains("reproduction"));
   CHECK(lines[1]["reproduction"].contains("pata_ec_scores"));
   for (const auto& p : run.active()) CHECK(std::isfinite(p.score()));
+
+  // The minimal criterion where it binds: the same run again with bounds inside the spread of
+  // the first reproduction's candidate scores. Everything before that decision is identical, so
+  // the candidates and their scores are the ones logged above; each must pass exactly when the
+  // test's own reading of [mc_lower, mc_upper] says so, and be refused by the bound it breaks.
+  const auto& first = lines[1]["reproduction"]["candidates"];
+  std::vector<double> scores;
+  for (const auto& c : first) scores.push_back(c["parent_score"].get<double>());
+  REQUIRE(scores.size() >= 3);
+  std::sort(scores.begin(), scores.end());
+  REQUIRE(scores.front() < scores.back());
+  auto bounded = poet;
+  bounded.iterations = 2;
+  bounded.mc_lower = 0.5 * (scores[0] + scores[1]);                                  // refuses the lowest
+  bounded.mc_upper = 0.5 * (scores[scores.size() - 2] + scores[scores.size() - 1]);  // and the highest
+  roel::Rng init_again(3);
+  roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
+      bounded, roel::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again),
+      threads);
+  const auto dir_again = roel::testing::scratch_dir("test_roel_walker_bounded", "");
+  again.run(dir_again);
+  const auto bounded_lines = roel::RunDirectory(dir_again).read_metrics();
+  REQUIRE(bounded_lines.size() == 2);
+  const auto& decided = bounded_lines[1]["reproduction"]["candidates"];
+  REQUIRE(decided.size() == first.size());
+  int below = 0, above = 0, passed = 0;
+  for (std::size_t i = 0; i < decided.size(); ++i) {
+    CAPTURE(i);
+    const double score = decided[i]["parent_score"].get<double>();
+    CHECK(score == first[i]["parent_score"].get<double>());
+    const bool pass = score >= bounded.mc_lower && score <= bounded.mc_upper;
+    CHECK(decided[i]["passed_minimal_criterion"].get<bool>() == pass);
+    if (score < bounded.mc_lower) {
+      CHECK(decided[i]["refused_by"] == "mc_lower");
+      ++below;
+    } else if (score > bounded.mc_upper) {
+      CHECK(decided[i]["refused_by"] == "mc_upper");
+      ++above;
+    } else {
+      CHECK(decided[i]["refused_by"].is_null());
+      ++passed;
+    }
+  }
+  CHECK(below >= 1);
+  CHECK(above >= 1);
+  // Only candidates that passed can have been admitted, and the admitted child's own score
+  // (its best initial agent's) is inside the bounds too.
+  for (const auto& child : bounded_lines[1]["reproduction"]["admitted"]) {
+    CHECK(child["score"].get<double>() >= bounded.mc_lower);
+    CHECK(child["score"].get<double>() <= bounded.mc_upper);
+  }
+  CHECK(bounded_lines[1]["reproduction"]["admitted"].size() <= static_cast<std::size_t>(passed));
 }
 
 TEST_CASE("the POET score: reward per step (paper reading) or episode return, the same rewards") {

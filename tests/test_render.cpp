@@ -558,6 +558,39 @@ TEST_CASE("PNG clipping hides what lies outside the clip rectangle") {
   CHECK(image.pixel(60, 50) == std::array<int, 4>{255, 255, 255, 255});
 }
 
+TEST_CASE("a walker frame's PNG shows the hull in the skill's colour, ground below the surface, sky above") {
+  roel::BipedalWalker walker(roel::TerrainEncoding::normal(), 3);
+  roel::Rng rng(1);
+  walker.reset(rng);
+  const Color skill = render::skill_color(4);
+  const render::WalkerPalette palette;
+  const Frame frame = render::walker_frame(walker, skill, 300, 200, 9.0);
+  const auto path = scratch() / "walker_pixels.png";
+  render::write_png(frame, path);
+  const Image image(path);
+  REQUIRE(image.ok());
+  // Expected colours straight from the palette's 0..1 components, not from the rasterizer.
+  auto rgba = [](const Color& c) {
+    return std::array<int, 4>{static_cast<int>(std::lround(255 * c.r)), static_cast<int>(std::lround(255 * c.g)),
+                              static_cast<int>(std::lround(255 * c.b)), 255};
+  };
+  auto pixel_at = [&](double x, double y) {
+    const auto p = frame.viewport.to_pixels({x, y});
+    REQUIRE(p.x >= 0.0);
+    REQUIRE(p.x < image.width());
+    REQUIRE(p.y >= 0.0);
+    REQUIRE(p.y < image.height());
+    return image.pixel(static_cast<int>(p.x), static_cast<int>(p.y));
+  };
+  const auto hull = walker.hull_position();
+  CHECK(pixel_at(hull.x, hull.y) == rgba(skill));  // the hull is drawn last, over its lidar
+  // The start pad is flat at TERRAIN_HEIGHT: a metre under it is ground; a metre over the hull
+  // and three metres ahead (above every lidar ray, which point down) is sky.
+  CHECK(pixel_at(hull.x, roel::walker::terrain_height - 1.0) == rgba(palette.ground));
+  CHECK(pixel_at(hull.x + 3.0, hull.y + 1.0) == rgba(palette.sky));
+  CHECK(image.pixel(0, 0) == rgba(palette.sky));
+}
+
 TEST_CASE("write_png_sequence writes numbered frames in order") {
   std::vector<Frame> frames(3, unit_frame(20, 10));
   const auto paths = render::write_png_sequence(frames, scratch() / "sequence", "step");
@@ -574,6 +607,9 @@ TEST_CASE("write_gif makes an animated GIF when ffmpeg is on PATH, and says so w
     frames.push_back(f);
   }
   const auto path = scratch() / "moving.gif";
+#ifdef ROEL_EXPECT_FFMPEG
+  REQUIRE(render::ffmpeg_available());  // the build was told ffmpeg is there (ROEL_REQUIRE)
+#endif
   if (render::ffmpeg_available()) {
     render::write_gif(frames, path, 10.0);
     const std::string bytes = roel::io::read_file(path);

@@ -128,7 +128,7 @@ class SkillDynamics {
     Mat input;          ///< concat(normalized s, z)
     Mat target;         ///< normalized Δs
     Mat head_gradient;  ///< ∂loss/∂head
-    Mat scratch;        ///< K × n expert terms (training)
+    typename nn::MixtureGaussianHead<Scalar>::Scratch scratch;  ///< loss buffers (training)
     typename nn::MixtureGaussianHead<Scalar>::Scratch mixture;  ///< log-density buffers
     Mat point;          ///< predictions
     Vec log_probs;
@@ -451,9 +451,10 @@ class SkillDynamics {
   void standardize_with_batch(Mat& x, Workspace& ws) const {
     nn::Normalizer<Scalar>::batch_statistics(x, ws.batch_mean, ws.batch_variance);
     const Scalar eps = Scalar(config_.normalizer.epsilon);
-    x = ((x.colwise() - ws.batch_mean).array().colwise() /
-         (ws.batch_variance.array() + eps).sqrt())
-            .matrix();
+    // σ into its own buffer first: Eigen would evaluate a broadcast expression into a
+    // temporary vector on every call.
+    ws.batch_variance = (ws.batch_variance.array() + eps).sqrt().matrix();
+    x = ((x.colwise() - ws.batch_mean).array().colwise() / ws.batch_variance.array()).matrix();
   }
 
   void build_input(const ConstMatRef& observations, const ConstMatRef& skills, Mat& input,

@@ -71,10 +71,13 @@ class MixtureGaussianHead {
     return Scalar(-0.5 * target_dim_ * std::log(2.0 * std::numbers::pi));
   }
 
-  /// Per-batch buffers of `log_prob`; reuse at a fixed batch size allocates nothing.
+  /// Per-batch buffers of `log_prob` and `negative_log_likelihood`; reuse at a fixed batch
+  /// size allocates nothing.
   struct Scratch {
     Mat terms;                                   ///< K × n: logit_k + log N_k (shifted)
     Eigen::Matrix<Scalar, 1, Eigen::Dynamic> joint_max, logit_max;
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> joint_lse, logit_lse;  ///< training: per-column lse
+    Mat sigma;                                   ///< training, learned σ: one expert's σ (d × n)
   };
 
   /// log q(t) for every column: `head` (output_size × n), `targets` (d × n), `out` (n).
@@ -108,17 +111,20 @@ class MixtureGaussianHead {
   ///   (clip_by_value passes no gradient where it clips).
   Scalar negative_log_likelihood(const Eigen::Ref<const Mat>& head,
                                  const Eigen::Ref<const Mat>& targets, Mat& gradient,
-                                 Mat& scratch) const {
+                                 Scratch& buffers) const {
     check(head, targets, "negative_log_likelihood");
     const Eigen::Index n = head.cols();
     const Scalar inv_n = Scalar(1) / Scalar(n);
     gradient.resize(output_size(), n);
+    Mat& scratch = buffers.terms;
     expert_log_densities(head, targets, scratch);
     const auto logits = head.topRows(components_);
     scratch += logits;
     // Responsibilities γ (overwrite scratch) and mixture weights π (gradient rows 0..K).
-    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> joint_lse = column_logsumexp(scratch);
-    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> logit_lse = column_logsumexp(logits);
+    column_logsumexp(scratch, buffers.joint_max, buffers.joint_lse);
+    column_logsumexp(logits, buffers.logit_max, buffers.logit_lse);
+    const auto& joint_lse = buffers.joint_lse;
+    const auto& logit_lse = buffers.logit_lse;
     const Scalar loss = -((joint_lse - logit_lse).sum() * inv_n + log_normalizer());
     scratch = (scratch.rowwise() - joint_lse).array().exp().matrix();
     gradient.topRows(components_) =
@@ -131,7 +137,8 @@ class MixtureGaussianHead {
             ((residual.rowwise() * g) * (-inv_n)).matrix();
       } else {
         const auto u = head.middleRows(std_row(k), target_dim_).array();
-        const Mat sigma = standard_deviation(u);
+        Mat& sigma = buffers.sigma;
+        sigma = standard_deviation_expression(u);
         const auto s = sigma.array();
         gradient.middleRows(mean_row(k), target_dim_) =
             (((residual / s.square()).rowwise() * g) * (-inv_n)).matrix();
@@ -171,16 +178,28 @@ class MixtureGaussianHead {
   /// σ = clip(softplus(u), σ_min, σ_max), softplus computed without overflow.
   template <class Derived>
   Mat standard_deviation(const Eigen::ArrayBase<Derived>& u) const {
-    const auto softplus = u.max(Scalar(0)) + (-u.abs()).exp().log1p();
-    return softplus.max(Scalar(std_min_)).min(Scalar(std_max_)).matrix();
+    return standard_deviation_expression(u);
+  }
+  /// The same as an unevaluated expression, to assign into a buffer.
+  template <class Derived>
+  auto standard_deviation_expression(const Eigen::ArrayBase<Derived>& u) const {
+    return ((u.max(Scalar(0)) + (-u.abs()).exp().log1p()).max(Scalar(std_min_)).min(Scalar(std_max_))).matrix();
   }
 
   /// Column-wise max-shifted log-sum-exp of a K × n matrix → 1 × n.
   template <class Derived>
   static Eigen::Matrix<Scalar, 1, Eigen::Dynamic> column_logsumexp(
       const Eigen::MatrixBase<Derived>& x) {
-    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> m = x.colwise().maxCoeff();
-    return ((x.rowwise() - m).array().exp().colwise().sum().log() + m.array()).matrix();
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> m, out;
+    column_logsumexp(x, m, out);
+    return out;
+  }
+  /// The same into caller-owned buffers: `max` (the shift) and `out`, both 1 × n.
+  template <class Derived>
+  static void column_logsumexp(const Eigen::MatrixBase<Derived>& x, Eigen::Matrix<Scalar, 1, Eigen::Dynamic>& max,
+                               Eigen::Matrix<Scalar, 1, Eigen::Dynamic>& out) {
+    max = x.colwise().maxCoeff();
+    out = ((x.rowwise() - max).array().exp().colwise().sum().log() + max.array()).matrix();
   }
 
  private:

@@ -75,9 +75,9 @@ class Normalizer {
     batch_statistics(batch, batch_mean_, batch_variance_);
     update(batch_mean_, batch_variance_);
     out.resize(batch.rows(), batch.cols());
-    out.noalias() = ((batch.colwise() - batch_mean_).array().colwise() /
-                     (batch_variance_.array() + Scalar(options_.epsilon)).sqrt())
-                        .matrix();
+    // σ into the scratch first: a broadcast expression would be evaluated into a temporary.
+    batch_variance_ = (batch_variance_.array() + Scalar(options_.epsilon)).sqrt().matrix();
+    out.noalias() = ((batch.colwise() - batch_mean_).array().colwise() / batch_variance_.array()).matrix();
   }
 
   /// Moves the running statistics toward a batch's without standardizing anything.
