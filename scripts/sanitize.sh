@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The unit suites under AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O1, asserts on):
+# The unit suites under AddressSanitizer + UndefinedBehaviorSanitizer (GCC, -O0, asserts on):
 # builds them in build-sanitize/ and runs them with ctest; any report fails the run. The long
 # learning runs (SAC on Pendulum, DADS skill discovery, ES improvement, the evaluation tests on a
 # trained DADS learner, ...) are left out here
@@ -12,7 +12,9 @@ cd "$here"
 scripts/install-deps.sh
 jobs=$(nproc)
 build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
-flags="-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
+# -O0: this tree's compile is most of its cost (test_poet: 51 CPU-s at -O0, 104 at -O1) while
+# its suites run in seconds either way, and the sanitizers see at least as much unoptimized.
+flags="-O0 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
 # test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
 exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*,*committed check evaluation*"

@@ -24,6 +24,7 @@
 #include <roel/run/learner_run.hpp>
 #include <stdexcept>
 
+#include "support/disk_space.hpp"  // write(2) with a byte budget: a disk that fills on demand
 #include "support/fixtures.hpp"
 
 namespace fs = std::filesystem;
@@ -466,4 +467,49 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
   Poet poet(tiny_config(1), roel::PointMassEncoding{}, tiny_learner(), serial);
   CHECK_THROWS_WITH_AS(poet.run(dir), doctest::Contains("cannot write here"), roel::Error);
   fs::permissions(dir, fs::perms::owner_all);
+}
+
+TEST_CASE("the disk fills during a checkpoint, or during a metrics write: a clear error, the last checkpoint intact, and resume once space is back") {
+  const fs::path straight = finished_run("full_straight", 4);
+  // The size of the metrics line iteration 2 appends (±the digits of its timings).
+  std::ifstream lines(straight / "metrics.jsonl");
+  std::string line;
+  for (int i = 0; i <= 2; ++i) std::getline(lines, line);
+  const long long line_bytes = static_cast<long long>(line.size()) + 1;
+  const long long checkpoint_bytes =
+      static_cast<long long>(fs::file_size(latest_checkpoint(straight) / "agents.safetensors"));
+  REQUIRE(checkpoint_bytes > line_bytes + 400);
+  struct Case {
+    const char* fills_during;
+    long long free_bytes;
+    const char* message;
+  };
+  for (const Case& c : {Case{"checkpoint", line_bytes + 200, "agents.safetensors: write failed: No space left on device"},
+                        Case{"metrics write", line_bytes / 2, "metrics.jsonl: write failed: No space left on device"}}) {
+    CAPTURE(c.fills_during);
+    const fs::path run = finished_run(std::string("full_") + (c.free_bytes > line_bytes ? "checkpoint" : "metrics"), 2);
+    const fs::path last_good = latest_checkpoint(run);
+    const auto checkpoint_before = snapshot(last_good);
+    roel::SerialExecutor serial;
+    {
+      auto resumed = Poet::resume(run, tiny_learner(), serial, 4);
+      const roel::testing::DiskSpace disk(c.free_bytes);  // fills while iteration 2 is written
+      CHECK_THROWS_WITH_AS(resumed.run(run), doctest::Contains(c.message), roel::Error);
+      CHECK(disk.refused() >= 1);  // the disk really was full: the write was refused, not skipped
+    }
+    // The last complete checkpoint is untouched and still the one `latest` names; the failed
+    // one never became a checkpoint.
+    CHECK(latest_checkpoint(run) == last_good);
+    CHECK(snapshot(last_good) == checkpoint_before);
+    CHECK(roel::RunDirectory(run).checkpoint_names().back() == last_good.filename().string());
+    // Space back: the resume clears what the failure left and ends equal to the straight run.
+    auto resumed = Poet::resume(run, tiny_learner(), serial, 4);
+    CHECK(resumed.iteration() == 2);
+    resumed.run(run);
+    CHECK(roel::io::read_file(latest_checkpoint(run) / "agents.safetensors") ==
+          roel::io::read_file(latest_checkpoint(straight) / "agents.safetensors"));
+    CHECK(metrics_without_timings(run) == metrics_without_timings(straight));
+    for (const auto& entry : fs::recursive_directory_iterator(run))
+      CHECK(entry.path().filename().string().find(".tmp.") == std::string::npos);
+  }
 }

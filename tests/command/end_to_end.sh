@@ -61,6 +61,7 @@ grep -q "intrinsic_reward" dads_report/index.html || fail "report of a DADS run 
 # checkpoint, and the finished run's agents equal an uninterrupted run's, byte for byte.
 "$roel" train --config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5 --threads 1 --run-dir straight > /dev/null 2>&1
 lines() { if [ -f "$1" ]; then wc -l < "$1"; else echo 0; fi; }
+RANDOM=${ROEL_KILL_SEED:-4242}  # the kill moments, reproducible (printed below)
 kills=0
 while [ "$(lines killed/metrics.jsonl)" -lt 5 ] && [ "$kills" -lt 12 ]; do
   if [ -f killed/config.json ]; then args=(--resume); else args=(--config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5); fi
@@ -75,7 +76,8 @@ done
 [ "$(wc -l < killed/metrics.jsonl)" -eq 5 ] || fail "the killed run does not have 5 metrics lines"
 cmp -s straight/checkpoints/iteration_000004/agents.safetensors killed/checkpoints/iteration_000004/agents.safetensors \
   || fail "after $kills kills the resumed run differs from the uninterrupted one"
-echo "kill -9 of roel train: $kills kills, resumed to the same run"
+[ "$kills" -ge 2 ] || fail "only $kills kills hit a running roel train (seed ${ROEL_KILL_SEED:-4242}): resuming untested"
+echo "kill -9 of roel train: $kills kills (seed ${ROEL_KILL_SEED:-4242}), resumed to the same run"
 
 # Bad input: exit code 2, exactly one line on stderr that names the problem.
 expect_bad() {

@@ -4,13 +4,14 @@
 # and load and the metrics log must parse; at the end the run must be complete and equal, byte
 # for byte, to the same run without interruptions.
 #
-#   kill_resume.sh CRASH_RUN WORK_DIR [KILLS=25] [SEED]
-# The seed of the kill moments is printed, so a failure can be replayed.
+#   kill_resume.sh CRASH_RUN WORK_DIR [KILLS=25] [SEED, default $ROEL_KILL_SEED or 777]
+# The kill moments come from the seed (printed), so a run can be replayed; at least 4 in 5 of
+# the kills must land on a live process (a kill after the run ended tests nothing).
 set -euo pipefail
 crash_run=$1
 work=$2
 kills=${3:-25}
-seed=${4:-$(( $(date +%s) % 32768 ))}
+seed=${4:-${ROEL_KILL_SEED:-777}}
 # Enough iterations that the kills, about 2.5 iterations apart, all land before the run ends.
 iterations=$(( kills * 12 / 5 > 60 ? kills * 12 / 5 : 60 ))
 RANDOM=$seed
@@ -64,5 +65,8 @@ args=(--run-dir "$run" --iterations $iterations)
 "$crash_run" --compare "$run" "$work/reference"
 if compgen -G "$run/checkpoints/.*[a-z]*" >/dev/null; then
   echo "kill_resume: leftovers remain after the run completed:"; ls -a "$run/checkpoints"; exit 1
+fi
+if ((survived * 5 < kills * 4)); then
+  echo "kill_resume: only $survived of $kills kills hit a running process (seed $seed): too few to test resuming"; exit 1
 fi
 echo "kill_resume: $survived kills survived ($mid_write interrupted a checkpoint or metrics write), 0 bytes lost"

@@ -65,19 +65,31 @@ class RunDirectory {
     }
   }
 
-  /// Appends one line with a single write on an O_APPEND descriptor, then fsyncs: a crash can
-  /// at worst leave an incomplete last line, which `read_metrics` skips.
+  /// Appends one line on an O_APPEND descriptor (one write unless the kernel takes less, as a
+  /// filling disk does: then the rest, until it fails), then fsyncs: a crash or a full disk can
+  /// at worst leave an incomplete last line, which `read_metrics` skips and a resume drops.
   void append_metrics(const nlohmann::json& line) const {
     const std::string text = line.dump() + "\n";
     const bool created = !std::filesystem::exists(metrics_path());
     const int fd = ::open(metrics_path().c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd < 0) throw Error(metrics_path().string() + ": cannot open: " + std::strerror(errno));
-    const ssize_t n = ::write(fd, text.data(), text.size());
-    const int saved = errno;
-    ::fsync(fd);
+    std::size_t written = 0;
+    int failure = 0;
+    while (written < text.size()) {
+      const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        failure = n < 0 ? errno : EIO;
+        break;
+      }
+      written += static_cast<std::size_t>(n);
+    }
+    if (failure == 0 && ::fsync(fd) != 0) failure = errno;
     ::close(fd);
-    if (n != static_cast<ssize_t>(text.size()))
-      throw Error(metrics_path().string() + ": write failed: " + std::strerror(saved));
+    if (failure != 0)
+      throw Error(metrics_path().string() + ": write failed: " + std::strerror(failure) + " (" +
+                  std::to_string(written) + " of " + std::to_string(text.size()) +
+                  " bytes of the line written; a resume drops the incomplete line)");
     if (created) sync_directory(root_);  // the new file's directory entry must survive too
   }
 
