@@ -7,6 +7,8 @@
 // ROEL_MODELS_DIR (environment) points the test at another models directory.
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -101,6 +103,23 @@ TEST_CASE("every shipped file matches its SHA-256 in models/SHA256SUMS") {
     CAPTURE(run);
     CHECK(fs::exists(dir / run.filename() / roel::cli::evaluation_weights_file));
   }
+}
+
+TEST_CASE("a shipped entry whose file no longer matches models/SHA256SUMS is refused before it loads") {
+  const fs::path copy = fs::temp_directory_path() / ("roel_test_models_" + std::to_string(::getpid()));
+  fs::remove_all(copy);
+  fs::create_directories(copy);
+  fs::copy(models_dir() / "roel", copy / "roel", fs::copy_options::recursive);
+  fs::copy_file(models_dir() / "SHA256SUMS", copy / "SHA256SUMS");
+  CHECK_NOTHROW(roel::cli::open_run(copy / "roel"));  // the intact copy loads
+  std::string bytes = roel::io::read_file(copy / "roel" / roel::cli::evaluation_weights_file);
+  REQUIRE(bytes.size() > 200);
+  bytes[200] = static_cast<char>(bytes[200] ^ 1);
+  roel::io::write_file_atomically(copy / "roel" / roel::cli::evaluation_weights_file, bytes);
+  CHECK_THROWS_WITH_AS(roel::cli::open_run(copy / "roel"), doctest::Contains("SHA256SUMS lists"), roel::Error);
+  fs::remove(copy / "roel" / roel::cli::evaluation_weights_file);
+  CHECK_THROWS_WITH_AS(roel::cli::open_run(copy / "roel"), doctest::Contains("but missing"), roel::Error);
+  fs::remove_all(copy);
 }
 
 TEST_CASE("the shipped agents reproduce their committed check evaluation, whatever the thread count") {

@@ -5,6 +5,7 @@
 // Exit codes: 0 done, 2 bad input (one line on stderr naming file, key, value, expected).
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -90,6 +91,12 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const nlohmann::json::exception& e) {
     std::fprintf(stderr, "error: malformed run files: %s\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that cannot be read or made (permissions, a file where a folder
+    // should be): bad input, named with the reason.
+    std::fprintf(stderr, "error: %s: %s (check the path and its permissions)\n", e.path1().string().c_str(),
+                 e.code().message().c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "internal error: %s\n", e.what());

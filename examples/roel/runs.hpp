@@ -13,6 +13,7 @@
 
 #include <roel/dads/learner.hpp>
 #include <roel/envs/bipedal_walker.hpp>
+#include <roel/io/sha256sums.hpp>
 #include <roel/poet/run_directory.hpp>
 
 #include "settings.hpp"
@@ -36,6 +37,10 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
   RunDirectory run(dir);
   if (!std::filesystem::exists(run.config_path()))
     throw Error(dir.string() + ": not a run directory (no config.json); train one with `roel train` or `roel dads`");
+  // A shipped entry (models/<stage>, listed in models/SHA256SUMS) is verified before it loads.
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(dir);
+  if (const auto sums = canonical.parent_path() / "SHA256SUMS"; std::filesystem::exists(sums))
+    io::verify_sha256sums(sums, canonical.filename().string());
   TrainedRun r;
   r.dir = dir;
   r.config = run.read_config();

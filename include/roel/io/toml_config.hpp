@@ -14,6 +14,7 @@
 /// Needs CLI11 and toml++ (Debian: libcli11-dev, libtomlplusplus-dev); not part of the
 /// umbrella header, so the library itself does not depend on them.
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <istream>
 #include <sstream>
@@ -177,6 +178,9 @@ inline void apply_toml_config(CLI::App& app) {
   const CLI::Option* config = app.get_option_no_throw("--config");
   if (config == nullptr || config->count() == 0) return;
   const std::string path = config->as<std::string>();
+  // A directory opens as a stream on Linux and reads as empty: refuse it by name.
+  if (std::filesystem::is_directory(path))
+    throw Error::invalid("--config", "config", path, "a readable TOML file, not a directory");
   std::ifstream input(path);
   if (!input.good()) throw Error::invalid("--config", "config", path, "a readable TOML file");
   const TomlConfig reader(&app, path);
