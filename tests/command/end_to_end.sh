@@ -155,19 +155,24 @@ for stage in roel dads dads_dr; do
 done
 expect_bad "other settings" experiment --config exp.toml --run-dir exp_once --experiment.episodes 3
 expect_bad "experiment.baseline_steps" experiment --run-dir x8 --experiment.baseline_steps 0
-# A config that is a directory; a run directory this user cannot write or read (as root, which
-# ignores permissions, the command runs as nobody); a shipped models/ entry whose file no longer
+# A config that is a directory; a run directory this user cannot write, or read (root ignores
+# permissions: as root the command runs without the capabilities that let it, so the owner's
+# permission bits apply to it as to anyone); a shipped models/ entry whose file no longer
 # matches models/SHA256SUMS.
 mkdir -p config_dir.toml
 expect_bad "not a directory" train --config config_dir.toml --run-dir never
-as_user() { if [ "$(id -u)" -eq 0 ]; then setpriv --reuid=nobody --regid=nogroup --clear-groups "$@"; else "$@"; fi; }
-cp -r roel locked && chmod -R a-w locked && chmod a+rx . locked
-set +e; as_user "$roel" train --resume --run-dir locked > locked.out 2> locked.err; rc=$?; set -e
+as_owner() {
+  if [ "$(id -u)" -eq 0 ]; then setpriv --bounding-set=-dac_override,-dac_read_search "$@"; else "$@"; fi
+}
+cp -r roel locked && chmod -R a-w locked
+set +e; as_owner "$roel" train --resume --run-dir locked > locked.out 2> locked.err; rc=$?; set -e
 [ "$rc" -eq 2 ] && [ "$(wc -l < locked.err)" -eq 1 ] || fail "resume in a read-only run directory: exit $rc, $(cat locked.err)"
 grep -q "locked" locked.err || fail "the read-only directory's error does not name it: $(cat locked.err)"
-chmod -R u+w locked && chmod 700 locked
-set +e; as_user "$roel" eval --run-dir locked --episodes 1 --max-steps 10 --dynamics-skills 1 --out never > unreadable.out 2> unreadable.err; rc=$?; set -e
+chmod -R u+w locked && chmod 000 locked
+set +e; as_owner "$roel" eval --run-dir locked --episodes 1 --max-steps 10 --dynamics-skills 1 --out never > unreadable.out 2> unreadable.err; rc=$?; set -e
+chmod 755 locked
 [ "$rc" -eq 2 ] && [ "$(wc -l < unreadable.err)" -eq 1 ] || fail "an unreadable run directory: exit $rc, $(cat unreadable.err)"
+grep -q "Permission denied" unreadable.err || fail "the unreadable directory's error lacks the reason: $(cat unreadable.err)"
 mkdir -p shipped && cp -r "$src/models/roel" "$src/models/SHA256SUMS" shipped/
 printf '\x01' | dd of=shipped/roel/evaluation.safetensors bs=1 seek=200 conv=notrunc status=none
 expect_bad "models/SHA256SUMS\|SHA256SUMS lists" render --run-dir shipped/roel --skill 0 --steps 5 --out never.svg
