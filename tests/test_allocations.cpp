@@ -49,10 +49,10 @@ TEST_CASE("the counter sees malloc, operator new and Eigen's buffers") {
   long before = allocations.load();
   { const std::vector<int> v(8); }
   CHECK(allocations.load() > before);
-  before = allocations.load();
-  { const Matrix m = Matrix::Zero(40, 40); }
-  CHECK(allocations.load() > before);
-  if constexpr (roel::testing::counts_malloc) {
+  if constexpr (roel::testing::counts_malloc) {  // under ASan only operator new is counted
+    before = allocations.load();
+    { const Matrix m = Matrix::Zero(40, 40); }
+    CHECK(allocations.load() > before);
     before = allocations.load();
     void* volatile p = std::malloc(24);  // volatile: the compiler may not elide the pair
     std::free(p);
@@ -70,11 +70,12 @@ TEST_CASE("an MLP forward and backward on a reused workspace allocate nothing") 
           net.forward(x, ws);
           net.backward(upstream, ws, &gradient, /*input_gradient=*/true);
         }) == 0);
-  // A new batch size resizes the buffers once: the counter does see that.
+  // A new batch size resizes the buffers once: the counter does see that (Eigen's buffers come
+  // from malloc, counted outside ASan only).
   const Matrix wider = uniform(12, 24, rng);
   const long before = allocations.load();
   net.forward(wider, ws);
-  CHECK(allocations.load() > before);
+  if constexpr (roel::testing::counts_malloc) CHECK(allocations.load() > before);
 }
 
 TEST_CASE("a normalizer trains and normalizes without allocating after the first call") {

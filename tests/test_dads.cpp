@@ -449,6 +449,85 @@ TEST_CASE("Reward kernel equals the naive implementation for enumerated one-hot 
   }
 }
 
+namespace {
+/// Eq. 3 from scratch, in double, sharing nothing with the library's code paths: its own
+/// standardization from the normalizers' statistics, its own loops for the MLP forward (ReLU
+/// hidden layers, linear head) and the mixture density (explicit_mixture_log_prob), and the
+/// sum over every other one-hot skill:
+///   r = log q(Δ|s,z) − log( (1 + Σ_{z'≠z} q(Δ|s,z')/q(Δ|s,z)) / D ), each ratio's log clipped at ±50.
+double reward_from_scratch(const SkillDynamics<float>& dynamics, const VecD& s, const VecD& s_next, int skill) {
+  const auto& config = dynamics.config();
+  const int D = config.skill_dim;
+  auto standardize = [](const roel::nn::Normalizer<float>& n, const VecD& x) {
+    VecD y(x.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      y(i) = (x(i) - n.mean()(i)) / std::sqrt(double(n.variance()(i)) + n.options().epsilon);
+    return y;
+  };
+  VecD state(config.input_width()), delta(config.target_width());
+  for (int i = 0; i < config.input_width(); ++i)
+    state(i) = s(config.input_dimensions.empty() ? i : config.input_dimensions[std::size_t(i)]);
+  for (int i = 0; i < config.target_width(); ++i) {
+    const int k = config.predicted_dimensions.empty() ? i : config.predicted_dimensions[std::size_t(i)];
+    delta(i) = s_next(k) - s(k);
+  }
+  state = standardize(dynamics.input_normalizer(), state);
+  delta = standardize(dynamics.target_normalizer(), delta);
+  const auto& net = dynamics.network();
+  MixtureGaussianHead<double> head(dynamics.head().components(), dynamics.head().target_dim(),
+                                   dynamics.head().variance(), dynamics.head().std_min(), dynamics.head().std_max());
+  auto log_q = [&](int z) {
+    VecD x(state.size() + D);
+    x << state, VecD::Zero(D);
+    x(state.size() + z) = 1.0;
+    for (int l = 0; l < net.layer_count(); ++l) {
+      const auto W = net.weight(l);
+      const auto b = net.bias(l);
+      VecD y(W.rows());
+      for (Eigen::Index r = 0; r < W.rows(); ++r) {
+        double sum = b(r);
+        for (Eigen::Index c = 0; c < W.cols(); ++c) sum += double(W(r, c)) * x(c);
+        y(r) = l + 1 < net.layer_count() ? std::max(sum, 0.0) : sum;
+      }
+      x = y;
+    }
+    return explicit_mixture_log_prob(head, x, delta);
+  };
+  const double own = log_q(skill);
+  double ratio_sum = 1.0;
+  for (int z = 0; z < D; ++z)
+    if (z != skill) ratio_sum += std::exp(std::clamp(log_q(z) - own, -50.0, 50.0));
+  return std::log(double(D)) - std::log(ratio_sum);
+}
+}  // namespace
+
+TEST_CASE("Reward kernel equals eq. 3 computed from scratch: own standardization, MLP loops and mixture density") {
+  for (auto variance : {MixtureVariance::fixed_unit, MixtureVariance::learned}) {
+    CAPTURE(static_cast<int>(variance));
+    Rng rng(31);
+    auto config = small_config(6, 5, {24, 16}, variance);
+    config.input_dimensions = {0, 2, 3, 5};
+    config.predicted_dimensions = {0, 1, 3};
+    const auto dynamics = random_dynamics<float>(config, rng);
+    const Transitions t = random_transitions(rng, 6, 5, 23);
+    roel::Vector fast(23);
+    roel::dads::DadsRewardWorkspace<float> ws;
+    roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, fast, ws);
+    double spread_min = 1e9, spread_max = -1e9;
+    for (Eigen::Index i = 0; i < 23; ++i) {
+      CAPTURE(i);
+      Eigen::Index skill = 0;
+      t.skills.col(i).maxCoeff(&skill);
+      const double oracle = reward_from_scratch(dynamics, t.observations.col(i).cast<double>(),
+                                                t.next_observations.col(i).cast<double>(), int(skill));
+      CHECK(double(fast(i)) == doctest::Approx(oracle).epsilon(1e-4).scale(1.0));
+      spread_min = std::min(spread_min, oracle);
+      spread_max = std::max(spread_max, oracle);
+    }
+    CHECK(spread_max - spread_min > 0.1);  // rewards that differ: the comparison has teeth
+  }
+}
+
 TEST_CASE("Reward kernel equals the naive implementation for continuous skills") {
   Rng rng(16);
   auto config = small_config(4, 3, {32, 32});

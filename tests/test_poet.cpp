@@ -206,6 +206,10 @@ TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, re
   roel::SerialExecutor serial;
   auto config = small_config();
   config.iterations = 9;
+  // Inside the spread of this run's candidate scores (about −0.22 … 0.51), so both bounds refuse
+  // some candidates and admit others.
+  config.mc_lower = -0.18;
+  config.mc_upper = 0.48;
   PointMassPoet poet(config, roel::PointMassEncoding{}, {}, serial);
   std::vector<nlohmann::json> lines;
   for (int i = 0; i < config.iterations; ++i) lines.push_back(poet.step());
@@ -216,24 +220,31 @@ TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, re
   for (const auto& p : poet.active()) names.insert(p.encoding.name());
   for (const auto& p : poet.archive()) names.insert(p.encoding.name());
   CHECK(names.size() == poet.active().size() + poet.archive().size());  // no duplicate encodings
-  int checked = 0;
+  // The test's own reading of the minimal criterion (the paper's "within [lower, upper]"), not
+  // the library's function.
+  auto within = [&](double s) { return s >= config.mc_lower && s <= config.mc_upper; };
+  int checked = 0, refused_below = 0, refused_above = 0;
   for (const auto& line : lines) {
     if (!line.contains("reproduction")) continue;
     const auto& r = line["reproduction"];
     std::set<std::string> passed;
     for (const auto& c : r["candidates"]) {
       const double s = c["parent_score"];
-      CHECK(c["passed_minimal_criterion"].get<bool>() == roel::minimal_criterion(s, config.mc_lower, config.mc_upper));
+      CHECK(c["passed_minimal_criterion"].get<bool>() == within(s));
       if (c["passed_minimal_criterion"]) passed.insert(c["name"]);
+      refused_below += s < config.mc_lower;
+      refused_above += s > config.mc_upper;
     }
     for (const auto& a : r["admitted"]) {
       CHECK(passed.count(a["name"]) == 1);  // only children that passed the MC
-      CHECK(roel::minimal_criterion(a["score"], config.mc_lower, config.mc_upper));
+      CHECK(within(a["score"].get<double>()));
       ++checked;
     }
     CHECK(static_cast<int>(r["admitted"].size()) <= config.max_admitted);
   }
   CHECK(checked > 0);
+  CHECK(refused_below > 0);  // both bounds bind
+  CHECK(refused_above > 0);
   // The oldest pair is the one that retired first.
   CHECK(poet.archive().front().id == 0);
 }

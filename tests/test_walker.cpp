@@ -126,9 +126,21 @@ TEST_CASE("observation entries are the hull, joint, contact and lidar quantities
       CHECK(o[base + 1] == static_cast<float>(env.joint(2 * leg).GetJointSpeed() / 4.0));
       CHECK(o[base + 2] == static_cast<float>(env.joint(2 * leg + 1).GetJointAngle() + 1.0));
       CHECK(o[base + 3] == static_cast<float>(env.joint(2 * leg + 1).GetJointSpeed() / 6.0));
-      CHECK(o[base + 4] == (env.ground_contact(leg) ? 1.0f : 0.0f));
+      // Contact: from Box2D's contact list of the lower leg, not the walker's own flag.
+      const bool touches = touching(env.leg(2 * leg + 1));
+      CHECK((o[base + 4] == 0.0f || o[base + 4] == 1.0f));
+      if (o[base + 4] == 1.0f) CHECK(touches);
+      if (!touches) CHECK(o[base + 4] == 0.0f);
     }
-    for (int i = 0; i < 10; ++i) CHECK(o[14 + i] == env.lidar()[static_cast<std::size_t>(i)].fraction);
+    // Lidar: gym's ten rays cast here from the hull, not read back from the walker.
+    for (int i = 0; i < 10; ++i) {
+      const b2Vec2 start = hull.GetPosition();
+      const float range = 160.0f / 30.0f;
+      const b2Vec2 end = start + range * b2Vec2(std::sin(1.5f * i / 10.0f), -std::cos(1.5f * i / 10.0f));
+      GymLidarCallback callback;
+      env.world().RayCast(&callback, start, end);
+      CHECK(o[14 + i] == doctest::Approx(callback.fraction).epsilon(1e-6));
+    }
   }
 }
 

@@ -7,12 +7,20 @@
 //                                                              loads; metrics parse
 //   roel_crash_run --compare DIR REFERENCE                     DIR's final checkpoint and
 //                                                              metrics equal REFERENCE's
+//   roel_crash_run --run-dir DIR --iterations N --growth K     a run that prints, every K
+//                                                              iterations, one JSON line of
+//                                                              what grows (tests/reliability/growth.sh)
 // Exit code 0 on success, 1 when --check/--compare find a difference, 2 on roel::Error.
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
@@ -76,6 +84,36 @@ int compare(const std::filesystem::path& dir, const std::filesystem::path& refer
   return 0;
 }
 
+/// Resident set size of this process in KiB (/proc/self/statm: pages).
+long resident_kib() {
+  std::ifstream statm("/proc/self/statm");
+  long size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * (::sysconf(_SC_PAGESIZE) / 1024);
+}
+
+std::uintmax_t bytes_under(const std::filesystem::path& dir) {
+  std::uintmax_t total = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) total += entry.file_size();
+  return total;
+}
+
+/// One line of what a long run grows: pairs, memory, and the run directory by part.
+nlohmann::json growth_line(const Poet& poet, const std::filesystem::path& dir) {
+  const roel::RunDirectory run(dir);
+  const auto names = run.checkpoint_names();
+  const std::filesystem::path last = run.checkpoints() / names.back();
+  return {{"iteration", poet.iteration()},
+          {"active", poet.active().size()},
+          {"archived", poet.archive().size()},
+          {"rss_kib", resident_kib()},
+          {"run_dir_bytes", bytes_under(dir)},
+          {"checkpoints_kept", names.size()},
+          {"checkpoint_bytes", bytes_under(last)},
+          {"metrics_bytes", std::filesystem::file_size(run.metrics_path())}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -85,13 +123,15 @@ int main(int argc, char** argv) {
     if (args.size() == 3 && args[0] == "--compare") return compare(args[1], args[2]);
     std::string run_dir;
     int iterations = 30;
+    int growth_every = 0;
     bool resume = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
       if (args[i] == "--run-dir" && i + 1 < args.size()) run_dir = args[++i];
       else if (args[i] == "--iterations" && i + 1 < args.size()) iterations = std::stoi(args[++i]);
       else if (args[i] == "--resume") resume = true;
+      else if (args[i] == "--growth" && i + 1 < args.size()) growth_every = std::stoi(args[++i]);
       else {
-        std::fprintf(stderr, "usage: roel_crash_run --run-dir DIR [--iterations N] [--resume] | --check DIR | --compare DIR REFERENCE\n");
+        std::fprintf(stderr, "usage: roel_crash_run --run-dir DIR [--iterations N] [--resume] [--growth K] | --check DIR | --compare DIR REFERENCE\n");
         return 2;
       }
     }
@@ -99,7 +139,13 @@ int main(int argc, char** argv) {
     roel::SerialExecutor serial;
     auto poet = resume ? Poet::resume(run_dir, initial_agent(), serial, iterations)
                        : Poet(config(iterations), roel::PointMassEncoding{}, initial_agent(), serial);
-    poet.run(run_dir);
+    if (growth_every > 0)
+      poet.run(run_dir, nlohmann::json::object(), [&](const nlohmann::json&) {
+        if (poet.iteration() % growth_every == 0) std::printf("%s\n", growth_line(poet, run_dir).dump().c_str());
+        std::fflush(stdout);
+      });
+    else
+      poet.run(run_dir);
   } catch (const roel::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
