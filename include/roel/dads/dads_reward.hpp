@@ -346,6 +346,14 @@ class DadsReward {
     buffer_scored_ = true;
   }
   void forget_buffer_scores() noexcept { buffer_scored_ = false; }
+  /// Frees the kernel's buffers and the buffer scores (an archived agent, only ever evaluated
+  /// again, would otherwise keep a workspace sized to score a whole replay buffer). The next
+  /// relabel sizes them anew.
+  void release_buffers() {
+    workspace_ = DadsRewardWorkspace<float>{};
+    buffer_rewards_ = Vector();
+    buffer_scored_ = false;
+  }
 
   /// Points the reward at another dynamics (after the learner holding both is copied).
   void rebind(const Dynamics& dynamics) noexcept { dynamics_ = &dynamics; }

@@ -287,9 +287,10 @@ class DadsLearner {
     *this = std::move(copy);
   }
 
-  /// Archived pairs are only evaluated: drop the replay buffer.
+  /// Archived pairs are only evaluated: drop the replay buffer and the reward kernel's buffers.
   void release_training_state() {
     agent_.release_training_state();
+    agent_.sac().reward().release_buffers();
     good_dynamics_.clear();
   }
 
