@@ -44,14 +44,20 @@ for stage in roel dads dads_dr; do
 done
 ((${#shipped[@]} > 0)) || { echo "ship-models: no finished stage in $exp" >&2; exit 2; }
 
+# models/SHA256SUMS of every shipped file. Written before the check too: the command verifies a
+# models/ entry against it before loading, and the copies above may have replaced files.
+write_sums() {
+  (cd "$models" && find . -type f ! -name SHA256SUMS ! -name README.md ! -name '*.tmp' | sed 's|^\./||' | sort |
+    xargs sha256sum) > "$models/SHA256SUMS.tmp"
+  mv "$models/SHA256SUMS.tmp" "$models/SHA256SUMS"
+}
+write_sums
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$roel" eval "${shipped[@]}" "${check_args[@]}" --threads 2 --out "$tmp/check" >/dev/null
 mkdir -p "$models/check"
 cp "$tmp/check/summary.json" "$models/check/summary.json.tmp"
 mv "$models/check/summary.json.tmp" "$models/check/summary.json"
-(cd "$models" && find . -type f ! -name SHA256SUMS ! -name README.md ! -name '*.tmp' | sed 's|^\./||' | sort |
-  xargs sha256sum) > "$models/SHA256SUMS.tmp"
-mv "$models/SHA256SUMS.tmp" "$models/SHA256SUMS"
+write_sums
 du -sh "$models"
 echo "ship-models: shipped ${shipped[*]}; check: $models/check/summary.json; sums: $models/SHA256SUMS"
