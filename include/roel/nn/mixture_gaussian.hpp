@@ -138,7 +138,7 @@ class MixtureGaussianHead {
       } else {
         const auto u = head.middleRows(std_row(k), target_dim_).array();
         Mat& sigma = buffers.sigma;
-        sigma = standard_deviation_expression(u);
+        sigma = standard_deviation(u).matrix();
         const auto s = sigma.array();
         gradient.middleRows(mean_row(k), target_dim_) =
             (((residual / s.square()).rowwise() * g) * (-inv_n)).matrix();
@@ -175,15 +175,11 @@ class MixtureGaussianHead {
     }
   }
 
-  /// σ = clip(softplus(u), σ_min, σ_max), softplus computed without overflow.
+  /// σ = clip(softplus(u), σ_min, σ_max), softplus computed without overflow; an unevaluated
+  /// array expression, so the kernel can use it in place and training assign it to a buffer.
   template <class Derived>
-  Mat standard_deviation(const Eigen::ArrayBase<Derived>& u) const {
-    return standard_deviation_expression(u);
-  }
-  /// The same as an unevaluated expression, to assign into a buffer.
-  template <class Derived>
-  auto standard_deviation_expression(const Eigen::ArrayBase<Derived>& u) const {
-    return ((u.max(Scalar(0)) + (-u.abs()).exp().log1p()).max(Scalar(std_min_)).min(Scalar(std_max_))).matrix();
+  auto standard_deviation(const Eigen::ArrayBase<Derived>& u) const {
+    return (u.max(Scalar(0)) + (-u.abs()).exp().log1p()).max(Scalar(std_min_)).min(Scalar(std_max_));
   }
 
   /// Column-wise max-shifted log-sum-exp of a K × n matrix → 1 × n.
@@ -214,9 +210,7 @@ class MixtureGaussianHead {
       } else {
         // σ as an expression (evaluated twice, allocating nothing): this runs in the kernel.
         const auto u = head.middleRows(std_row(k), target_dim_).array();
-        const auto sigma = (u.max(Scalar(0)) + (-u.abs()).exp().log1p())
-                               .max(Scalar(std_min_))
-                               .min(Scalar(std_max_));
+        const auto sigma = standard_deviation(u);
         scratch.row(k) = (Scalar(-0.5) * ((targets - mean).array() / sigma).square() -
                           sigma.log())
                              .colwise()
