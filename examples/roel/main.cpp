@@ -17,6 +17,7 @@
 #include "experiment.hpp"
 #include "render.hpp"
 #include "report.hpp"
+#include "sac.hpp"
 #include "select.hpp"
 #include "summary.hpp"
 #include "train.hpp"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   app.footer("Examples:\n"
              "  roel train --config configs/quick.toml --run-dir runs/quick\n"
              "  roel dads --steps 200 --run-dir runs/dads\n"
+             "  roel sac --run-dir runs/sac   # SAC from scratch on gym's walker (SB3 zoo's settings)\n"
              "  roel eval --run-dir runs/quick\n"
              "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
              "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
@@ -48,6 +50,7 @@ int main(int argc, char** argv) {
   roel::cli::ExperimentCommand experiment;
   roel::cli::SummaryCommand summary;
   roel::cli::ReportCommand report;
+  roel::cli::SacCommand sac;
   train.add(app);
   dads.add(app);
   eval.add(app);
@@ -56,8 +59,9 @@ int main(int argc, char** argv) {
   experiment.add(app);
   summary.add(app);
   report.add(app);
-  // A first word that names no subcommand is a mistyped one: CLI11 would take `roel sac --help`
-  // for the top-level help (exit 0) and `roel sac` for a stray argument.
+  sac.add(app);
+  // A first word that names no subcommand is a mistyped one: CLI11 would take `roel sca --help`
+  // for the top-level help (exit 0) and `roel sca` for a stray argument.
   if (argc > 1 && argv[1][0] != '-') {
     std::string known;
     bool found = false;
@@ -80,6 +84,7 @@ int main(int argc, char** argv) {
     if (experiment.app()->parsed()) return experiment.run();
     if (summary.app()->parsed()) return summary.run();
     if (report.app()->parsed()) return report.run();
+    if (sac.app()->parsed()) return sac.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

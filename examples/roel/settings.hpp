@@ -18,6 +18,44 @@
 
 namespace roel::cli {
 
+/// A settings aggregate S declares its table once — `static void for_each_setting(f)` calling
+/// f(key, &S::member, help) — and `void validate(const std::string& where) const`; these three
+/// give it its `--<prefix>.<key>` options, its config.json object and its reading back.
+template <class S>
+void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) {
+  S::for_each_setting([&](const char* key, auto member, const char* help) {
+    app.add_option("--" + prefix + "." + key, settings.*member, help)->capture_default_str();
+  });
+}
+template <class S>
+nlohmann::json settings_to_json(const S& settings) {
+  nlohmann::json j = nlohmann::json::object();
+  S::for_each_setting([&](const char* key, auto member, const char*) { j[key] = settings.*member; });
+  return j;
+}
+/// Reads `j` (the object under `prefix` in a config.json) over the defaults: an unknown key or
+/// a wrong type is an error naming it; then validates.
+template <class S>
+S settings_from_json(const nlohmann::json& j, const std::string& where, const std::string& prefix) {
+  S s;
+  if (!j.is_object()) throw Error(where + ": '" + prefix + "' is not an object");
+  const nlohmann::json known = settings_to_json(s);
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (!known.contains(it.key()))
+      throw Error::invalid(where, prefix + "." + it.key(), it.value().dump(), "a " + prefix + " setting");
+  std::string key;
+  try {
+    S::for_each_setting([&](const char* k, auto member, const char*) {
+      key = k;
+      s.*member = j.value(k, s.*member);
+    });
+  } catch (const nlohmann::json::exception& e) {
+    throw Error::invalid(where, prefix + "." + key, j.at(key).dump(), "the type of its default (" + std::string(e.what()) + ")");
+  }
+  s.validate(where);
+  return s;
+}
+
 /// The DADS learner of ROEL's inner loop and of the DADS baselines (paper appendix A.1).
 struct DadsSettings {
   int skills = 20;                         ///< D one-hot skills, uniform prior
@@ -64,11 +102,8 @@ struct DadsSettings {
       "score the replay buffer once per DADS step rather than every batch (bit-identical rewards)");
   }
 
-  void add_options(CLI::App& app) {
-    for_each_setting([&](const char* key, auto member, const char* help) {
-      app.add_option(std::string("--dads.") + key, this->*member, help)->capture_default_str();
-    });
-  }
+  void add_options(CLI::App& app) { add_setting_options(app, *this, "dads"); }
+  void validate(const std::string& where) const { learner_config(where); }
 
   /// The learner configuration these settings describe; throws roel::Error naming the key.
   dads::DadsLearnerConfig learner_config(const std::string& where = "dads settings") const {
@@ -117,24 +152,9 @@ struct DadsSettings {
     return dads::DadsLearner<Env>(learner_config(where), dads::DiscreteUniformPrior(skills), init);
   }
 
-  nlohmann::json to_json() const {
-    nlohmann::json j = nlohmann::json::object();
-    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
-    return j;
-  }
+  nlohmann::json to_json() const { return settings_to_json(*this); }
   static DadsSettings from_json(const nlohmann::json& j, const std::string& where) {
-    DadsSettings s;
-    if (!j.is_object()) throw Error(where + ": 'dads' is not an object");
-    const nlohmann::json known = s.to_json();
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (!known.contains(it.key())) throw Error::invalid(where, "dads." + it.key(), it.value().dump(), "a DADS setting");
-    try {
-      for_each_setting([&](const char* key, auto member, const char*) { s.*member = j.value(key, s.*member); });
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": a DADS setting has the wrong type: " + e.what());
-    }
-    s.learner_config(where);
-    return s;
+    return settings_from_json<DadsSettings>(j, where, "dads");
   }
 };
 

@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
       --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
 
-for sub in "" train dads eval render select experiment summary report; do
+for sub in "" train dads sac eval render select experiment summary report; do
   "$roel" $sub --help >/dev/null || fail "roel $sub --help"
 done
 
@@ -49,6 +49,26 @@ grep -q '"how": "demonstration"' sel_demo/selection.json || fail "select --demo"
 "$roel" select --run-dir dads --task extrinsic --encoding normal --episodes 2 --fine-tune 1 --out sel_task > select_task.log
 grep -q '"fine_tuning"' sel_task/selection.json || fail "select --task --fine-tune"
 [ -s sel_task/fine_tuned/sac.safetensors ] && [ -s sel_task/policy.safetensors ] || fail "select did not save policies"
+
+# SAC on the extrinsic reward: a run stopped half-way and resumed (mid-episode, on one lane)
+# writes the same metrics, evaluation and policy as one straight run on two; fine-tuning a skill.
+sac_tiny=(--sac.hidden 32 32 --sac.buffer_size 2000 --sac.batch_size 32 --sac.train_freq 20 --sac.gradient_steps 2
+          --sac.learning_starts 100 --eval-every 100 --eval-episodes 2 --final-episodes 3 --episode-steps 60)
+"$roel" sac "${sac_tiny[@]}" --steps 400 --threads 2 --run-dir sac > sac.log
+[ "$(wc -l < sac/metrics.jsonl)" -eq 4 ] || fail "sac: metrics.jsonl should have 4 lines (400 steps, a point per 100)"
+[ "$(grep -c '"evaluation":{"episodes":2' sac/metrics.jsonl)" -eq 4 ] || fail "sac: a curve point lacks its evaluation"
+[ "$(wc -l < sac/curve.csv)" -eq 5 ] || fail "sac: curve.csv should have a header and 4 points"
+grep -q '"environment_steps": 400' sac/evaluation.json || fail "sac: evaluation.json does not say 400 steps"
+[ "$(grep -c '"updates":2' sac/metrics.jsonl)" -ge 2 ] || fail "sac: no SAC updates after learning_starts"
+[ -s sac/policy/sac.safetensors ] || fail "sac: no policy saved"
+"$roel" sac "${sac_tiny[@]}" --steps 200 --threads 2 --run-dir sac_parts > /dev/null
+"$roel" sac --resume --steps 400 --threads 1 --run-dir sac_parts > /dev/null
+for f in metrics.jsonl evaluation.json curve.csv policy/sac.safetensors; do
+  cmp -s "sac/$f" "sac_parts/$f" || fail "sac: $f of the resumed run differs from the straight run"
+done
+"$roel" sac "${sac_tiny[@]}" --steps 100 --from-run dads --skill 1 --run-dir sac_ft > sac_ft.log
+grep -q '"skill": 1' sac_ft/config.json && grep -q '"kind": "DADS"' sac_ft/config.json || fail "sac --from-run: config.json lacks the skill"
+grep -q 'SAC fine-tuning' sac_ft/evaluation.json || fail "sac --from-run: not labelled fine-tuning"
 
 # The run as a static page (tests/python/test_report.py loads one in headless Chromium).
 "$roel" report --run-dir roel --steps 20 --frames 2 --no-gif > report.log
@@ -101,7 +121,7 @@ wait "$first" || fail "the first writer failed after a second was refused: $(cat
 cmp -s straight/checkpoints/iteration_000004/agents.safetensors two/checkpoints/iteration_000004/agents.safetensors \
   || fail "a refused second writer changed the run"
 # A mistyped subcommand is an error, with or without --help.
-expect_bad "unknown subcommand 'sac': expected one of train, dads" sac --help
+expect_bad "unknown subcommand 'sca': expected one of train, dads" sca --help
 expect_bad "unknown subcommand 'trian'" trian --run-dir x0
 printf '[poet]\niteratons = 3\n' > typo.toml
 expect_bad "did you mean 'poet.iterations'" train --config typo.toml --run-dir x1
@@ -122,6 +142,12 @@ expect_bad "dads.variance" dads --dads.variance wide --run-dir x6
 expect_bad "settings of this evaluation" eval --run-dir dr --episodes 3 --max-steps 60 --dynamics-skills 2 --out eval --add
 expect_bad "from-run" dads --domain-randomization --run-dir x7
 expect_bad "not a run directory" report --run-dir nowhere
+expect_bad "batch_size" sac --sac.batch_size 0 --run-dir x9
+expect_bad "sac.learning_starts" sac --sac.learning_starts -1 --run-dir x10
+expect_bad "from-run" sac --skill 1 --run-dir x11
+expect_bad "skill" sac --from-run dads --skill 9 --run-dir x12
+expect_bad "'sac' (a run made by" sac --resume --run-dir dads
+expect_bad "holds no run to resume" sac --resume --run-dir nowhere
 expect_bad "key 'steps' = 0" report --run-dir roel --steps 0
 # The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
 # one uninterrupted pipeline, bit for bit.

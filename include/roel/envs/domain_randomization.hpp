@@ -132,17 +132,20 @@ struct EncodingRegion {
 };
 
 /// BipedalWalker whose terrain is redrawn from an `EncodingRegion` at every reset (a new
-/// encoding and a new terrain seed, both from the reset's rng stream).
+/// encoding and a new terrain seed, both from the reset's rng stream) — also gym's walker,
+/// whose terrain is new each episode: the region of one encoding, with gym's time limit in
+/// `options` (1600 steps for BipedalWalker-v3, 2000 for hardcore; POET's 2000 by default).
 class DomainRandomizedWalker {
  public:
   static constexpr int observation_dim = BipedalWalker::observation_dim;
   static constexpr int action_dim = BipedalWalker::action_dim;
 
-  explicit DomainRandomizedWalker(EncodingRegion region) : region_(std::move(region)) {}
+  explicit DomainRandomizedWalker(EncodingRegion region, BipedalWalkerOptions options = {})
+      : region_(std::move(region)), options_(std::move(options)) {}
 
   void reset(Rng& rng) {
     const TerrainEncoding encoding = region_.sample(rng);
-    walker_.emplace(encoding, rng.next());
+    walker_.emplace(encoding, rng.next(), options_);
     walker_->reset(rng);
   }
   StepResult step(ConstVectorRef action) {
@@ -154,6 +157,7 @@ class DomainRandomizedWalker {
     return walker_->observation();
   }
   const EncodingRegion& region() const noexcept { return region_; }
+  const BipedalWalkerOptions& options() const noexcept { return options_; }
   /// The encoding of the current episode (after a reset).
   const TerrainEncoding& encoding() const {
     if (!walker_) throw Error("DomainRandomizedWalker: encoding before reset");
@@ -162,6 +166,7 @@ class DomainRandomizedWalker {
 
  private:
   EncodingRegion region_;
+  BipedalWalkerOptions options_;
   std::optional<BipedalWalker> walker_;
 };
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
@@ -58,6 +59,9 @@ struct SacLearnerConfig {
   int collect_steps = 500;      ///< N: environment steps per train_step
   int gradient_steps = 64;      ///< M: SAC updates per train_step
   int warmup_steps = 2000;      ///< uniform random actions for the first steps (DADS: 2000)
+  /// No gradient steps before this many environment steps (Stable-Baselines3's learning_starts);
+  /// 0: updates start as soon as the replay buffer holds a batch (DADS, the paper).
+  int update_after_steps = 0;
   int replay_capacity = 10000;  ///< transitions kept (DADS: 10k)
   int evaluation_episodes = 5;  ///< episodes of `score` (the POET number; paper A.2: 5)
   /// Environment copies collection steps in lockstep, one batched policy forward per step
@@ -94,6 +98,8 @@ struct SacLearnerConfig {
       throw Error::invalid("SacLearnerConfig", "gradient_steps", gradient_steps, "0 or more");
     if (warmup_steps < 0)
       throw Error::invalid("SacLearnerConfig", "warmup_steps", warmup_steps, "0 or more");
+    if (update_after_steps < 0)
+      throw Error::invalid("SacLearnerConfig", "update_after_steps", update_after_steps, "0 or more");
     if (environment_copies <= 0)
       throw Error::invalid("SacLearnerConfig", "environment_copies", environment_copies, "a positive count");
     if (evaluation_episodes <= 0)
@@ -112,6 +118,23 @@ struct TrainStepReport {
   double mean_episode_return = std::numeric_limits<double>::quiet_NaN();
   int updates = 0;                     ///< gradient steps made (0 until the buffer holds a batch)
   SacStatistics last_update;           ///< statistics of the last gradient step
+
+  /// A metrics record (run/learner_run.hpp): the counts, the return (null when no episode
+  /// ended) and, when updates were made, the last update's losses, α and entropy.
+  nlohmann::json to_json() const {
+    nlohmann::json j{{"environment_steps", environment_steps},
+                     {"episodes_finished", episodes_finished},
+                     {"episode_return", std::isfinite(mean_episode_return) ? nlohmann::json(mean_episode_return) : nlohmann::json()},
+                     {"updates", updates}};
+    if (updates > 0) {
+      j["critic_loss"] = last_update.critic_loss;
+      j["actor_loss"] = last_update.actor_loss;
+      j["alpha"] = last_update.alpha;
+      j["entropy"] = last_update.entropy;
+      j["mean_q"] = last_update.mean_q;
+    }
+    return j;
+  }
 };
 
 /// SAC trained on an environment by the collect-then-update loop.
@@ -197,7 +220,7 @@ class SacLearner {
   /// On a non-finite number the SAC rolls back to its state after the last good round (or the
   /// start of this one), a fault is recorded, and the round ends early; training goes on.
   int update(int count, Rng& rng, SacStatistics* last = nullptr) {
-    if (replay_.size() < config_.sac.batch_size) return 0;
+    if (replay_.size() < config_.sac.batch_size || environment_steps_ < config_.update_after_steps) return 0;
     if (!sac_.finite()) roll_back("parameters (before updates)");
     if (!good_.present()) sac_.save_training_state(good_.store());
     for (int u = 0; u < count; ++u) {
@@ -264,23 +287,18 @@ class SacLearner {
   /// `evaluation_episodes`, skills drawn per episode. Const and free of shared buffers, so one
   /// agent can be scored in many environments at once.
   double score(Env& env, Rng& rng) const {
-    nn::Mlp<float>::Workspace ws;
-    Matrix input, action;
-    Vector skill = Vector::Zero(skills_.skill_dim());
-    double total = 0.0;
-    for (int e = 0; e < config_.evaluation_episodes; ++e) {
-      env.reset(rng);
-      Skills skills = skills_;
-      skills.sample(rng, skill);
-      for (;;) {
-        if (!env.observation().allFinite()) break;  // a simulator fault ends the episode
-        sac_.act_deterministic(env.observation(), skill, ws, input, action);
-        const StepResult result = env.step(action.col(0));
-        total += result.reward;
-        if (result.terminated || result.truncated) break;
-      }
-    }
+    double total = 0.0;  // one sum over every step of every episode (the order POET's scores were made in)
+    for (int e = 0; e < config_.evaluation_episodes; ++e) add_episode_return(env, rng, total);
     return total / config_.evaluation_episodes;
+  }
+
+  /// One episode of the deterministic policy on `env` (reset from `rng`, a skill drawn from
+  /// it): the undiscounted extrinsic return. Const, so episodes can run in parallel, each on
+  /// its own environment and stream (a learning curve's evaluation).
+  double episode_return(Env& env, Rng& rng) const {
+    double total = 0.0;
+    add_episode_return(env, rng, total);
+    return total;
   }
 
   /// Complete learner state under `prefix`: SAC, replay buffer, counters, and the training
@@ -387,6 +405,23 @@ class SacLearner {
   const Vector& skill() const noexcept { return skill_; }
 
  private:
+  /// Plays one deterministic episode, adding each step's reward to `total`.
+  void add_episode_return(Env& env, Rng& rng, double& total) const {
+    nn::Mlp<float>::Workspace ws;
+    Matrix input, action;
+    Vector skill = Vector::Zero(skills_.skill_dim());
+    env.reset(rng);
+    Skills skills = skills_;
+    skills.sample(rng, skill);
+    for (;;) {
+      if (!env.observation().allFinite()) break;  // a simulator fault ends the episode
+      sac_.act_deterministic(env.observation(), skill, ws, input, action);
+      const StepResult result = env.step(action.col(0));
+      total += result.reward;
+      if (result.terminated || result.truncated) break;
+    }
+  }
+
   static int skill_dim_checked(Skills& skills) {
     const int d = skills.skill_dim();
     if (d < 0) throw Error::invalid("SacLearner", "skill_dim", d, "0 or more");

@@ -4,15 +4,19 @@
 /// run-directory format as a POET run (poet/run_directory.hpp), so `RunDirectory` tools, the
 /// checkpoint checks and the command's readers work on both.
 ///
-/// Training runs in chunks of `chunk` training steps. A chunk starts fresh episodes and draws
-/// from its own stream Rng::stream(seed, {steps done}, training) — as a POET iteration trains
-/// a pair. Checkpoints come after every step (by default): a resumed run equals an
-/// uninterrupted one, bit for bit, wherever it stopped.
+/// Training runs in chunks of `chunk` training steps. A chunk draws from its own stream
+/// Rng::stream(seed, {steps done}, training) and starts fresh episodes — as a POET iteration
+/// trains a pair — unless `episodes_span_chunks` (SAC's learning curve: an episode goes on
+/// across the chunk boundary, as if no one had looked). A chunk may end with an evaluation
+/// (`set_chunk_evaluation`) whose record joins the chunk's metrics line. Checkpoints come after
+/// every step (by default): a resumed run equals an uninterrupted one, bit for bit, wherever it
+/// stopped.
 ///
 /// config.json holds `extra` (what a program needs to rebuild its agent) and, under "run", the
 /// LearnerRunConfig; metrics.jsonl one line per chunk: `iteration` = `steps_done`, the agent's
 /// `environment_steps` when it has them, the mean over the chunk's steps of every number the
 /// step reports hold (`Agent::train_step(env, rng).to_json()`), and the reports themselves.
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -20,6 +24,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -35,18 +40,22 @@ struct LearnerRunConfig {
   std::uint64_t seed = 0;
   int steps = 5600;  ///< training steps in all (paper A.2: the baselines' 5600)
   int chunk = 40;    ///< steps per chunk: fresh episodes, own stream, a checkpoint (a POET iteration's 40)
+  bool episodes_span_chunks = false;  ///< true: a chunk continues the episode under way instead of starting anew
 
   void validate(const std::string& where = "LearnerRunConfig") const {
     if (steps <= 0) throw Error::invalid(where, "steps", steps, "a positive number of training steps");
     if (chunk <= 0) throw Error::invalid(where, "chunk", chunk, "a positive number of training steps");
   }
-  nlohmann::json to_json() const { return {{"seed", seed}, {"steps", steps}, {"chunk", chunk}}; }
+  nlohmann::json to_json() const {
+    return {{"seed", seed}, {"steps", steps}, {"chunk", chunk}, {"episodes_span_chunks", episodes_span_chunks}};
+  }
   static LearnerRunConfig from_json(const nlohmann::json& j, const std::string& where) {
     LearnerRunConfig c;
     try {
       c.seed = j.at("seed").get<std::uint64_t>();
       c.steps = j.at("steps").get<int>();
       c.chunk = j.at("chunk").get<int>();
+      c.episodes_span_chunks = j.value("episodes_span_chunks", false);  // runs made before it existed: false
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": malformed 'run' settings (seed, steps, chunk): " + e.what());
     }
@@ -117,6 +126,15 @@ class LearnerRun {
   Agent& agent() noexcept { return agent_; }
   const Agent& agent() const noexcept { return agent_; }
 
+  /// What a chunk's end adds to its metrics line: `evaluate(agent, steps_done)` returns a
+  /// record stored under "evaluation". It runs before the line is written and the checkpoint
+  /// taken, so a resumed run writes the same line; it must draw from its own stream (e.g.
+  /// Rng::stream(seed, {steps_done}, Purpose::evaluation)) and must not change the agent's
+  /// training state.
+  void set_chunk_evaluation(std::function<nlohmann::json(Agent&, int steps_done)> evaluate) {
+    evaluate_ = std::move(evaluate);
+  }
+
   /// Trains chunk by chunk to `config().steps`; after each chunk appends its metrics line,
   /// writes the checkpoint, then calls `on_chunk(line)`. Inside a chunk a checkpoint is also
   /// written every `checkpoint_every` steps (0: only at chunk ends), holding the chunk's stream,
@@ -128,7 +146,7 @@ class LearnerRun {
       if (!chunk_) {
         chunk_ = Chunk{done_, Rng::stream(config_.seed, {static_cast<std::uint64_t>(done_)}, Purpose::training),
                        nlohmann::json::array()};
-        end_episode();
+        if (!config_.episodes_span_chunks) end_episode();
       }
       const int end = std::min(chunk_->start + config_.chunk, config_.steps);
       while (done_ < end) {
@@ -138,8 +156,9 @@ class LearnerRun {
           checkpoint({{"steps_done", done_},
                       {"chunk", {{"start", chunk_->start}, {"rng", to_json(chunk_->rng.state())}, {"reports", chunk_->reports}}}});
       }
-      const nlohmann::json line = chunk_line(chunk_->reports);
+      nlohmann::json line = chunk_line(chunk_->reports);
       chunk_.reset();
+      if (evaluate_) line["evaluation"] = evaluate_(agent_, done_);
       run_.append_metrics(line);
       checkpoint({{"steps_done", done_}});
       if (on_chunk) on_chunk(line);
@@ -169,15 +188,24 @@ class LearnerRun {
     nlohmann::json line{{"iteration", done_}, {"steps_done", done_}};
     if constexpr (requires(const Agent& a) { a.agent().environment_steps(); })
       line["environment_steps"] = agent_.agent().environment_steps();
-    for (auto it = reports.front().begin(); it != reports.front().end(); ++it) {
+    else if constexpr (requires(const Agent& a) { a.environment_steps(); })
+      line["environment_steps"] = agent_.environment_steps();
+    // Every key any step reported (a SAC step reports losses only once updates began), except
+    // the line's own counters.
+    std::vector<std::string> keys;
+    for (const auto& r : reports)
+      for (auto it = r.begin(); it != r.end(); ++it)
+        if (!line.contains(it.key()) && std::find(keys.begin(), keys.end(), it.key()) == keys.end())
+          keys.push_back(it.key());
+    for (const auto& key : keys) {
       double sum = 0.0;
       int count = 0;
       for (const auto& r : reports)
-        if (r.contains(it.key()) && r[it.key()].is_number()) {
-          sum += r[it.key()].get<double>();
+        if (r.contains(key) && r[key].is_number()) {
+          sum += r[key].get<double>();
           ++count;
         }
-      if (count > 0) line[it.key()] = sum / count;
+      if (count > 0) line[key] = sum / count;
     }
     line["steps"] = reports;
     if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
@@ -199,6 +227,7 @@ class LearnerRun {
   Agent agent_;
   int done_ = 0;
   std::optional<Chunk> chunk_;
+  std::function<nlohmann::json(Agent&, int)> evaluate_;
 };
 
 }  // namespace roel::run
