@@ -32,6 +32,7 @@
 #include "render.hpp"
 #include "report.hpp"
 #include "runs.hpp"
+#include "sac.hpp"
 #include "select.hpp"
 #include "subcommand.hpp"
 #include "summary.hpp"
@@ -354,8 +355,9 @@ int run_command(const std::vector<std::string>& args) {
   if (name == "experiment") return cli::run_subcommand<cli::ExperimentCommand>(args);
   if (name == "summary") return cli::run_subcommand<cli::SummaryCommand>(args);
   if (name == "report") return cli::run_subcommand<cli::ReportCommand>(args);
+  if (name == "sac") return cli::run_subcommand<cli::SacCommand>(args);
   throw Error::invalid("roel.run_command", "subcommand", name,
-                       "train, dads, eval, render, select, experiment, summary or report");
+                       "train, dads, sac, eval, render, select, experiment, summary or report");
 }
 
 }  // namespace roel::python
@@ -455,5 +457,7 @@ PYBIND11_MODULE(_roel, m) {
         "`roel train` with these arguments (the subcommand's name first)");
   m.def("dads", &run_training<cli::DadsCommand>, py::arg("args"), py::arg("progress") = py::none(),
         "`roel dads` with these arguments (the subcommand's name first)");
+  m.def("sac", &run_training<cli::SacCommand>, py::arg("args"), py::arg("progress") = py::none(),
+        "`roel sac` with these arguments (the subcommand's name first)");
   m.def("run_command", &run_command, py::arg("args"), "any `roel` subcommand in-process, e.g. ['report', '--run-dir', DIR]");
 }

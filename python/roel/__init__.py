@@ -266,6 +266,18 @@ def train_dads(run_dir, *, resume=False, progress=None, dads=None, **options):
     return run_dir
 
 
+def train_sac(run_dir, *, resume=False, progress=None, sac=None, **options):
+    """SAC on the extrinsic reward (`roel sac`): steps=..., encoding=..., eval_every=...,
+    eval_episodes=..., final_episodes=..., seed=..., threads=...; from_run=... with skill=...
+    fine-tunes a trained skill; `sac` the --sac.* settings (defaults: SB3 zoo's for
+    BipedalWalker-v3). `progress(line, done, total)` after every learning-curve point, whose
+    line holds its "evaluation". Returns `run_dir`."""
+    args = ["sac", "--run-dir", _os.fspath(run_dir)]
+    args += _arguments(dict(options, resume=resume), {"sac": sac})
+    _roel.sac(args, progress)
+    return run_dir
+
+
 def report(run_dir, out=None, **options):
     """`roel report`: a static HTML page of the run; returns the path of its index.html."""
     args = ["report", "--run-dir", _os.fspath(run_dir)] + _arguments(dict(options, out=out))

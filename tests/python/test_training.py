@@ -1,4 +1,4 @@
-"""Training from Python: ROEL and DADS runs with the command's settings, resumed, loaded, used."""
+"""Training from Python: ROEL, DADS and SAC runs with the command's settings, resumed, loaded, used."""
 import json
 import shutil
 
@@ -131,3 +131,27 @@ def test_a_run_stopped_before_its_first_checkpoint_resumes_with_its_own_seed(tmp
     (stopped / "metrics.jsonl").unlink()  # as if killed after config.json, before the first checkpoint
     roel.train(stopped, resume=True, threads=1)
     assert [p["score"] for p in metrics(stopped)[0]["pairs"]] == [p["score"] for p in metrics(straight)[0]["pairs"]]
+
+
+TINY_SAC = {"hidden": [32, 32], "buffer_size": 2000, "batch_size": 32, "train_freq": 20, "gradient_steps": 2,
+            "learning_starts": 100}
+
+
+def test_a_sac_run_resumed_from_python_equals_one_straight_run(tmp_path):
+    common = dict(sac=TINY_SAC, eval_every=100, eval_episodes=2, final_episodes=2, episode_steps=60, threads=1)
+    calls = []
+    roel.train_sac(tmp_path / "straight", steps=300, progress=lambda l, d, t: calls.append((l["evaluation"]["episodes"], d, t)),
+                   **common)
+    assert calls == [(2, 5, 15), (2, 10, 15), (2, 15, 15)]
+    roel.train_sac(tmp_path / "parts", steps=100, **common)
+    roel.train_sac(tmp_path / "parts", resume=True, steps=300, threads=1)
+    assert metrics(tmp_path / "parts") == metrics(tmp_path / "straight")
+    final = json.loads((tmp_path / "straight" / "evaluation.json").read_text())
+    assert final["environment_steps"] == 300 and len(final["final"]["returns"]) == 2
+
+
+def test_bad_sac_settings_raise_roel_error(tmp_path):
+    with pytest.raises(roel.Error, match="batch_size"):
+        roel.train_sac(tmp_path / "a", sac={"batch_size": 0})
+    with pytest.raises(roel.Error, match="from-run"):
+        roel.train_sac(tmp_path / "b", skill=1)
