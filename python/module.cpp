@@ -29,6 +29,7 @@
 #include "dads_baseline.hpp"
 #include "eval.hpp"
 #include "experiment.hpp"
+#include "plan.hpp"
 #include "render.hpp"
 #include "report.hpp"
 #include "runs.hpp"
@@ -356,8 +357,9 @@ int run_command(const std::vector<std::string>& args) {
   if (name == "summary") return cli::run_subcommand<cli::SummaryCommand>(args);
   if (name == "report") return cli::run_subcommand<cli::ReportCommand>(args);
   if (name == "sac") return cli::run_subcommand<cli::SacCommand>(args);
+  if (name == "plan") return cli::run_subcommand<cli::PlanCommand>(args);
   throw Error::invalid("roel.run_command", "subcommand", name,
-                       "train, dads, sac, eval, render, select, experiment, summary or report");
+                       "train, dads, sac, eval, render, select, plan, experiment, summary or report");
 }
 
 }  // namespace roel::python

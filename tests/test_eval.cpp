@@ -17,6 +17,7 @@
 #include <roel/eval/dynamics_error.hpp>
 #include <roel/eval/skill_returns.hpp>
 #include <roel/eval/skill_rollouts.hpp>
+#include <roel/eval/skill_planning.hpp>
 #include <roel/eval/skill_selection.hpp>
 #include <roel/io/toml_config.hpp>
 
@@ -357,6 +358,109 @@ TEST_CASE("skill rollouts measure how far each episode travels and whether it me
   auto back = roel::eval::rollout_skill(SkillTimesHalf{}, z, 1, [](int) { return Line{}; }, rng);
   CHECK(back.displacements[0] == doctest::Approx(-8.0));
   CHECK_FALSE(back.reached_first_obstacle[0]);
+}
+
+TEST_CASE("a skill schedule switches skills inside an episode") {
+  roel::Rng rng(3);
+  // Skill 1.0 for the first 3 steps (1.5 m), then −0.4 for the other 5 (−1 m).
+  auto switched = roel::eval::rollout_skills(SkillTimesHalf{}, 2, [](int) { return Line{}; }, rng,
+                                             [](int, int t, roel::ConstVectorRef, Eigen::Ref<roel::Vector> z) {
+                                               z[0] = t < 3 ? 1.0f : -0.4f;
+                                             });
+  CHECK(switched.displacements[0] == doctest::Approx(0.5));
+  CHECK(switched.displacements[1] == doctest::Approx(0.5));
+}
+
+namespace {
+
+/// A skill dynamics model whose predictions are known by hand: state (x, gear). Skill 0 moves
+/// x by 1 and drops the gear to 0; skill 1 stays and raises the gear by 1; skill 2 moves x by
+/// the gear. Greedy choice takes skill 0; two skills ahead, 1 then 2 goes farther.
+struct GearDynamics {
+  struct Config {
+    int observation_dim = 2;
+    int skill_dim = 3;
+    std::vector<int> predicted_dimensions;
+  };
+  Config c;
+  const Config& config() const { return c; }
+  roel::Matrix predict_next(const roel::Matrix& s, const roel::Matrix& z) const {
+    roel::Matrix next = s;
+    for (Eigen::Index i = 0; i < s.cols(); ++i) {
+      if (z(0, i) == 1.0f) next.col(i) << s(0, i) + 1.0f, 0.0f;
+      if (z(1, i) == 1.0f) next(1, i) = s(1, i) + 1.0f;
+      if (z(2, i) == 1.0f) next(0, i) = s(0, i) + s(1, i);
+    }
+    return next;
+  }
+};
+
+const auto progress_in_x = [](const roel::Matrix& s, const roel::Matrix& next, roel::Vector& r) {
+  r = (next.row(0) - s.row(0)).transpose();
+};
+
+}  // namespace
+
+TEST_CASE("the skill planner's predicted returns are the model's, step by step") {
+  GearDynamics model;
+  roel::eval::SkillPlannerConfig config;
+  config.planning_horizon = 2;
+  config.primitive_horizon = 5;
+  roel::eval::SkillPlanner<GearDynamics> planner(model, config);
+  roel::Vector start(2);
+  start << 0.0f, 0.0f;
+  roel::Vector returns;
+  // (0, 0): 10 × 1. (0, 2): 5, gear 0. (1, 2): gear 5 after five steps, then 5 × 5 = 25. (1, 1): 0. (2, 0): 0 + 5.
+  planner.predicted_returns(start, {0, 0, 0, 2, 1, 2, 1, 1, 2, 0}, progress_in_x, returns);
+  REQUIRE(returns.size() == 5);
+  CHECK(returns[0] == doctest::Approx(10.0));
+  CHECK(returns[1] == doctest::Approx(5.0));
+  CHECK(returns[2] == doctest::Approx(25.0));
+  CHECK(returns[3] == doctest::Approx(0.0));
+  CHECK(returns[4] == doctest::Approx(5.0));
+  // Bounded states: the gear stops at 2, so (1, 2) covers 5 × 2 = 10; x is capped at 7.
+  roel::Vector low(2), high(2);
+  low << -100.0f, 0.0f;
+  high << 7.0f, 2.0f;
+  planner.bound_states(low, high);
+  planner.predicted_returns(start, {1, 2, 0, 0}, progress_in_x, returns);
+  CHECK(returns[0] == doctest::Approx(7.0));  // 2, 4, 6, then 7 and 7: the cap
+  CHECK(returns[1] == doctest::Approx(7.0));  // 1 … 7 and held there
+  CHECK_THROWS_AS(planner.bound_states(high, low), roel::Error);
+}
+
+TEST_CASE("the skill planner looks ahead: it starts with the skill whose sequel goes farthest, not the greedy one") {
+  GearDynamics model;
+  roel::eval::SkillPlannerConfig config;
+  config.planning_horizon = 2;
+  config.primitive_horizon = 5;
+  roel::Rng rng(11);
+  roel::Vector start(2);
+  start << 0.0f, 0.0f;
+  for (int trial = 0; trial < 5; ++trial) {
+    roel::eval::SkillPlanner<GearDynamics> planner(model, config);
+    double predicted = 0.0;
+    CHECK(planner.plan(start, progress_in_x, rng, &predicted) == 1);  // 1 then 2: 25; greedy 0 then 0: 10
+    CHECK(predicted == doctest::Approx(25.0));
+    // The plan shifted: its next step already favours skill 2 from the geared-up state.
+    roel::Vector geared(2);
+    geared << 0.0f, 5.0f;
+    CHECK(planner.plan(geared, progress_in_x, rng) == 2);
+  }
+  // One skill ahead only, the greedy choice is right by the model.
+  config.planning_horizon = 1;
+  roel::eval::SkillPlanner<GearDynamics> myopic(model, config);
+  CHECK(myopic.plan(start, progress_in_x, rng) == 0);
+}
+
+TEST_CASE("the skill planner refuses settings out of range, naming them") {
+  GearDynamics model;
+  roel::eval::SkillPlannerConfig config;
+  config.candidates = 0;
+  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("candidates"), roel::Error);
+  config = {};
+  config.exploration = 1.5;
+  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("exploration"), roel::Error);
 }
 
 TEST_CASE("the walker's first obstacle: none on flat terrain, past the start pad on the out-of-sample terrain") {

@@ -15,6 +15,7 @@
 #include "dads_baseline.hpp"
 #include "eval.hpp"
 #include "experiment.hpp"
+#include "plan.hpp"
 #include "render.hpp"
 #include "report.hpp"
 #include "sac.hpp"
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
              "  roel eval --run-dir runs/quick\n"
              "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
              "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
+             "  roel plan --run-dir models/roel --task forward   # MPC over skills with the skill dynamics\n"
              "  roel report --run-dir runs/quick   # a page: tree of environments, ANNECS, skills\n"
              "  roel experiment --config configs/paper.toml --run-dir ~/roel-paper");
 #ifdef EIGEN_USE_BLAS
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
   roel::cli::SummaryCommand summary;
   roel::cli::ReportCommand report;
   roel::cli::SacCommand sac;
+  roel::cli::PlanCommand plan;
   train.add(app);
   dads.add(app);
   eval.add(app);
@@ -60,6 +63,7 @@ int main(int argc, char** argv) {
   summary.add(app);
   report.add(app);
   sac.add(app);
+  plan.add(app);
   // A first word that names no subcommand is a mistyped one: CLI11 would take `roel sca --help`
   // for the top-level help (exit 0) and `roel sca` for a stray argument.
   if (argc > 1 && argv[1][0] != '-') {
@@ -85,6 +89,7 @@ int main(int argc, char** argv) {
     if (summary.app()->parsed()) return summary.run();
     if (report.app()->parsed()) return report.run();
     if (sac.app()->parsed()) return sac.run();
+    if (plan.app()->parsed()) return plan.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

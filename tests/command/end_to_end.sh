@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 tiny=(--dads.skills 4 --dads.hidden 32 32 --dads.collect_steps 100 --dads.gradient_steps 4
       --dads.batch_size 32 --dads.replay_capacity 500 --dads.evaluation_episodes 1)
 
-for sub in "" train dads sac eval render select experiment summary report; do
+for sub in "" train dads sac eval render select plan experiment summary report; do
   "$roel" $sub --help >/dev/null || fail "roel $sub --help"
 done
 
@@ -49,6 +49,17 @@ grep -q '"how": "demonstration"' sel_demo/selection.json || fail "select --demo"
 "$roel" select --run-dir dads --task extrinsic --encoding normal --episodes 2 --fine-tune 1 --out sel_task > select_task.log
 grep -q '"fine_tuning"' sel_task/selection.json || fail "select --task --fine-tune"
 [ -s sel_task/fine_tuned/sac.safetensors ] && [ -s sel_task/policy.safetensors ] || fail "select did not save policies"
+
+# Planning over skills with the skill dynamics, beside the best single skill.
+"$roel" plan --run-dir roel --episodes 2 --max-steps 30 --planner.candidates 8 --planner.refine_steps 2 \
+  --planner.primitive_horizon 10 --out plan > plan.log
+python3 - <<'PY' || fail "plan.json lacks its comparison"
+import json
+d = json.load(open("plan/plan.json"))
+assert len(d["mpc"]["displacements"]) == 2 and len(d["single_skill"]["mean_displacement_per_skill"]) == 4
+# a replan every 10 steps of each episode (30 at most; a fall ends one sooner)
+assert [len(c) for c in d["mpc"]["skills_chosen"]] == [-(-n // 10) for n in d["mpc"]["lengths"]]
+PY
 
 # SAC on the extrinsic reward: a run stopped half-way and resumed (mid-episode, on one lane)
 # writes the same metrics, evaluation and policy as one straight run on two; fine-tuning a skill.
@@ -143,6 +154,8 @@ expect_bad "settings of this evaluation" eval --run-dir dr --episodes 3 --max-st
 expect_bad "from-run" dads --domain-randomization --run-dir x7
 expect_bad "not a run directory" report --run-dir nowhere
 expect_bad "batch_size" sac --sac.batch_size 0 --run-dir x9
+expect_bad "'forward'" plan --run-dir roel --task fly
+expect_bad "candidates" plan --run-dir roel --planner.candidates 0
 expect_bad "sac.learning_starts" sac --sac.learning_starts -1 --run-dir x10
 expect_bad "from-run" sac --skill 1 --run-dir x11
 expect_bad "skill" sac --from-run dads --skill 9 --run-dir x12

@@ -1,9 +1,11 @@
 #pragma once
-/// Episodes of one skill, run in lockstep — what the paper's evaluations (§5.2) are made of.
+/// Episodes of skills, run in lockstep — what the paper's evaluations (§5.2) are made of, and
+/// what planning over skills (eval/skill_planning.hpp) executes.
 ///
-/// The skill-conditioned policy acts deterministically (a = tanh μ(s, z)); all episodes of the
-/// skill step together, so each step is one batched policy forward over the episodes still
-/// running (features × episodes), not one small product per episode.
+/// The skill-conditioned policy acts deterministically (a = tanh μ(s, z)); all episodes step
+/// together, so each step is one batched policy forward over the episodes still running
+/// (features × episodes), not one small product per episode. Which skill an episode acts with
+/// is a schedule's choice at every step: one skill throughout (`rollout_skill`), or a planner's.
 #include <algorithm>
 #include <concepts>
 #include <cstdint>
@@ -39,18 +41,19 @@ concept CourseEnvironment = requires(const E& e) {
   { e.first_obstacle_position() } -> std::convertible_to<double>;
 };
 
-/// `episodes` episodes of the deterministic policy of `sac` with skill `skill`. Episode e runs
-/// on `make_env(e)` (a freshly built environment, e.g. a new terrain seed) reset from its own
-/// stream of `rng`. `keep_observations` records every observation (for the dynamics error).
-/// `max_steps` (> 0) cuts episodes shorter than the environment's own time limit.
-template <class Policy, class MakeEnv>
-SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episodes, MakeEnv&& make_env, Rng& rng,
-                            bool keep_observations = false, int max_steps = 0) {
+/// `episodes` episodes of the deterministic policy of `sac`, the skill of episode e at step t
+/// chosen by `schedule(e, t, observation, skill)` (it writes `skill`, sized skill_dim). Episode
+/// e runs on `make_env(e)` (a freshly built environment, e.g. a new terrain seed) reset from
+/// its own stream of `rng`. `keep_observations` records every observation (for the dynamics
+/// error). `max_steps` (> 0) cuts episodes shorter than the environment's own time limit.
+template <class Policy, class MakeEnv, class Schedule>
+SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env, Rng& rng, Schedule&& schedule,
+                             bool keep_observations = false, int max_steps = 0) {
   using Env = std::decay_t<decltype(make_env(0))>;
   static_assert(Environment<Env>, "make_env must build an Environment");
-  if (episodes <= 0) throw Error::invalid("rollout_skill", "episodes", episodes, "a positive count");
-  if (skill.size() != sac.skill_dim())
-    throw Error::invalid("rollout_skill", "skill width", skill.size(), "the policy's skill_dim " + std::to_string(sac.skill_dim()));
+  static_assert(std::invocable<Schedule&, int, int, ConstVectorRef, Eigen::Ref<Vector>>,
+                "schedule(episode, step, observation, skill) writes the skill to act with");
+  if (episodes <= 0) throw Error::invalid("rollout_skills", "episodes", episodes, "a positive count");
   constexpr int obs_dim = Env::observation_dim;
   std::vector<Env> envs;
   envs.reserve(static_cast<std::size_t>(episodes));
@@ -79,8 +82,11 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
   for (int t = 0; !running.empty() && (max_steps <= 0 || t < max_steps); ++t) {
     const auto n = static_cast<Eigen::Index>(running.size());
     observations.resize(obs_dim, n);
-    for (Eigen::Index i = 0; i < n; ++i) observations.col(i) = envs[running[i]].observation();
-    skills = skill.replicate(1, n);
+    skills.resize(sac.skill_dim(), n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      observations.col(i) = envs[running[i]].observation();
+      schedule(running[i], t, ConstVectorRef(observations.col(i)), Eigen::Ref<Vector>(skills.col(i)));
+    }
     sac.act_deterministic(observations, skills, ws, input, actions);
     std::vector<int> still;
     still.reserve(running.size());
@@ -107,6 +113,17 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
     for (int e = 0; e < episodes; ++e)
       out.observations.push_back(Eigen::Map<const Matrix>(trace[e].data(), obs_dim, out.lengths[e] + 1));
   return out;
+}
+
+/// `episodes` episodes with one skill `skill` throughout (see rollout_skills).
+template <class Policy, class MakeEnv>
+SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episodes, MakeEnv&& make_env, Rng& rng,
+                            bool keep_observations = false, int max_steps = 0) {
+  if (skill.size() != sac.skill_dim())
+    throw Error::invalid("rollout_skill", "skill width", skill.size(), "the policy's skill_dim " + std::to_string(sac.skill_dim()));
+  return rollout_skills(
+      sac, episodes, std::forward<MakeEnv>(make_env), rng,
+      [&skill](int, int, ConstVectorRef, Eigen::Ref<Vector> z) { z = skill; }, keep_observations, max_steps);
 }
 
 /// The one-hot skill vector e_k of a discrete prior with `count` skills.
