@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include <filesystem>
 
@@ -82,44 +85,93 @@ std::vector<std::vector<roel::render::Point>> skill_trajectories(const Learner& 
   return paths;
 }
 
-}  // namespace
+/// What 150 DADS steps discovered: the score (intrinsic reward per step) before and after, and
+/// the smallest distance between two skills' deterministic end points.
+struct Discovery {
+  double before = 0.0, after = 0.0, nearest = 0.0;
+  int distinct = 0;  ///< end points at least 0.5 from every earlier distinct one (skills that go apart)
+};
 
-TEST_CASE("DADS discovers 8 distinguishable skills on PointMass") {
+Discovery discover(const roel::dads::DadsLearnerConfig& config, std::uint64_t seed, const char* render_name = nullptr) {
   // Budget: 150 DADS steps of 200 environment steps (30,000 steps), 32 SAC updates and 16
   // dynamics steps each, (64, 64) networks — about 8 s in Release on one core.
   const int skills = 8;
-  roel::Rng init(7);
-  Learner learner(small_config(), roel::dads::DiscreteUniformPrior(skills), init);
+  roel::Rng init(seed);
+  Learner learner(config, roel::dads::DiscreteUniformPrior(skills), init);
   roel::PointMass env(wide_box(), 0);
-  roel::Rng rng(8);
-  roel::Rng eval0(9);
-  const double before = learner.score(env, eval0);
+  roel::Rng rng(seed + 1);
+  Discovery d;
+  roel::Rng eval0(seed + 2);
+  d.before = learner.score(env, eval0);
   for (int step = 0; step < 150; ++step) learner.train_step(env, rng);
-  roel::Rng eval(9);
-  const double after = learner.score(env, eval);
+  roel::Rng eval(seed + 2);
+  d.after = learner.score(env, eval);
   std::vector<int> skill_of;
   const auto paths = skill_trajectories(learner, skills, 1, skill_of);
   std::vector<Eigen::Vector2f> ends;
   for (const auto& p : paths) ends.emplace_back(float(p.back().x), float(p.back().y));
   // The picture for docs/ (ROEL_RENDER_DIR=docs/img to keep it).
-  if (const char* dir = std::getenv("ROEL_RENDER_DIR")) {
+  if (const char* dir = std::getenv("ROEL_RENDER_DIR"); dir != nullptr && render_name != nullptr) {
     std::vector<int> kinds;
     const auto many = skill_trajectories(learner, skills, 3, kinds);
     const auto frame = roel::render::point_mass_frame(wide_box(), many, kinds);
-    roel::render::write_svg(frame, std::filesystem::path(dir) / "dads_point_mass_skills.svg");
+    roel::render::write_svg(frame, std::filesystem::path(dir) / (std::string(render_name) + ".svg"));
 #ifdef ROEL_HAVE_CAIRO
-    roel::render::write_png(frame, std::filesystem::path(dir) / "dads_point_mass_skills.png");
+    roel::render::write_png(frame, std::filesystem::path(dir) / (std::string(render_name) + ".png"));
 #endif
   }
   // Separation: the smallest distance between two skills' end points, in world units (the box
   // is 6 wide; a skill moves at most 0.05 per step).
-  double nearest = 1e9;
+  d.nearest = 1e9;
   for (int a = 0; a < skills; ++a)
-    for (int b = a + 1; b < skills; ++b) nearest = std::min(nearest, double((ends[a] - ends[b]).norm()));
-  MESSAGE("intrinsic reward per step " << before << " → " << after << " (log 8 = " << std::log(8.0)
-                                       << "); closest pair of skill end points " << nearest);
-  CHECK(after > 0.7 * std::log(double(skills)));
-  CHECK(nearest > 0.5);
+    for (int b = a + 1; b < skills; ++b) d.nearest = std::min(d.nearest, double((ends[a] - ends[b]).norm()));
+  std::vector<Eigen::Vector2f> apart;
+  for (const auto& e : ends)
+    if (std::all_of(apart.begin(), apart.end(), [&](const Eigen::Vector2f& o) { return (e - o).norm() >= 0.5f; }))
+      apart.push_back(e);
+  d.distinct = static_cast<int>(apart.size());
+  MESSAGE("seed " << seed << ": intrinsic reward per step " << d.before << " → " << d.after << " (log 8 = "
+                  << std::log(8.0) << "); closest pair of skill end points " << d.nearest
+                  << ", distinct end points " << d.distinct);
+  return d;
+}
+
+/// The learning tests' seeds. Under AddressSanitizer one seed: the sanitizer build checks
+/// memory, which one run exercises as well as three, at a tenth of the speed.
+std::vector<std::uint64_t> discovery_seeds() {
+#if defined(__SANITIZE_ADDRESS__)
+  return {7};
+#else
+  return {7, 17, 27};
+#endif
+}
+
+}  // namespace
+
+TEST_CASE("DADS discovers 8 distinguishable skills on PointMass (learned σ), on every seed") {
+  for (const std::uint64_t seed : discovery_seeds()) {
+    CAPTURE(seed);
+    const Discovery d = discover(small_config(), seed, seed == 7 ? "dads_point_mass_skills" : nullptr);
+    CHECK(d.after > 0.7 * std::log(8.0));
+    CHECK(d.nearest > 0.5);
+  }
+}
+
+TEST_CASE("DADS with the reference's fixed unit variance discovers distinguishable skills too, on every seed") {
+  // Fixed σ = 1 in normalized Δs: eq. 3 is then bounded well below log 8 on PointMass (8
+  // directions in 2-D overlap at unit width), so the bar is what that bound leaves.
+  roel::dads::DadsLearnerConfig config = small_config();
+  config.dynamics.variance = roel::nn::MixtureVariance::fixed_unit;
+  for (const std::uint64_t seed : discovery_seeds()) {
+    CAPTURE(seed);
+    const Discovery d = discover(config, seed);
+    // Measured on seeds 7, 17, 27: 0.74–0.92 nats from ≈ 0, and 4–5 distinct end points (the
+    // skills run to the box's corners, two to a corner, so the learned-σ test's nearest-pair
+    // measure is 0 here).
+    CHECK(d.after > 0.5);
+    CHECK(d.after > d.before + 0.4);
+    CHECK(d.distinct >= 4);
+  }
 }
 
 TEST_CASE("DadsLearner save then load continues exactly, and copies keep their own dynamics") {

@@ -109,6 +109,40 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
   CHECK(recovered >= 7);
 }
 
+TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same returns, fresh critics") {
+  const Learner& learner = trained_learner();
+  const auto& source = learner.agent().sac();
+  const int k = 5;
+  roel::rl::SacLearnerConfig config;
+  config.sac.actor_hidden = config.sac.critic_hidden = {64, 64};
+  config.warmup_steps = 1000;  // a fine-tuning learner acts from the skill at once: no random warm-up
+  roel::Rng init(21);
+  auto tuned = roel::eval::fine_tuning_learner<roel::PointMass>(source, roel::eval::one_hot_skill(k, 8), config, init);
+  CHECK(tuned.config().warmup_steps == 0);
+  CHECK(tuned.skills().skill_dim() == 8);
+  // Its episodes (SacLearner::evaluate) are the skill's episodes (rollout_skill), step for step.
+  roel::Rng a(5);
+  roel::PointMass env(wide_box(), 0);
+  const double tuned_return = tuned.evaluate(env, 1, a);
+  roel::Rng c(5);  // evaluate resets from its stream: the same reset
+  roel::PointMass replay(wide_box(), 0);
+  replay.reset(c);
+  roel::nn::Mlp<float>::Workspace ws;
+  roel::Matrix input, action;
+  const roel::Vector z = roel::eval::one_hot_skill(k, 8);
+  double skill_return = 0.0;
+  for (;;) {
+    source.act_deterministic(replay.observation(), z, ws, input, action);
+    const auto r = replay.step(action.col(0));
+    skill_return += r.reward;
+    if (r.terminated || r.truncated) break;
+  }
+  CHECK(tuned_return == doctest::Approx(skill_return).epsilon(1e-6));
+  // The critics estimate the new (extrinsic) return from scratch: not the source's intrinsic ones.
+  CHECK_FALSE(tuned.sac().critic1().parameters().isApprox(source.critic1().parameters()));
+  CHECK(tuned.sac().actor().parameters() == source.actor().parameters());
+}
+
 TEST_CASE("the skill dynamics predicts a skill's own episodes better than another skill's") {
   const Learner& learner = trained_learner();
   roel::Rng rng(5);
