@@ -77,6 +77,7 @@ std::vector<BadInput> bad_inputs() {
   poet(c, R"({"mc_upper": null})", {"'mc_upper'", "a number"});
   poet(c, R"({"novelty_k": [5]})", {"'novelty_k'", "an integer"});
   poet(c, R"({"transfer_window": 0})", {"'transfer_window'", "positive"});
+  poet(c, R"({"log_pata_ec_scores": 1})", {"'log_pata_ec_scores'", "true or false"});
   poet(c, R"([1, 2])", {"a JSON object"});
   // SAC settings.
   sac(c, R"({"discont": 0.9})", {"'discont'", "did you mean 'discount'?"});

@@ -214,6 +214,44 @@ TEST_CASE("DadsLearner save then load continues exactly, and copies keep their o
   CHECK(mismatched.skill_dynamics().network().parameters() == before);
 }
 
+TEST_CASE("a retired agent frees its training buffers, scores as before, and could still train again") {
+  auto config = small_config();
+  config.agent.collect_steps = 50;
+  config.agent.gradient_steps = 4;
+  config.agent.evaluation_episodes = 2;
+  roel::Rng init(1);
+  Learner learner(config, roel::dads::DiscreteUniformPrior(4), init);
+  roel::PointMass env(wide_box(), 0);
+  roel::Rng rng(2);
+  learner.train(env, 4, rng);
+  Learner kept = learner;  // the same agent, buffers intact
+  learner.release_training_state();
+  CHECK(learner.agent().replay().storage().size() == 0);  // the ring's storage is gone, its capacity stays
+  CHECK(learner.agent().replay().capacity() == config.agent.replay_capacity);
+  // Scores (what an archived pair is used for) are those of the agent before.
+  roel::PointMass a(wide_box(), 0), b(wide_box(), 0);
+  roel::Rng sa(4), sb(4);
+  CHECK(learner.score(a, sa) == kept.score(b, sb));
+  // A checkpoint of it loads, and stays unallocated.
+  roel::io::TensorFile file;
+  learner.save(file, "archived");
+  roel::Rng other(5);
+  Learner restored(config, roel::dads::DiscreteUniformPrior(4), other);
+  restored.load(roel::io::parse_safetensors(roel::io::serialize_safetensors(file), "checkpoint"), "archived");
+  CHECK(restored.agent().replay().storage().size() == 0);
+  CHECK(restored.agent().sac().actor().parameters() == kept.agent().sac().actor().parameters());
+  // Trained again, every buffer is made anew: collection fills the ring, updates run.
+  roel::Rng again(6);
+  const auto report = learner.train_step(env, again);
+  CHECK(learner.agent().replay().size() == 50);
+  CHECK(learner.agent().replay().storage().size() == config.agent.replay_capacity);
+  CHECK(report.updates == 0);  // 50 transitions: fewer than a batch of 128
+  for (int s = 0; s < 3; ++s) learner.train_step(env, again);
+  CHECK(learner.agent().replay().size() == 200);
+  CHECK(learner.agent().sac().actor().parameters().allFinite());
+  CHECK_FALSE(learner.agent().sac().actor().parameters() == kept.agent().sac().actor().parameters());
+}
+
 TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = serial") {
   auto config = small_config();
   config.agent.collect_steps = 50;
@@ -318,6 +356,7 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   poet.reproduction_threshold = -1e9;  // every parent reproduces, every child passes
   poet.mc_lower = -1e9;
   poet.mc_upper = 1e9;
+  poet.log_pata_ec_scores = true;
   roel::Rng init(3);
   roel::ThreadExecutor threads(2);
   roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
@@ -329,7 +368,10 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   const auto lines = roel::RunDirectory(dir).read_metrics();
   REQUIRE(lines.size() == 3);
   CHECK(lines[1].contains("reproduction"));
-  CHECK(lines[1]["reproduction"].contains("pata_ec_scores"));
+  REQUIRE(lines[1]["reproduction"].contains("pata_ec_scores"));
+  // One row per environment (population, then candidates), one column per agent.
+  const auto& matrix = lines[1]["reproduction"]["pata_ec_scores"];
+  CHECK(matrix["rows"].size() == matrix["agents"].size() + lines[1]["reproduction"]["candidates"].size());
   for (const auto& p : run.active()) CHECK(std::isfinite(p.score()));
 
   // The minimal criterion where it binds: the same run again with bounds inside the spread of
@@ -346,6 +388,7 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   bounded.iterations = 2;
   bounded.mc_lower = 0.5 * (scores[0] + scores[1]);                                  // refuses the lowest
   bounded.mc_upper = 0.5 * (scores[scores.size() - 2] + scores[scores.size() - 1]);  // and the highest
+  bounded.log_pata_ec_scores = false;  // the default: the same decisions, no matrix in the log
   roel::Rng init_again(3);
   roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
       bounded, roel::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again),
@@ -354,6 +397,7 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   again.run(dir_again);
   const auto bounded_lines = roel::RunDirectory(dir_again).read_metrics();
   REQUIRE(bounded_lines.size() == 2);
+  CHECK_FALSE(bounded_lines[1]["reproduction"].contains("pata_ec_scores"));
   const auto& decided = bounded_lines[1]["reproduction"]["candidates"];
   REQUIRE(decided.size() == first.size());
   int below = 0, above = 0, passed = 0;

@@ -13,6 +13,8 @@
 // Exit code 0 on success, 1 when --check/--compare find a difference, 2 on roel::Error.
 #include <unistd.h>
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -99,6 +101,13 @@ std::uintmax_t bytes_under(const std::filesystem::path& dir) {
   return total;
 }
 
+/// Bytes malloc has handed out and not had back (glibc's mallinfo2: small blocks in use plus
+/// mmapped ones) — what the program holds, apart from what freed memory the heap keeps.
+std::uintmax_t heap_in_use_kib() {
+  const struct mallinfo2 m = mallinfo2();
+  return (m.uordblks + m.hblkhd) / 1024;
+}
+
 /// One line of what a long run grows: pairs, memory, and the run directory by part.
 nlohmann::json growth_line(const Poet& poet, const std::filesystem::path& dir) {
   const roel::RunDirectory run(dir);
@@ -108,6 +117,7 @@ nlohmann::json growth_line(const Poet& poet, const std::filesystem::path& dir) {
           {"active", poet.active().size()},
           {"archived", poet.archive().size()},
           {"rss_kib", resident_kib()},
+          {"heap_in_use_kib", heap_in_use_kib()},
           {"run_dir_bytes", bytes_under(dir)},
           {"checkpoints_kept", names.size()},
           {"checkpoint_bytes", bytes_under(last)},

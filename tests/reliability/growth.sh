@@ -18,10 +18,10 @@ echo "growth: $iterations iterations in $(( $(date +%s) - start )) s"
 python3 - "$work/growth.jsonl" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
-print("| iteration | active | archived | resident memory (MiB) | run directory (KiB) | kept checkpoints | one checkpoint (KiB) | metrics.jsonl (KiB) |")
-print("|---|---|---|---|---|---|---|---|")
+print("| iteration | active | archived | resident memory (MiB) | heap in use (MiB) | run directory (KiB) | kept checkpoints | one checkpoint (KiB) | metrics.jsonl (KiB) |")
+print("|---|---|---|---|---|---|---|---|---|")
 for r in rows:
-    print(f"| {r['iteration']} | {r['active']} | {r['archived']} | {r['rss_kib']/1024:.1f} | {r['run_dir_bytes']/1024:.0f} | "
+    print(f"| {r['iteration']} | {r['active']} | {r['archived']} | {r['rss_kib']/1024:.1f} | {r['heap_in_use_kib']/1024:.1f} | {r['run_dir_bytes']/1024:.0f} | "
           f"{r['checkpoints_kept']} | {r['checkpoint_bytes']/1024:.0f} | {r['metrics_bytes']/1024:.0f} |")
 a, b = rows[len(rows) // 2], rows[-1]
 di = b['iteration'] - a['iteration']
@@ -30,6 +30,6 @@ print()
 print(f"second half (iterations {a['iteration']}–{b['iteration']}): per iteration "
       f"memory {(b['rss_kib'] - a['rss_kib']) / di:.1f} KiB, run directory {(b['run_dir_bytes'] - a['run_dir_bytes']) / di / 1024:.2f} KiB, "
       f"metrics.jsonl {(b['metrics_bytes'] - a['metrics_bytes']) / di / 1024:.2f} KiB; "
-      + (f"per archived pair: memory {(b['rss_kib'] - a['rss_kib']) / da:.0f} KiB, checkpoint {(b['checkpoint_bytes'] - a['checkpoint_bytes']) / da / 1024:.1f} KiB"
+      + (f"per archived pair: memory {(b['rss_kib'] - a['rss_kib']) / da:.0f} KiB (heap in use {(b['heap_in_use_kib'] - a['heap_in_use_kib']) / da:.0f} KiB), checkpoint {(b['checkpoint_bytes'] - a['checkpoint_bytes']) / da / 1024:.1f} KiB"
          if da > 0 else "no pair archived"))
 PY

@@ -287,10 +287,12 @@ class DadsLearner {
     *this = std::move(copy);
   }
 
-  /// Archived pairs are only evaluated: drop the replay buffer and the reward kernel's buffers.
+  /// Archived pairs are only evaluated: drop the replay buffer, the SAC and skill-dynamics
+  /// training buffers and the reward kernel's buffers.
   void release_training_state() {
     agent_.release_training_state();
     agent_.sac().reward().release_buffers();
+    dynamics_.release_training_buffers();
     good_dynamics_.clear();
   }
 

@@ -160,6 +160,19 @@ class SkillDynamics {
   nn::Normalizer<Scalar>& input_normalizer() noexcept { return input_normalizer_; }
   nn::Normalizer<Scalar>& target_normalizer() noexcept { return target_normalizer_; }
   const nn::Adam<Scalar>& optimizer() const noexcept { return adam_; }
+
+  /// Frees the training step's buffers (batch activations, gradient, sampled batch, shuffle
+  /// order) of a model that is only evaluated from now on; the next training step makes them.
+  void release_training_buffers() {
+    ws_ = Workspace{};
+    gradient_ = Vec();
+    moving_scratch_ = Mat();
+    batch_observations_ = Mat();
+    batch_next_ = Mat();
+    batch_skills_ = Mat();
+    std::vector<Eigen::Index>().swap(order_);
+    std::vector<Eigen::Index>().swap(picked_);
+  }
   int observation_dim() const noexcept { return config_.observation_dim; }
   int skill_dim() const noexcept { return config_.skill_dim; }
   int input_width() const noexcept { return config_.input_width(); }

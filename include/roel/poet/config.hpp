@@ -38,6 +38,10 @@ struct PoetConfig {
   /// `adjust_envs_niches`: every child of a step chooses its initial agent among all pairs,
   /// then the oldest retire); "on_admission" (roel 0.1: each admission retires at once).
   std::string retire_rule = "after_admissions";
+  /// Also log the score matrix behind PATA-EC (every environment × every agent, archive
+  /// included) in each reproduction line. Off by default: it grows with the square of the
+  /// archive (24.7 of 25 MB of metrics.jsonl over a 300-iteration run; docs/reliability.md).
+  bool log_pata_ec_scores = false;
 
   bool operator==(const PoetConfig&) const = default;
 
@@ -65,6 +69,8 @@ struct PoetConfig {
       "proposals (Enhanced POET: only fine-tuned proposals are adopted) or direct_or_proposals (roel 0.1)");
     f("retire_rule", &PoetConfig::retire_rule,
       "after_admissions (reference: oldest pairs retire after a reproduction step) or on_admission (roel 0.1)");
+    f("log_pata_ec_scores", &PoetConfig::log_pata_ec_scores,
+      "log the whole PATA-EC score matrix in each reproduction line (grows with the archive squared)");
   }
 
   /// Original POET's values for the ES learner on extrinsic return (poet.md), for comparison.
@@ -132,6 +138,8 @@ struct PoetConfig {
       using T = std::remove_reference_t<decltype(field)>;
       if constexpr (std::is_same_v<T, std::string>) {
         if (!v.is_string()) throw Error::invalid(where, key, v.dump(), "a string");
+      } else if constexpr (std::is_same_v<T, bool>) {
+        if (!v.is_boolean()) throw Error::invalid(where, key, v.dump(), "true or false");
       } else if constexpr (std::is_same_v<T, double>) {
         if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
       } else {

@@ -380,7 +380,9 @@ class POET {
         for (Eigen::Index a = 0; a < agents; ++a) in.population_scores(e, a) = scores[k++];
       for (Eigen::Index e = 0; e < in.candidate_scores.rows(); ++e)
         for (Eigen::Index a = 0; a < agents; ++a) in.candidate_scores(e, a) = scores[k++];
-      // The score matrix behind PATA-EC, one row per environment (population, then candidates).
+      // The score matrix behind PATA-EC, one row per environment (population, then candidates),
+      // when asked for (it grows with the archive squared).
+      if (config_.log_pata_ec_scores) {
       nlohmann::json rows = nlohmann::json::array();
       auto add_rows = [&](const Eigen::MatrixXd& m) {
         for (Eigen::Index e = 0; e < m.rows(); ++e) {
@@ -394,6 +396,7 @@ class POET {
       std::vector<std::uint64_t> agent_ids;
       for (const auto* p : all) agent_ids.push_back(p->id);
       log["pata_ec_scores"] = {{"agents", agent_ids}, {"rows", rows}};
+      }
     }
     auto novelty = Novelty{}(in);
     return novelty;

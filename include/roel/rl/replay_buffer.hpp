@@ -60,10 +60,11 @@ class ReplayBuffer {
       throw Error::invalid("ReplayBuffer", "skill_dim", skill_dim, "0 or more");
     if (action_dim <= 0)
       throw Error::invalid("ReplayBuffer", "action_dim", action_dim, "a positive size");
+    capacity_ = capacity;
     storage_ = TransitionBatch(observation_dim, skill_dim, action_dim, capacity);
   }
 
-  int capacity() const noexcept { return storage_.size(); }
+  int capacity() const noexcept { return capacity_; }
   /// Transitions held: grows to the capacity, then stays there.
   int size() const noexcept { return size_; }
   bool empty() const noexcept { return size_ == 0; }
@@ -84,6 +85,7 @@ class ReplayBuffer {
                   std::to_string(next_observation.size()) + ") differ from the buffer's (" +
                   std::to_string(observation_dim()) + ", " + std::to_string(skill_dim()) + ", " +
                   std::to_string(action_dim()) + ")");
+    if (storage_.size() != capacity_) storage_ = TransitionBatch(observation_dim(), skill_dim(), action_dim(), capacity_);
     storage_.observations.col(next_) = observation;
     storage_.skills.col(next_) = skill;
     storage_.actions.col(next_) = action;
@@ -132,6 +134,13 @@ class ReplayBuffer {
     added_ = 0;
   }
 
+  /// Empties the buffer and frees its storage (an archived agent is only evaluated again); the
+  /// next `add` allocates it anew. The widths and the capacity stay.
+  void release() {
+    clear();
+    storage_ = TransitionBatch(observation_dim(), skill_dim(), action_dim(), 0);
+  }
+
   /// The stored transitions in slot order (slot = insertion index % capacity); the first
   /// `size()` columns are valid. For tests and checkpoints.
   const TransitionBatch& storage() const noexcept { return storage_; }
@@ -164,7 +173,11 @@ class ReplayBuffer {
     if (std::sscanf(ring->second.c_str(), "%lld %lld %lld", &size, &next, &added) != 3 || size < 0 ||
         size > capacity() || next < 0 || next >= capacity() || added < size)
       throw Error::invalid(where, prefix + ".ring", ring->second, "'size next added' within capacity " + std::to_string(capacity()));
-    TransitionBatch loaded = storage_;
+    // An empty buffer (an archived agent's) stays unallocated until something is added.
+    TransitionBatch loaded = size == 0 ? TransitionBatch(observation_dim(), skill_dim(), action_dim(), 0)
+                             : storage_.size() == capacity_
+                                 ? storage_
+                                 : TransitionBatch(observation_dim(), skill_dim(), action_dim(), capacity_);
     auto get = [&](const std::string& name, Matrix& m) {
       const io::Tensor* t = file.find(prefix + "." + name);
       const std::vector<std::int64_t> shape{size, m.rows()};
@@ -192,7 +205,8 @@ class ReplayBuffer {
   }
 
  private:
-  TransitionBatch storage_;
+  TransitionBatch storage_;  ///< capacity_ columns, or none while released
+  int capacity_ = 0;
   int size_ = 0;
   int next_ = 0;
   std::int64_t added_ = 0;

@@ -366,6 +366,22 @@ class Sac {
     noise_rng_ = Rng(mix64(rng.next() ^ static_cast<std::uint64_t>(Purpose::exploration)));
   }
 
+  /// Frees what only updates use — batch-sized activations and inputs, parameter-sized
+  /// gradients — for an agent that is only evaluated from now on (an archived pair); the next
+  /// update makes them anew. Parameters, optimizer moments and α stay.
+  void release_update_buffers() {
+    losses_ = SacLosses<float>(losses_.action_dim());
+    rewards_ = Vector();
+    actor_gradient_ = Vector();
+    critic1_gradient_ = Vector();
+    critic2_gradient_ = Vector();
+    policy_input_ = Matrix();
+    next_policy_input_ = Matrix();
+    critic_input_ = Matrix();
+    noise_ = Matrix();
+    next_noise_ = Matrix();
+  }
+
   /// One full gradient step on `batch`: relabel rewards, critics, actor, α, targets.
   SacStatistics update(const TransitionBatch& batch) {
     check_batch(batch);

@@ -221,6 +221,7 @@ class SacLearner {
   /// start of this one), a fault is recorded, and the round ends early; training goes on.
   int update(int count, Rng& rng, SacStatistics* last = nullptr) {
     if (replay_.size() < config_.sac.batch_size || environment_steps_ < config_.update_after_steps) return 0;
+    if (batch_.size() != config_.sac.batch_size) batch_ = replay_.make_batch(config_.sac.batch_size);
     if (!sac_.finite()) roll_back("parameters (before updates)");
     if (!good_.present()) sac_.save_training_state(good_.store());
     for (int u = 0; u < count; ++u) {
@@ -388,10 +389,13 @@ class SacLearner {
     episode_actions_ = std::move(actions);
   }
 
-  /// Drops what only training needs (the replay buffer): POET calls it when a pair retires to
-  /// the archive, where its agent is only ever evaluated.
+  /// Drops what only training needs (the replay buffer's storage, the update buffers, the
+  /// last good state): POET calls it when a pair retires to the archive, where its agent is
+  /// only ever evaluated. Training again later still works: each buffer is made anew on use.
   void release_training_state() {
-    replay_.clear();
+    replay_.release();
+    batch_ = TransitionBatch();
+    sac_.release_update_buffers();
     good_.clear();
   }
 
