@@ -8,6 +8,8 @@
 #include <roel/poet.hpp>
 #include <roel/rl/es.hpp>
 
+#include "support/fixtures.hpp"
+
 TEST_CASE("the mirrored, rank-shaped ES gradient points up the fitness slope") {
   // Fitness f(θ) = −‖θ − θ*‖² at θ = 0: the true gradient is 2θ*.
   const int p = 10, n = 2000;
@@ -112,9 +114,49 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   config.mc_lower = -60;
   config.mc_upper = 100;
   roel::ThreadExecutor threads(2);
+  const roel::rl::EsLearner<roel::PointMass> first(es, init);
   roel::POET<roel::PointMass, roel::rl::EsLearner<roel::PointMass>, roel::EncodingDistance, roel::ThreadExecutor> poet(
-      config, roel::PointMassEncoding{}, roel::rl::EsLearner<roel::PointMass>(es, init), threads);
-  for (int i = 0; i < config.iterations; ++i) poet.step();
+      config, roel::PointMassEncoding{}, first, threads);
+  const auto dir = roel::testing::scratch_dir("test_es_original_poet", "");
+  poet.run(dir);
   CHECK(poet.iteration() == 4);
   CHECK(poet.active().size() >= 2);
+  CHECK(poet.active().size() <= static_cast<std::size_t>(config.capacity));
+  // ES trained the root pair: its policy moved.
+  CHECK_FALSE(poet.active().front().agent.policy().parameters() == first.policy().parameters());
+  // Every reproduction decision against the test's own reading of the rules: the minimal
+  // criterion on each candidate's parent score and each admitted child's score, the bound that
+  // refused, most novel first, at most max_admitted.
+  const auto lines = roel::RunDirectory(dir).read_metrics();
+  REQUIRE(lines.size() == 4);
+  auto in_mc = [&](double score) { return score >= config.mc_lower && score <= config.mc_upper; };
+  auto bound = [&](double score) -> nlohmann::json {
+    if (score < config.mc_lower) return "mc_lower";
+    if (score > config.mc_upper) return "mc_upper";
+    return nullptr;
+  };
+  int admitted_in_all = 0;
+  for (const auto& line : lines) {
+    if (!line.contains("reproduction")) continue;
+    const auto& r = line["reproduction"];
+    for (const auto& c : r.value("candidates", nlohmann::json::array())) {
+      const double score = c["parent_score"].get<double>();
+      CHECK(c["passed_minimal_criterion"].get<bool>() == in_mc(score));
+      CHECK(c["refused_by"] == bound(score));
+    }
+    const auto admitted = r.value("admitted", nlohmann::json::array());
+    CHECK(admitted.size() <= static_cast<std::size_t>(config.max_admitted));
+    for (std::size_t i = 0; i < admitted.size(); ++i) {
+      CHECK(in_mc(admitted[i]["score"].get<double>()));
+      CHECK(admitted[i]["novelty"].get<double>() > 0.0);  // a new encoding, away from every one there is
+      if (i > 0) CHECK(admitted[i]["novelty"].get<double>() <= admitted[i - 1]["novelty"].get<double>());
+    }
+    for (const auto& refused : r.value("refused", nlohmann::json::array())) {
+      CHECK_FALSE(in_mc(refused["score"].get<double>()));
+      CHECK(refused["refused_by"] == bound(refused["score"].get<double>()));
+    }
+    admitted_in_all += static_cast<int>(admitted.size());
+  }
+  CHECK(admitted_in_all == static_cast<int>(poet.active().size() + poet.archive().size()) - 1);
+  REQUIRE(admitted_in_all >= 1);  // the checks above saw real decisions
 }
