@@ -511,5 +511,22 @@ TEST_CASE("a user-defined environment and learner run through POET<Env, Learner>
       config, CorridorEncoding{0.5}, {}, serial);
   for (int i = 0; i < config.iterations; ++i) poet.step();
   CHECK(poet.iteration() == 4);
-  CHECK(poet.active().size() > 1);
+  REQUIRE(poet.active().size() > 1);
+  // What the user's types say must hold of every pair: encodings the user's mutate() can make
+  // from 0.5 (multiples of 0.5, at least 0.5), no two pairs with one encoding (duplicates are
+  // rejected), a child admitted after iteration 0, and the root's climber trained (its
+  // parameters left zero).
+  std::vector<double> lengths;
+  for (const auto* group : {&poet.active(), &poet.archive()})
+    for (const auto& pair : *group) {
+      const double l = pair.encoding.length;
+      CHECK(l >= 0.5);
+      CHECK(std::fmod(l, 0.5) == doctest::Approx(0.0));
+      CHECK(std::find(lengths.begin(), lengths.end(), l) == lengths.end());
+      lengths.push_back(l);
+      if (pair.id != 0) CHECK(pair.created_iteration >= 1);
+      CHECK(pair.passed_minimal_criterion == (pair.id != 0));
+    }
+  const auto root = std::find_if(poet.active().begin(), poet.active().end(), [](const auto& p) { return p.id == 0; });
+  if (root != poet.active().end()) CHECK(root->agent.theta.norm() > 0.0f);
 }
