@@ -85,6 +85,16 @@ std::vector<std::vector<roel::render::Point>> skill_trajectories(const Learner& 
   return paths;
 }
 
+/// small_config() with short steps (50 environment steps, 4 updates, 2 scoring episodes): for
+/// tests of what a learner keeps, not of what it learns.
+roel::dads::DadsLearnerConfig short_steps_config() {
+  auto config = small_config();
+  config.agent.collect_steps = 50;
+  config.agent.gradient_steps = 4;
+  config.agent.evaluation_episodes = 2;
+  return config;
+}
+
 /// What 150 DADS steps discovered: the score (intrinsic reward per step) before and after, and
 /// the smallest distance between two skills' deterministic end points.
 struct Discovery {
@@ -175,10 +185,7 @@ TEST_CASE("DADS with the reference's fixed unit variance discovers distinguishab
 }
 
 TEST_CASE("DadsLearner save then load continues exactly, and copies keep their own dynamics") {
-  auto config = small_config();
-  config.agent.collect_steps = 50;
-  config.agent.gradient_steps = 4;
-  config.agent.evaluation_episodes = 2;
+  const auto config = short_steps_config();
   roel::Rng init(1);
   Learner learner(config, roel::dads::DiscreteUniformPrior(4), init);
   roel::PointMass env(wide_box(), 0);
@@ -215,10 +222,7 @@ TEST_CASE("DadsLearner save then load continues exactly, and copies keep their o
 }
 
 TEST_CASE("a retired agent frees its training buffers, scores as before, and could still train again") {
-  auto config = small_config();
-  config.agent.collect_steps = 50;
-  config.agent.gradient_steps = 4;
-  config.agent.evaluation_episodes = 2;
+  const auto config = short_steps_config();
   roel::Rng init(1);
   Learner learner(config, roel::dads::DiscreteUniformPrior(4), init);
   roel::PointMass env(wide_box(), 0);

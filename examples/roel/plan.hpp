@@ -24,6 +24,7 @@
 #include <roel/io/toml_config.hpp>
 
 #include "runs.hpp"
+#include "settings.hpp"
 
 namespace roel::cli {
 
@@ -45,21 +46,7 @@ class PlanCommand {
     app_->add_option("--threads", threads_, "worker threads for the single-skill episodes (0: all cores)")
         ->capture_default_str();
     app_->add_option("--out", out_, "output directory (default: <run>/plan)");
-    app_->add_option("--planner.planning_horizon", planner_.planning_horizon, "skills planned ahead (H_P)")
-        ->capture_default_str();
-    app_->add_option("--planner.primitive_horizon", planner_.primitive_horizon, "steps each skill is held (H_Z)")
-        ->capture_default_str();
-    app_->add_option("--planner.candidates", planner_.candidates, "skill sequences per refinement (reference: 50)")
-        ->capture_default_str();
-    app_->add_option("--planner.refine_steps", planner_.refine_steps, "refinements per replan (reference: 10)")
-        ->capture_default_str();
-    app_->add_option("--planner.mppi_gamma", planner_.mppi_gamma, "MPPI weight sharpness γ (reference: 10)")
-        ->capture_default_str();
-    app_->add_option("--planner.exploration", planner_.exploration, "uniform share mixed into each refined step")
-        ->capture_default_str();
-    app_->add_option("--planner.state_clip", planner_.state_clip,
-                     "keep predicted states within this many σ of the dynamics' training states (0: unbounded)")
-        ->capture_default_str();
+    add_setting_options(*app_, planner_, "planner");
   }
   CLI::App* app() const noexcept { return app_; }
 

@@ -176,6 +176,7 @@ class SacCommand {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     // The run's outputs, remade from its files whenever it ends (so also by a --resume of a finished run).
+    const std::vector<nlohmann::json> lines = run.directory().read_metrics();
     const nlohmann::json final_eval = evaluation.evaluate(run.agent(), run.config().seed,
                                                           {static_cast<std::uint64_t>(run.steps_done()), 1},
                                                           evaluation.final_episodes);
@@ -184,9 +185,9 @@ class SacCommand {
                           {"encoding", evaluation.encoding.to_json_object()},
                           {"episode_steps", evaluation.episode_steps},
                           {"final", final_eval},
-                          {"thresholds", thresholds(run.directory().read_metrics())}};
+                          {"thresholds", thresholds(lines)}};
     io::write_file_atomically(dir / "evaluation.json", result.dump(2) + "\n");
-    write_curve(dir, run.directory().read_metrics(), label);
+    write_curve(dir, lines, label);
     run.agent().sac().save(dir / "policy");
     std::printf("\n%s: %lld environment steps (%.1f s this session); final return %.1f ± %.1f over %d episodes\n",
                 label.c_str(), static_cast<long long>(run.agent().environment_steps()), seconds,
@@ -312,9 +313,10 @@ class SacCommand {
     }
     const rl::SacLearnerConfig learner_config = settings.learner_config("roel sac settings", fine_tuning);
     Rng init = Rng::stream(seed_, {0}, Purpose::initialization);
-    Learner learner(learner_config, init, rl::ExtrinsicReward{},
-                    eval::FixedSkill{fine_tuning ? eval::one_hot_skill(*skill_, source->dads.skills) : Vector()});
-    if (fine_tuning) learner.sac().actor() = source_agent->agent().sac().actor();
+    Learner learner = fine_tuning ? eval::fine_tuning_learner<DomainRandomizedWalker>(
+                                        source_agent->agent().sac(), eval::one_hot_skill(*skill_, source->dads.skills),
+                                        learner_config, init)
+                                  : Learner(learner_config, init, rl::ExtrinsicReward{}, eval::FixedSkill{Vector()});
     const int per_step = settings.train_freq;
     run::LearnerRunConfig run_config;
     run_config.seed = seed_;

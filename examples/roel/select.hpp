@@ -115,6 +115,7 @@ class SelectCommand {
       config.gradient_steps = d.gradient_steps;
       config.replay_capacity = std::max(d.replay_capacity, d.batch_size);
       config.evaluation_episodes = episodes_;
+      config.sac = agent.agent().sac().config();  // the skill's own SAC settings
       Rng init = Rng::stream(seed_, {2}, Purpose::initialization);
       auto learner = eval::fine_tuning_learner<BipedalWalker>(agent.agent().sac(), eval::one_hot_skill(chosen, skills),
                                                              config, init);

@@ -61,11 +61,23 @@ struct SkillPlannerConfig {
     if (!(state_clip >= 0.0 && std::isfinite(state_clip)))
       throw Error::invalid(where, "state_clip", state_clip, "0 (unbounded) or a positive number of standard deviations");
   }
+  /// The settings as a table, f(key, &SkillPlannerConfig::member, help): the JSON below and
+  /// the command's --planner.* options both come from it.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("planning_horizon", &SkillPlannerConfig::planning_horizon, "skills planned ahead (H_P)");
+    f("primitive_horizon", &SkillPlannerConfig::primitive_horizon, "steps each skill is held (H_Z)");
+    f("candidates", &SkillPlannerConfig::candidates, "skill sequences per refinement (reference: 50)");
+    f("refine_steps", &SkillPlannerConfig::refine_steps, "refinements per replan (reference: 10)");
+    f("mppi_gamma", &SkillPlannerConfig::mppi_gamma, "MPPI weight sharpness gamma (reference: 10)");
+    f("exploration", &SkillPlannerConfig::exploration, "uniform share mixed into each refined step");
+    f("state_clip", &SkillPlannerConfig::state_clip,
+      "keep predicted states within this many sigma of the dynamics' training states (0: unbounded)");
+  }
   nlohmann::json to_json() const {
-    return {{"planning_horizon", planning_horizon}, {"primitive_horizon", primitive_horizon},
-            {"candidates", candidates},             {"refine_steps", refine_steps},
-            {"mppi_gamma", mppi_gamma},             {"exploration", exploration},
-            {"state_clip", state_clip}};
+    nlohmann::json j = nlohmann::json::object();
+    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
+    return j;
   }
 };
 
@@ -128,8 +140,8 @@ class SkillPlanner {
         for (int i = 0; i < c; ++i) p[sequences[i * h + step]] += (1.0 - config_.exploration) * weights[i];
         plan_[step] = std::move(p);
       }
-      if (predicted_return) *predicted_return = best;
     }
+    if (predicted_return) *predicted_return = returns.maxCoeff();
     const int chosen = static_cast<int>(std::max_element(plan_[0].begin(), plan_[0].end()) - plan_[0].begin());
     plan_.erase(plan_.begin());
     plan_.push_back(uniform());

@@ -104,12 +104,21 @@ struct FixedSkill {
 /// SAC on the extrinsic reward, starting from a skill's policy: the actor is the skill-
 /// conditioned actor of `source` with z fixed to `skill`; the critics start fresh (the source's
 /// critics estimate the intrinsic return, not this one). No random warm-up: acting starts from
-/// the skill's behaviour.
+/// the skill's behaviour. `config.sac` is the fine-tuning's SAC (`roel select`: the source's
+/// own; `roel sac`: the scratch baseline's); its actor widths must be the source's.
 template <class Env, class SourceSac>
 rl::SacLearner<Env, rl::ExtrinsicReward, FixedSkill> fine_tuning_learner(const SourceSac& source, Vector skill,
                                                                          rl::SacLearnerConfig config, Rng& init) {
+  if (config.sac.actor_hidden != source.config().actor_hidden) {
+    auto widths = [](const std::vector<int>& w) {
+      std::string out;
+      for (int x : w) out += (out.empty() ? "" : " ") + std::to_string(x);
+      return out;
+    };
+    throw Error::invalid("fine_tuning_learner", "actor_hidden", widths(config.sac.actor_hidden),
+                         "the skill's actor widths " + widths(source.config().actor_hidden) + " (its policy is copied)");
+  }
   config.warmup_steps = 0;
-  config.sac = source.config();
   rl::SacLearner<Env, rl::ExtrinsicReward, FixedSkill> learner(config, init, rl::ExtrinsicReward{},
                                                                FixedSkill{std::move(skill)});
   learner.sac().actor() = source.actor();
