@@ -15,7 +15,7 @@ build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
 # -O0: this tree's compile is most of its cost (test_poet: 51 CPU-s at -O0, 104 at -O1) while
 # its suites run in seconds either way, and the sanitizers see at least as much unoptimized.
 flags="-O0 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
-exclude="*learns Pendulum*,*discovers 8*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
+exclude="*learns Pendulum*,*discovers 8*,*fixed unit variance discovers*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
 # test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
 exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*,*committed check evaluation*"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \

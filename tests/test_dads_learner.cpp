@@ -146,15 +146,8 @@ Discovery discover(const roel::dads::DadsLearnerConfig& config, std::uint64_t se
   return d;
 }
 
-/// The learning tests' seeds. Under AddressSanitizer one seed: the sanitizer build checks
-/// memory, which one run exercises as well as three, at a tenth of the speed.
-std::vector<std::uint64_t> discovery_seeds() {
-#if defined(__SANITIZE_ADDRESS__)
-  return {7};
-#else
-  return {7, 17, 27};
-#endif
-}
+/// The learning tests' seeds (the sanitizer build leaves these tests out: scripts/sanitize.sh).
+std::vector<std::uint64_t> discovery_seeds() { return {7, 17, 27}; }
 
 }  // namespace
 

@@ -110,7 +110,12 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
 }
 
 TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same returns, fresh critics") {
-  const Learner& learner = trained_learner();
+  // Any skill-conditioned actor will do (an untrained one: this case also runs under the
+  // sanitizers, which the trained learner would take minutes to make).
+  roel::dads::DadsLearnerConfig made_config;
+  made_config.agent.sac.actor_hidden = made_config.agent.sac.critic_hidden = made_config.dynamics.hidden = {64, 64};
+  roel::Rng made(7);
+  const Learner learner(made_config, roel::dads::DiscreteUniformPrior(8), made);
   const auto& source = learner.agent().sac();
   const int k = 5;
   roel::rl::SacLearnerConfig config;

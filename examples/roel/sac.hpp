@@ -156,7 +156,7 @@ class SacCommand {
     const Evaluation evaluation = Evaluation::from_config(config, where);
     const std::string label = config.at("fine_tune").is_null() ? "SAC" : "SAC fine-tuning";
     DomainRandomizedWalker env = evaluation.walker();
-    run.set_chunk_evaluation([&](Learner& agent, int done) {
+    run.set_chunk_evaluation([&](const Learner& agent, int done) {
       return evaluation.evaluate(agent, run.config().seed, {static_cast<std::uint64_t>(done), 0}, evaluation.episodes);
     });
     const int per_step = run.agent().config().collect_steps;

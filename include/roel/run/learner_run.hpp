@@ -129,9 +129,8 @@ class LearnerRun {
   /// What a chunk's end adds to its metrics line: `evaluate(agent, steps_done)` returns a
   /// record stored under "evaluation". It runs before the line is written and the checkpoint
   /// taken, so a resumed run writes the same line; it must draw from its own stream (e.g.
-  /// Rng::stream(seed, {steps_done}, Purpose::evaluation)) and must not change the agent's
-  /// training state.
-  void set_chunk_evaluation(std::function<nlohmann::json(Agent&, int steps_done)> evaluate) {
+  /// Rng::stream(seed, {steps_done}, Purpose::evaluation)); it sees the agent const.
+  void set_chunk_evaluation(std::function<nlohmann::json(const Agent&, int steps_done)> evaluate) {
     evaluate_ = std::move(evaluate);
   }
 
@@ -227,7 +226,7 @@ class LearnerRun {
   Agent agent_;
   int done_ = 0;
   std::optional<Chunk> chunk_;
-  std::function<nlohmann::json(Agent&, int)> evaluate_;
+  std::function<nlohmann::json(const Agent&, int)> evaluate_;
 };
 
 }  // namespace roel::run
