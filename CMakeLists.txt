@@ -73,7 +73,7 @@ if(PkgConfig_FOUND)
   pkg_check_modules(CAIRO QUIET IMPORTED_TARGET cairo)
 endif()
 if(CAIRO_FOUND)
-  # roel::cairo — link it (besides roel::roel) to get PNG/GIF output from roel/envs/render.hpp.
+  # roel::cairo — link it (besides roel::roel) to get PNG/GIF output from roel/render.hpp.
   add_library(roel_cairo INTERFACE)
   add_library(roel::cairo ALIAS roel_cairo)
   set_target_properties(roel_cairo PROPERTIES EXPORT_NAME cairo)

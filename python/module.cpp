@@ -19,11 +19,11 @@
 #include <pybind11/stl.h>
 
 #include <roel/envs/bipedal_walker.hpp>
-#include <roel/envs/render_walker.hpp>
+#include <roel/render/walker.hpp>
 #include <roel/exec/lanes.hpp>
 #include <roel/version.hpp>
 #ifdef ROEL_HAVE_CAIRO
-#include <roel/envs/render_png.hpp>
+#include <roel/render/png.hpp>
 #endif
 
 #include "dads_baseline.hpp"

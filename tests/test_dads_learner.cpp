@@ -14,7 +14,7 @@
 #include <filesystem>
 
 #include <roel/dads/learner.hpp>
-#include <roel/envs/render.hpp>
+#include <roel/render.hpp>
 #include <roel/envs/point_mass.hpp>
 #include <roel/poet.hpp>
 

@@ -17,7 +17,7 @@
 #include <box2d/box2d.h>
 
 #include <roel/envs/bipedal_walker.hpp>
-#include <roel/envs/render.hpp>
+#include <roel/render.hpp>
 #include <roel/io/atomic_file.hpp>
 
 namespace {

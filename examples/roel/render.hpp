@@ -9,14 +9,14 @@
 
 #include <CLI/CLI.hpp>
 
-#include <roel/envs/render_walker.hpp>
-#include <roel/envs/render_svg.hpp>
+#include <roel/render/walker.hpp>
+#include <roel/render/svg.hpp>
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_selection.hpp>
 #include <roel/io/atomic_file.hpp>
 #include <roel/io/toml_config.hpp>
 #ifdef ROEL_HAVE_CAIRO
-#include <roel/envs/render_png.hpp>
+#include <roel/render/png.hpp>
 #endif
 
 #include "runs.hpp"

@@ -23,13 +23,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <roel/envs/render_svg.hpp>
-#include <roel/envs/render_walker.hpp>
+#include <roel/render/svg.hpp>
+#include <roel/render/walker.hpp>
 #include <roel/envs/terrain_generation.hpp>
 #include <roel/io/atomic_file.hpp>
 #include <roel/poet/run_directory.hpp>
 #ifdef ROEL_HAVE_CAIRO
-#include <roel/envs/render_png.hpp>
+#include <roel/render/png.hpp>
 #endif
 
 #include "poet_history.hpp"

@@ -29,6 +29,6 @@
 #include "roel/envs/bipedal_walker.hpp"
 #include "roel/envs/pendulum.hpp"
 #include "roel/envs/point_mass.hpp"
-#include "roel/envs/render.hpp"
+#include "roel/render.hpp"
 #include "roel/envs/terrain_encoding.hpp"
 #include "roel/envs/terrain_generation.hpp"

@@ -8,7 +8,7 @@
 /// generated once and rebuilt into a fresh b2World on every reset (gym's reused world made equal
 /// seeds give different rewards, gym issue 2390). The same encoding, seed, reset stream and
 /// actions give bit-identical trajectories. Where Box2D 2.4 forces a difference from gym
-/// (which runs Box2D 2.3 through pybox2d) is written down in docs/architecture.md, "Fidelity".
+/// (which runs Box2D 2.3 through pybox2d) is written down in docs/walker_fidelity.md.
 ///
 /// Step throughput matters (POET runs millions of steps), so a step allocates nothing: the
 /// contact listener lives in the walker, and the lidar casts its rays directly against the

@@ -8,7 +8,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/envs/point_mass.hpp"
-#include "roel/envs/render_scene.hpp"
+#include "roel/render/scene.hpp"
 
 namespace roel::render {
 

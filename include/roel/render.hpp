@@ -9,9 +9,9 @@
 ///   #ifdef ROEL_HAVE_CAIRO
 ///   roel::render::write_png(frame, "skills.png");
 ///   #endif
-#include "roel/envs/render_box2d.hpp"
-#include "roel/envs/render_png.hpp"
-#include "roel/envs/render_point_mass.hpp"
-#include "roel/envs/render_scene.hpp"
-#include "roel/envs/render_svg.hpp"
-#include "roel/envs/render_walker.hpp"
+#include "roel/render/box2d.hpp"
+#include "roel/render/png.hpp"
+#include "roel/render/point_mass.hpp"
+#include "roel/render/scene.hpp"
+#include "roel/render/svg.hpp"
+#include "roel/render/walker.hpp"

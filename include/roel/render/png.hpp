@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "roel/core/error.hpp"
-#include "roel/envs/render_scene.hpp"
+#include "roel/render/scene.hpp"
 #include "roel/io/atomic_file.hpp"
 
 #ifdef ROEL_HAVE_CAIRO

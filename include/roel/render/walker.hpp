@@ -9,8 +9,8 @@
 #include <span>
 
 #include "roel/envs/bipedal_walker.hpp"
-#include "roel/envs/render_box2d.hpp"
-#include "roel/envs/render_scene.hpp"
+#include "roel/render/box2d.hpp"
+#include "roel/render/scene.hpp"
 
 namespace roel::render {
 

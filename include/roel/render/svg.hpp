@@ -9,7 +9,7 @@
 #include <type_traits>
 #include <variant>
 
-#include "roel/envs/render_scene.hpp"
+#include "roel/render/scene.hpp"
 #include "roel/io/atomic_file.hpp"
 
 namespace roel::render {

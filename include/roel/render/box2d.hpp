@@ -8,7 +8,7 @@
 #include <cmath>
 #include <vector>
 
-#include "roel/envs/render_scene.hpp"
+#include "roel/render/scene.hpp"
 
 namespace roel::render {
 
