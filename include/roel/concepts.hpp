@@ -61,17 +61,25 @@ concept Environment = requires(E env, Rng& rng, ConstVectorRef action) {
 /// mutates and compares.
 ///
 /// Required: `mutate(Rng&)` returns a child differing in at least one field; `name()` is stable
-/// (equal encodings, equal names); `==` compares; `distance(a, b)` is the hand-designed novelty
-/// metric (original POET); `to_json()` / `from_json(text)` serialize (from_json validates and
-/// throws `roel::Error` on bad input).
+/// (equal encodings, equal names); `==` compares (the loop rejects duplicate children);
+/// `to_json()` / `from_json(text)` serialize (from_json validates and throws `roel::Error` on
+/// bad input).
 template <class Enc>
 concept Encoding = std::equality_comparable<Enc> && requires(const Enc enc, Rng& rng,
                                                              const std::string& text) {
   { enc.mutate(rng) } -> std::same_as<Enc>;
   { enc.name() } -> std::convertible_to<std::string>;
-  { distance(enc, enc) } -> std::convertible_to<double>;
   { enc.to_json() } -> std::convertible_to<std::string>;
   { Enc::from_json(text) } -> std::same_as<Enc>;
+};
+
+/// An encoding with a hand-designed distance, found by argument-dependent lookup: what original
+/// POET's novelty (the `EncodingDistance` policy) compares. PATA-EC does not need it.
+///
+/// Required: `double distance(const Enc&, const Enc&)`, symmetric, 0 for equal encodings.
+template <class Enc>
+concept EncodingWithDistance = Encoding<Enc> && requires(const Enc a, const Enc b) {
+  { distance(a, b) } -> std::convertible_to<double>;
 };
 
 /// An environment POET can evolve: built from an `Encoding` (the EE) and a terrain seed.
@@ -119,15 +127,52 @@ concept Learner = std::copyable<L> && Environment<Env> &&
 /// here (across ea-pairs and evaluation cells); jobs must not share mutable state, and each job
 /// draws from its own `Rng` stream, so the results do not depend on the executor.
 ///
-/// Required: `std::vector<R> map(std::size_t count, F job)` where `job(i)` returns `R`;
-/// `workers()` — how many jobs may run at once.
-/// Optional: `run_jobs(std::vector<PoetJob<Env, Agent>>&)` (poet/jobs.hpp) — the POET loop's
-/// jobs as data rather than closures, for executors whose workers are other processes
-/// (MpiExecutor); without it the loop runs its jobs through `map`.
-template <class X>
-concept Executor = requires(X executor, std::size_t count, std::function<double(std::size_t)> job) {
-  { executor.map(count, job) } -> std::same_as<std::vector<double>>;
+/// Required: `std::vector<Result> map(std::size_t count, F job)` where `job(i)` returns `Result`;
+/// `workers()` — how many jobs may run at once. `Result` is what the caller's jobs return (POET:
+/// `PoetJobResult<Agent>`, see PoetExecutor).
+template <class X, class Result = double>
+concept Executor = requires(X executor, std::size_t count, std::function<Result(std::size_t)> job) {
+  { executor.map(count, job) } -> std::same_as<std::vector<Result>>;
   { executor.workers() } -> std::convertible_to<std::size_t>;
+};
+
+template <class Env, class Agent>
+struct PoetJob;  // exec/jobs.hpp
+template <class Agent>
+struct PoetJobResult;  // exec/jobs.hpp
+
+/// Optional hook of an executor: POET's jobs as data rather than closures, for executors whose
+/// workers are other processes (MpiExecutor serializes them).
+///
+/// Required: `std::vector<PoetJobResult<Agent>> run_jobs(std::vector<PoetJob<Env, Agent>>&)`,
+/// results in job order, each as `run_poet_job` (exec/jobs.hpp) would compute it.
+template <class X, class Env, class Agent>
+concept RunsPoetJobs = requires(X& executor, std::vector<PoetJob<Env, Agent>>& jobs) {
+  { executor.run_jobs(jobs) } -> std::same_as<std::vector<PoetJobResult<Agent>>>;
+};
+
+/// What the POET loop needs of its executor: its jobs run as data (RunsPoetJobs) or, one closure
+/// per job, through `map` — the job type the loop really submits.
+template <class X, class Env, class Agent>
+concept PoetExecutor = RunsPoetJobs<X, Env, Agent> || Executor<X, PoetJobResult<Agent>>;
+
+template <class Encoding>
+struct NoveltyInput;  // poet/novelty.hpp
+enum class NoveltyEvaluations;  // poet/novelty.hpp
+
+/// How POET characterizes a new environment and scores its novelty (the EC): `PataEc`
+/// (Enhanced POET, ROEL) or `EncodingDistance` (original POET), or the user's own.
+///
+/// Required: `static constexpr const char* name` — stored with a run, so a resume with another
+/// novelty is refused; `static constexpr NoveltyEvaluations evaluations` — the evaluations the
+/// loop must run first (none, or every agent in every environment: the score matrices of
+/// `NoveltyInput`); `std::vector<double> operator()(const NoveltyInput<Enc>&) const` — one
+/// novelty per candidate, larger is more novel.
+template <class N, class Enc>
+concept Novelty = requires(const N novelty, const NoveltyInput<Enc>& in) {
+  { N::name } -> std::convertible_to<const char*>;
+  { N::evaluations } -> std::convertible_to<NoveltyEvaluations>;
+  { novelty(in) } -> std::same_as<std::vector<double>>;
 };
 
 }  // namespace roel

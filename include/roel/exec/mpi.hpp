@@ -8,7 +8,7 @@
 ///   if (!executor.is_coordinator()) { executor.serve<Env>(agent); return 0; }
 ///   roel::POET<Env, Agent, roel::PataEc, roel::MpiExecutor> poet(config, encoding, agent, executor);
 ///
-/// A job (poet/jobs.hpp) travels as data: the encoding as JSON, the terrain seed, the rng
+/// A job (exec/jobs.hpp) travels as data: the encoding as JSON, the terrain seed, the rng
 /// streams' states and the agent's complete state as safetensors bytes (what a checkpoint
 /// stores, so a remote job computes exactly what a local one does). Workers cache agent states
 /// by a digest of those bytes, so PATA-EC's many cells of one agent, and a pair's training steps
@@ -64,7 +64,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/exec/lanes.hpp"
 #include "roel/io/safetensors.hpp"
-#include "roel/poet/jobs.hpp"
+#include "roel/exec/jobs.hpp"
 
 #ifdef EIGEN_USE_BLAS
 extern "C" void openblas_set_num_threads(int);

@@ -1,15 +1,14 @@
 #pragma once
 /// An environment–agent pair (ea-pair): an environment encoding with its terrain seed, and the
 /// agent learning in it, plus the bookkeeping POET needs (recent self-scores for transfer,
-/// creation for retirement order, minimal-criterion history for ANNECS).
+/// creation for retirement order, minimal-criterion history for ANNECS). Its checkpoint schema
+/// is poet/checkpoint.hpp.
 #include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <limits>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace roel {
 
@@ -38,17 +37,6 @@ struct EaPair {
   void record_score(double score, int window) {
     recent_scores.push_back(score);
     while (static_cast<int>(recent_scores.size()) > window) recent_scores.pop_front();
-  }
-
-  /// Bookkeeping as JSON (the agent itself goes to safetensors).
-  nlohmann::json state_json() const {
-    return {{"id", id},
-            {"encoding", nlohmann::json::parse(encoding.to_json())},
-            {"terrain_seed", terrain_seed},
-            {"created_iteration", created_iteration},
-            {"recent_scores", std::vector<double>(recent_scores.begin(), recent_scores.end())},
-            {"passed_minimal_criterion", passed_minimal_criterion},
-            {"solved", solved}};
   }
 };
 

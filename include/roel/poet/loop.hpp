@@ -15,7 +15,11 @@
 /// @tparam Agent    a Learner<Env> (DadsLearner for ROEL, EsLearner for original POET)
 /// @tparam Novelty  PataEc (ROEL) or EncodingDistance (original POET)
 /// @tparam Exec     SerialExecutor, ThreadExecutor, MpiExecutor, ... (runs the independent jobs,
-///                  given as data: PoetJob, see poet/jobs.hpp)
+///                  given as data: PoetJob, see exec/jobs.hpp)
+///
+/// The loop builds the job batches and applies decisions; the rules that decide are pure
+/// functions of scores (poet/reproduction.hpp, poet/transfer.hpp, poet/annecs.hpp), the metrics
+/// lines and checkpoints have their schemas in poet/metrics.hpp and poet/checkpoint.hpp.
 ///
 /// Determinism: every job draws from its own stream Rng::stream(seed, {iteration, ids...},
 /// purpose), and decisions are made from complete job results in a fixed order, so the run is
@@ -38,24 +42,23 @@
 #include "roel/core/error.hpp"
 #include "roel/core/progress.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/exec/jobs.hpp"
 #include "roel/exec/threads.hpp"
 #include "roel/io/directory_lock.hpp"
+#include "roel/poet/annecs.hpp"
+#include "roel/poet/checkpoint.hpp"
 #include "roel/poet/config.hpp"
 #include "roel/poet/ea_pair.hpp"
-#include "roel/poet/jobs.hpp"
+#include "roel/poet/metrics.hpp"
 #include "roel/poet/novelty.hpp"
+#include "roel/poet/reproduction.hpp"
 #include "roel/poet/run_directory.hpp"
+#include "roel/poet/transfer.hpp"
 
 namespace roel {
 
-/// The minimal criterion (Brant & Stanley 2017): an environment is neither too hard nor too
-/// easy for an agent when its score lies in [lower, upper].
-inline bool minimal_criterion(double score, double lower, double upper) {
-  return score >= lower && score <= upper;
-}
-
 template <EvolvableEnvironment Env, class Agent, class Novelty = PataEc, class Exec = ThreadExecutor>
-  requires Learner<Agent, Env> && Executor<Exec>
+  requires Learner<Agent, Env> && roel::Novelty<Novelty, typename Env::Encoding> && PoetExecutor<Exec, Env, Agent>
 class POET {
  public:
   using Encoding = typename Env::Encoding;
@@ -163,38 +166,25 @@ class POET {
 
   /// One iteration; returns its metrics line.
   nlohmann::json step() {
-    nlohmann::json line{{"iteration", iteration_}};
     const auto t0 = std::chrono::steady_clock::now();
-    if (iteration_ > 0 && iteration_ % config_.reproduce_every == 0) line["reproduction"] = reproduce();
+    std::optional<ReproductionRecord> reproduction;
+    if (iteration_ > 0 && iteration_ % config_.reproduce_every == 0) reproduction = reproduce();
     const auto t1 = std::chrono::steady_clock::now();
     optimize();
     const auto t2 = std::chrono::steady_clock::now();
-    if (active_.size() > 1 && iteration_ % config_.transfer_every == 0) line["transfers"] = transfer();
+    std::optional<std::vector<TransferRecord>> transfers;
+    if (active_.size() > 1 && iteration_ % config_.transfer_every == 0) transfers = transfer();
     const auto t3 = std::chrono::steady_clock::now();
     update_annecs();
     // Numerical faults the agents detected and rolled back from (core/numerical_fault.hpp).
-    if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
-      nlohmann::json faults = nlohmann::json::array();
+    nlohmann::json faults = nlohmann::json::array();
+    if constexpr (requires(Agent& a) { a.take_numerical_faults(); })
       for (auto& p : active_)
-        for (const auto& fault : p.agent.take_numerical_faults()) {
-          faults.push_back(fault.to_json());
-          faults.back()["pair"] = p.id;
-        }
-      if (!faults.empty()) line["numerical_faults"] = faults;
-    }
-    nlohmann::json pairs = nlohmann::json::array();
-    for (const auto& p : active_)
-      pairs.push_back({{"id", p.id}, {"name", p.encoding.name()},
-                       {"encoding", nlohmann::json::parse(p.encoding.to_json())},
-                       {"score", p.score()}, {"recent_best", p.recent_best()}});
-    line["pairs"] = pairs;
-    nlohmann::json archived = nlohmann::json::array();
-    for (const auto& p : archive_) archived.push_back(p.id);
-    line["archive"] = archived;
-    line["annecs"] = annecs_;
-    line["timings_seconds"] = {{"reproduce", seconds_between(t0, t1)}, {"optimize", seconds_between(t1, t2)},
-                               {"transfer", seconds_between(t2, t3)},
-                               {"previous_checkpoint", last_checkpoint_seconds_}};
+        for (const auto& fault : p.agent.take_numerical_faults()) faults.push_back(fault_json(fault, p.id));
+    const nlohmann::json line =
+        iteration_metrics(iteration_, reproduction, transfers, faults, active_, archive_, annecs_,
+                          {seconds_between(t0, t1), seconds_between(t1, t2), seconds_between(t2, t3),
+                           last_checkpoint_seconds_});
     ++iteration_;
     return line;
   }
@@ -257,20 +247,14 @@ class POET {
     std::uint64_t parent_id;
     std::size_t parent_index;
     std::uint64_t key;  ///< stream key of the candidate environment
-    double parent_score = 0.0;
-    double novelty = 0.0;
   };
 
-  nlohmann::json reproduce() {
-    nlohmann::json log{{"eligible", nlohmann::json::array()}, {"candidates", nlohmann::json::array()},
-                       {"admitted", nlohmann::json::array()}, {"refused", nlohmann::json::array()},
-                       {"retired", nlohmann::json::array()}};
-    std::vector<std::size_t> eligible;
-    for (std::size_t i = 0; i < active_.size(); ++i)
-      if (active_[i].score() >= config_.reproduction_threshold) {
-        eligible.push_back(i);
-        log["eligible"].push_back(active_[i].id);
-      }
+  ReproductionRecord reproduce() {
+    ReproductionRecord log;
+    std::vector<double> scores;
+    for (const auto& p : active_) scores.push_back(p.score());
+    const std::vector<std::size_t> eligible = eligible_parents(scores, config_.reproduction_threshold);
+    for (std::size_t i : eligible) log.eligible.push_back(active_[i].id);
     if (eligible.empty()) return log;
 
     // Children: mutate each eligible parent, rejecting encodings already in the population.
@@ -299,36 +283,30 @@ class POET {
     const auto parent_scores = evaluate(cells, Purpose::minimal_criterion);
     std::vector<Candidate> passing;
     for (std::size_t i = 0; i < candidates.size(); ++i) {
-      candidates[i].parent_score = parent_scores[i];
-      const bool pass = minimal_criterion(parent_scores[i], config_.mc_lower, config_.mc_upper);
-      log["candidates"].push_back({{"name", candidates[i].encoding.name()}, {"parent", candidates[i].parent_id},
-                                   {"parent_score", parent_scores[i]}, {"passed_minimal_criterion", pass},
-                                   {"refused_by", refused_by(parent_scores[i])}});
-      if (pass) passing.push_back(candidates[i]);
+      const auto bound = refused_by(parent_scores[i], config_.mc_lower, config_.mc_upper);
+      log.candidates.push_back({candidates[i].encoding.name(), candidates[i].parent_id, parent_scores[i], bound});
+      if (!bound) passing.push_back(candidates[i]);
     }
     if (passing.empty()) return log;
 
-    // Novelty, most novel first (stable: ties keep candidate order).
-    const auto novelty = compute_novelty(passing, log);
-    for (std::size_t i = 0; i < passing.size(); ++i) passing[i].novelty = novelty[i];
-    std::stable_sort(passing.begin(), passing.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.novelty > b.novelty; });
-
+    const std::vector<double> novelty = compute_novelty(passing, log);
     int admitted = 0;
-    for (const auto& candidate : passing) {
+    for (std::size_t i : admission_order(novelty)) {
       if (admitted >= config_.max_admitted) break;
-      auto [agent, score, source] = best_initial_agent(candidate);
-      if (!minimal_criterion(score, config_.mc_lower, config_.mc_upper)) {
-        log["refused"].push_back({{"name", candidate.encoding.name()}, {"parent", candidate.parent_id},
-                                  {"novelty", candidate.novelty}, {"initial_agent", source}, {"score", score},
-                                  {"refused_by", refused_by(score)}});
+      const Candidate& candidate = passing[i];
+      auto [decision, agent] = offer_admission(candidate);
+      const Pair& source = active_[decision.initial_agent.source];
+      AdmissionRecord record{std::nullopt, candidate.encoding.name(), candidate.parent_id, novelty[i], source.id,
+                             decision.initial_agent.fine_tuned, decision.initial_agent.score, decision.refused_by};
+      if (!decision.admitted()) {
+        log.refused.push_back(std::move(record));
         continue;
       }
       Pair child(next_id_++, candidate.encoding, candidate.terrain_seed, std::move(agent), iteration_);
       child.passed_minimal_criterion = true;
-      child.record_score(score, config_.transfer_window);
-      log["admitted"].push_back({{"id", child.id}, {"name", child.encoding.name()}, {"parent", candidate.parent_id},
-                                 {"novelty", candidate.novelty}, {"initial_agent", source}, {"score", score}});
+      child.record_score(decision.initial_agent.score, config_.transfer_window);
+      record.id = child.id;
+      log.admitted.push_back(std::move(record));
       active_.push_back(std::move(child));
       ++admitted;
       if (config_.retire_rule == "on_admission") retire_over_capacity(log);
@@ -337,17 +315,11 @@ class POET {
     return log;
   }
 
-  /// Which bound of the minimal criterion refuses `score`: "mc_lower", "mc_upper" or null.
-  nlohmann::json refused_by(double score) const {
-    if (minimal_criterion(score, config_.mc_lower, config_.mc_upper)) return nullptr;
-    return score > config_.mc_upper ? "mc_upper" : "mc_lower";  // NaN counts as below
-  }
-
   /// The oldest pairs retire to the archive while the active list is over capacity (first in
   /// the list: pairs are appended in creation order).
-  void retire_over_capacity(nlohmann::json& log) {
-    while (static_cast<int>(active_.size()) > config_.capacity) {
-      log["retired"].push_back(active_.front().id);
+  void retire_over_capacity(ReproductionRecord& log) {
+    for (std::size_t n = retirements(active_.size(), config_.capacity); n > 0; --n) {
+      log.retired.push_back(active_.front().id);
       // An archived agent is only evaluated again (PATA-EC): let it drop training state.
       if constexpr (requires(Agent& a) { a.release_training_state(); }) active_.front().agent.release_training_state();
       archive_.push_back(std::move(active_.front()));
@@ -355,7 +327,8 @@ class POET {
     }
   }
 
-  std::vector<double> compute_novelty(const std::vector<Candidate>& candidates, nlohmann::json& log) {
+  /// The candidates' novelty, after the evaluations the Novelty policy declares.
+  std::vector<double> compute_novelty(const std::vector<Candidate>& candidates, ReproductionRecord& log) {
     NoveltyInput<Encoding> in;
     in.k = config_.novelty_k;
     in.mc_lower = config_.mc_lower;
@@ -363,48 +336,32 @@ class POET {
     const auto all = population();
     for (const auto* p : all) in.population.push_back(p->encoding);
     for (const auto& c : candidates) in.candidates.push_back(c.encoding);
-    if constexpr (Novelty::uses_agent_scores) {
-      // Score matrix: every environment (population, then candidates) × every agent.
+    if constexpr (Novelty::evaluations == NoveltyEvaluations::every_agent_in_every_environment) {
       std::vector<Cell> cells;
-      for (const auto* env : all)
-        for (const auto* agent : all)
+      for (const NoveltyCell& cell : in.score_cells()) {
+        const auto* agent = all[cell.agent];
+        if (cell.environment < all.size()) {
+          const auto* env = all[cell.environment];
           cells.push_back({&agent->agent, agent->id, &env->encoding, env->terrain_seed, env->id});
-      for (const auto& c : candidates)
-        for (const auto* agent : all) cells.push_back({&agent->agent, agent->id, &c.encoding, c.terrain_seed, c.key});
-      const auto scores = evaluate(cells, Purpose::novelty);
-      const Eigen::Index agents = static_cast<Eigen::Index>(all.size());
-      in.population_scores.resize(agents, agents);
-      in.candidate_scores.resize(static_cast<Eigen::Index>(candidates.size()), agents);
-      std::size_t k = 0;
-      for (Eigen::Index e = 0; e < agents; ++e)
-        for (Eigen::Index a = 0; a < agents; ++a) in.population_scores(e, a) = scores[k++];
-      for (Eigen::Index e = 0; e < in.candidate_scores.rows(); ++e)
-        for (Eigen::Index a = 0; a < agents; ++a) in.candidate_scores(e, a) = scores[k++];
-      // The score matrix behind PATA-EC, one row per environment (population, then candidates),
-      // when asked for (it grows with the archive squared).
-      if (config_.log_pata_ec_scores) {
-      nlohmann::json rows = nlohmann::json::array();
-      auto add_rows = [&](const Eigen::MatrixXd& m) {
-        for (Eigen::Index e = 0; e < m.rows(); ++e) {
-          std::vector<double> row(static_cast<std::size_t>(m.cols()));
-          for (Eigen::Index a = 0; a < m.cols(); ++a) row[static_cast<std::size_t>(a)] = m(e, a);
-          rows.push_back(row);
+        } else {
+          const Candidate& c = candidates[cell.environment - all.size()];
+          cells.push_back({&agent->agent, agent->id, &c.encoding, c.terrain_seed, c.key});
         }
-      };
-      add_rows(in.population_scores);
-      add_rows(in.candidate_scores);
-      std::vector<std::uint64_t> agent_ids;
-      for (const auto* p : all) agent_ids.push_back(p->id);
-      log["pata_ec_scores"] = {{"agents", agent_ids}, {"rows", rows}};
+      }
+      in.set_scores(evaluate(cells, Purpose::novelty));
+      // The score matrix behind PATA-EC, when asked for (it grows with the archive squared).
+      if (config_.log_pata_ec_scores) {
+        ScoreMatrixRecord matrix{{}, in.population_scores, in.candidate_scores};
+        for (const auto* p : all) matrix.agents.push_back(p->id);
+        log.pata_ec_scores = std::move(matrix);
       }
     }
-    auto novelty = Novelty{}(in);
-    return novelty;
+    return Novelty{}(in);
   }
 
-  /// The child's initial agent: the best over all active agents of (a) the agent as it is and
-  /// (b) the agent after one training step in the child environment.
-  std::tuple<Agent, double, nlohmann::json> best_initial_agent(const Candidate& candidate) {
+  /// Offers `candidate` admission: its initial agent is the best over all active agents of (a)
+  /// the agent as it is and (b) the agent after one training step in the child environment.
+  std::pair<AdmissionDecision, Agent> offer_admission(const Candidate& candidate) {
     const int iteration = iteration_;
     // Job 2s: source s as it is; job 2s + 1: source s after one training step (fine-tuned).
     std::vector<Job> jobs;
@@ -415,134 +372,82 @@ class POET {
                         Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, fine_tune},
                                     Purpose::initial_agent)});
     auto proposals = run_poet_jobs(executor_, jobs);
-    std::size_t best = 0;
-    for (std::size_t j = 1; j < proposals.size(); ++j)
-      if (proposals[j].score > proposals[best].score) best = j;
-    const Pair& source = active_[best / 2];
-    nlohmann::json description{{"source", source.id}, {"fine_tuned", best % 2 == 1}};
-    Agent agent = proposals[best].trained ? std::move(*proposals[best].trained) : source.agent;
-    return {std::move(agent), proposals[best].score, description};
+    std::vector<double> scores;
+    for (const auto& p : proposals) scores.push_back(p.score);
+    const AdmissionDecision decision = admission(best_initial_agent(scores), config_.mc_lower, config_.mc_upper);
+    auto& best = proposals[2 * decision.initial_agent.source + (decision.initial_agent.fine_tuned ? 1 : 0)];
+    Agent agent = best.trained ? std::move(*best.trained) : active_[decision.initial_agent.source].agent;
+    return {decision, std::move(agent)};
   }
 
   // --- 3. Transfer (Enhanced POET's rule) ----------------------------------------------------
-  nlohmann::json transfer() {
+  std::vector<TransferRecord> transfer() {
     const int iteration = iteration_;
     const std::size_t n = active_.size();
     // Direct transfers: every other agent in every target environment.
     std::vector<Cell> cells;
-    std::vector<std::pair<std::size_t, std::size_t>> index;  // (target, source)
     for (std::size_t t = 0; t < n; ++t)
       for (std::size_t s = 0; s < n; ++s)
-        if (s != t) {
+        if (s != t)
           cells.push_back({&active_[s].agent, active_[s].id, &active_[t].encoding, active_[t].terrain_seed, active_[t].id});
-          index.emplace_back(t, s);
-        }
-    const auto direct = evaluate(cells, Purpose::transfer);
-    // Sources that beat the target's recent best directly are screened in for fine-tuning.
-    std::vector<std::pair<std::size_t, std::size_t>> screened;
-    for (std::size_t k = 0; k < index.size(); ++k)
-      if (direct[k] > active_[index[k].first].recent_best()) screened.push_back(index[k]);
+    const auto scores = evaluate(cells, Purpose::transfer);
+    Eigen::MatrixXd direct = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n),
+                                                       std::numeric_limits<double>::quiet_NaN());
+    std::size_t k = 0;
+    for (std::size_t t = 0; t < n; ++t)
+      for (std::size_t s = 0; s < n; ++s)
+        if (s != t) direct(static_cast<Eigen::Index>(t), static_cast<Eigen::Index>(s)) = scores[k++];
+    std::vector<double> thresholds;
+    for (const auto& p : active_) thresholds.push_back(p.recent_best());
+    // Sources that beat the target's recent best directly are fine-tuned there.
+    const auto screened = screened_for_fine_tuning(direct, thresholds);
     std::vector<Job> jobs;
     for (const auto& [t, s] : screened)
       jobs.push_back({&active_[s].agent, nullptr, active_[t].encoding, active_[t].terrain_seed, 1,
                       Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training),
                       Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer)});
     auto tuned = run_poet_jobs(executor_, jobs);
-    // Decide every target from the same snapshot, then adopt.
-    nlohmann::json log = nlohmann::json::array();
-    struct Adoption {
-      std::size_t target;
-      Agent agent;
-      double score;
-      nlohmann::json description;
-    };
-    std::vector<Adoption> adoptions;
-    for (std::size_t t = 0; t < n; ++t) {
-      const double threshold = active_[t].recent_best();
-      std::optional<std::size_t> best_direct, best_tuned;
-      for (std::size_t k = 0; k < index.size(); ++k)
-        if (index[k].first == t && (!best_direct || direct[k] > direct[*best_direct])) best_direct = k;
-      for (std::size_t k = 0; k < screened.size(); ++k)
-        if (screened[k].first == t && (!best_tuned || tuned[k].score > tuned[*best_tuned].score)) best_tuned = k;
-      // Enhanced POET adopts only fine-tuned proposals; a direct transfer screened its source in.
-      const bool direct_adoptable = config_.transfer_rule == "direct_or_proposals";
-      const double direct_score = best_direct && direct_adoptable ? direct[*best_direct]
-                                                                  : -std::numeric_limits<double>::infinity();
-      const double tuned_score = best_tuned ? tuned[*best_tuned].score : -std::numeric_limits<double>::infinity();
-      if (std::max(direct_score, tuned_score) <= threshold) continue;
-      if (tuned_score >= direct_score) {
-        const std::size_t s = screened[*best_tuned].second;
-        adoptions.push_back({t, *tuned[*best_tuned].trained, tuned_score,
-                             {{"target", active_[t].id}, {"source", active_[s].id}, {"fine_tuned", true},
-                              {"score", tuned_score}, {"threshold", threshold}}});
-      } else {
-        const std::size_t s = index[*best_direct].second;
-        adoptions.push_back({t, active_[s].agent, direct_score,
-                             {{"target", active_[t].id}, {"source", active_[s].id}, {"fine_tuned", false},
-                              {"score", direct_score}, {"threshold", threshold}}});
-      }
+    std::vector<double> tuned_scores;
+    for (const auto& r : tuned) tuned_scores.push_back(r.score);
+    const TransferRule rule =
+        config_.transfer_rule == "direct_or_proposals" ? TransferRule::direct_or_proposals : TransferRule::proposals;
+    // Every target decided from the same scores, then all adopt.
+    const auto decisions = transfer_decisions(direct, thresholds, screened, tuned_scores, rule);
+    std::vector<std::pair<std::size_t, Agent>> adopted;
+    std::vector<TransferRecord> log;
+    for (const auto& d : decisions) {
+      adopted.emplace_back(d.target, d.fine_tuned ? *tuned[d.proposal].trained : active_[d.source].agent);
+      log.push_back({active_[d.target].id, active_[d.source].id, d.fine_tuned, d.score, d.threshold});
     }
-    for (auto& a : adoptions) {
-      active_[a.target].agent = std::move(a.agent);
-      active_[a.target].record_score(a.score, config_.transfer_window);
-      log.push_back(a.description);
+    for (std::size_t i = 0; i < decisions.size(); ++i) {
+      active_[adopted[i].first].agent = std::move(adopted[i].second);
+      active_[adopted[i].first].record_score(decisions[i].score, config_.transfer_window);
     }
     return log;
   }
 
   void update_annecs() {
-    for (auto& p : active_)
-      if (p.passed_minimal_criterion && !p.solved && p.score() >= config_.reproduction_threshold) {
-        p.solved = true;
-        ++annecs_;
-      }
+    std::vector<AnnecsEntry> entries;
+    for (const auto& p : active_) entries.push_back({p.passed_minimal_criterion, p.solved, p.score()});
+    for (std::size_t i : annecs_increments(entries, config_.reproduction_threshold)) {
+      active_[i].solved = true;
+      ++annecs_;
+    }
   }
 
   // --- Checkpoints ---------------------------------------------------------------------------
   void write_checkpoint(const RunDirectory& dir) const {
-    nlohmann::json state{{"iteration", iteration_}, {"next_id", next_id_}, {"annecs", annecs_}};
-    state["active"] = nlohmann::json::array();
-    state["archive"] = nlohmann::json::array();
-    io::TensorFile agents;
-    for (const auto& p : active_) {
-      state["active"].push_back(p.state_json());
-      p.agent.save(agents, "pair" + std::to_string(p.id));
-    }
-    for (const auto& p : archive_) {
-      state["archive"].push_back(p.state_json());
-      p.agent.save(agents, "pair" + std::to_string(p.id));
-    }
+    const auto [state, agents] = checkpoint_contents(iteration_, next_id_, annecs_, active_, archive_);
     dir.write_checkpoint(iteration_ - 1, state, agents);
   }
 
   void load_state(const RunDirectory::Checkpoint& checkpoint) {
-    const std::string where = (checkpoint.directory / "state.json").string();
-    try {
-      const auto& s = checkpoint.state;
-      iteration_ = s.at("iteration").get<int>();
-      next_id_ = s.at("next_id").get<std::uint64_t>();
-      annecs_ = s.at("annecs").get<int>();
-      auto read_pairs = [&](const nlohmann::json& list) {
-        std::vector<Pair> pairs;
-        for (const auto& j : list) {
-          Pair p(j.at("id").get<std::uint64_t>(), Encoding::from_json(j.at("encoding").dump()),
-                 j.at("terrain_seed").get<std::uint64_t>(), template_agent_, j.at("created_iteration").get<int>());
-          for (double v : j.at("recent_scores")) p.recent_scores.push_back(v);
-          p.passed_minimal_criterion = j.at("passed_minimal_criterion").get<bool>();
-          p.solved = j.at("solved").get<bool>();
-          p.agent.load(checkpoint.agents, "pair" + std::to_string(p.id));
-          pairs.push_back(std::move(p));
-        }
-        return pairs;
-      };
-      active_ = read_pairs(s.at("active"));
-      archive_ = read_pairs(s.at("archive"));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": malformed checkpoint state: " + e.what());
-    } catch (const Error& e) {
-      throw Error(checkpoint.directory.string() + ": " + e.what());
-    }
-    if (active_.empty()) throw Error(where + ": checkpoint has no active pairs");
+    auto state = read_poet_state<Encoding>(checkpoint, template_agent_);
+    iteration_ = state.iteration;
+    next_id_ = state.next_id;
+    annecs_ = state.annecs;
+    active_ = std::move(state.active);
+    archive_ = std::move(state.archive);
   }
 
   static double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 
 namespace roel {
@@ -65,9 +66,23 @@ inline double k_nearest_novelty(const Eigen::VectorXd& candidate, const Eigen::M
   return mean_of_k_nearest(std::move(distances), k);
 }
 
+/// The evaluations a novelty policy needs before it scores candidates (the Novelty concept's
+/// `evaluations`): the loop runs them, every cell from its own stream, and fills NoveltyInput.
+enum class NoveltyEvaluations {
+  none,                              ///< encodings only (EncodingDistance)
+  every_agent_in_every_environment,  ///< NoveltyInput's score matrices (PataEc)
+};
+
+/// One evaluation of the score matrices: the population's agent `agent` in environment
+/// `environment`, which counts the population first, then the candidates.
+struct NoveltyCell {
+  std::size_t environment = 0;
+  std::size_t agent = 0;
+};
+
 /// What a novelty policy is given. `population_scores` (environments × agents) and
-/// `candidate_scores` (candidates × agents) are filled only for policies that ask for agent
-/// scores (`uses_agent_scores`); agents are the active then the archived ones.
+/// `candidate_scores` (candidates × agents) are filled only for policies that ask for every agent
+/// in every environment; agents are the active then the archived ones.
 template <class Encoding>
 struct NoveltyInput {
   std::vector<Encoding> population;  ///< active then archived environments
@@ -76,12 +91,34 @@ struct NoveltyInput {
   Eigen::MatrixXd candidate_scores;
   double mc_lower = 0.0, mc_upper = 0.0;
   int k = 5;
+
+  /// The cells of the score matrices, row by row (population, then candidates): what the loop
+  /// evaluates for NoveltyEvaluations::every_agent_in_every_environment.
+  std::vector<NoveltyCell> score_cells() const {
+    std::vector<NoveltyCell> cells;
+    for (std::size_t e = 0; e < population.size() + candidates.size(); ++e)
+      for (std::size_t a = 0; a < population.size(); ++a) cells.push_back({e, a});
+    return cells;
+  }
+
+  /// Fills the score matrices from the scores of `score_cells()`, in that order.
+  void set_scores(const std::vector<double>& scores) {
+    const Eigen::Index agents = static_cast<Eigen::Index>(population.size());
+    population_scores.resize(agents, agents);
+    candidate_scores.resize(static_cast<Eigen::Index>(candidates.size()), agents);
+    std::size_t k = 0;
+    for (Eigen::MatrixXd* block : {&population_scores, &candidate_scores})
+      for (Eigen::Index e = 0; e < block->rows(); ++e)
+        for (Eigen::Index a = 0; a < agents; ++a) (*block)(e, a) = scores.at(k++);
+  }
 };
 
-/// Enhanced POET's PATA-EC novelty.
+/// Enhanced POET's PATA-EC novelty: each environment characterized by the clipped, centered
+/// ranks of every agent's score in it (pata_ec), a candidate's novelty the mean distance to its
+/// k nearest such characterizations in the population.
 struct PataEc {
-  static constexpr bool uses_agent_scores = true;
   static constexpr const char* name = "pata_ec";
+  static constexpr NoveltyEvaluations evaluations = NoveltyEvaluations::every_agent_in_every_environment;
 
   template <class Encoding>
   std::vector<double> operator()(const NoveltyInput<Encoding>& in) const {
@@ -96,12 +133,13 @@ struct PataEc {
   }
 };
 
-/// Original POET's novelty: distance between encodings (`distance(a, b)` of the Encoding).
+/// Original POET's novelty: distance between encodings (`distance(a, b)` of an
+/// EncodingWithDistance).
 struct EncodingDistance {
-  static constexpr bool uses_agent_scores = false;
   static constexpr const char* name = "encoding_distance";
+  static constexpr NoveltyEvaluations evaluations = NoveltyEvaluations::none;
 
-  template <class Encoding>
+  template <EncodingWithDistance Encoding>
   std::vector<double> operator()(const NoveltyInput<Encoding>& in) const {
     std::vector<double> novelty;
     for (const auto& c : in.candidates) {

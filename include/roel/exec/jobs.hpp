@@ -3,7 +3,8 @@
 /// steps, or an evaluation cell (agent × environment) of the minimal criterion, PATA-EC, a
 /// child's initial agent or a transfer. Jobs hold everything they depend on (the agent, the
 /// encoding and terrain seed, the rng streams), not closures, so an executor may run them in
-/// another process (MpiExecutor serializes them) as well as on this thread or a pool.
+/// another process (MpiExecutor serializes them) as well as on this thread or a pool. They live
+/// in exec/ because they are the executors' protocol: poet/ uses exec/, never the other way.
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -65,15 +66,8 @@ PoetJobResult<Agent> run_poet_job(const PoetJob<Env, Agent>& job) {
   return result;
 }
 
-/// An executor that runs POET jobs as data (across processes) provides
-/// `std::vector<PoetJobResult<Agent>> run_jobs(std::vector<PoetJob<Env, Agent>>&)`, results
-/// in job order. Every other executor gets them through `map`, one closure per job.
-template <class Exec, class Env, class Agent>
-concept RunsPoetJobs = requires(Exec& executor, std::vector<PoetJob<Env, Agent>>& jobs) {
-  { executor.run_jobs(jobs) } -> std::same_as<std::vector<PoetJobResult<Agent>>>;
-};
-
-/// Runs a batch of jobs on `executor`, results in job order.
+/// Runs a batch of jobs on `executor`, results in job order: through `run_jobs` when it has it
+/// (RunsPoetJobs, concepts.hpp), else one closure per job through `map`.
 template <class Env, class Agent, class Exec>
 std::vector<PoetJobResult<Agent>> run_poet_jobs(Exec& executor, std::vector<PoetJob<Env, Agent>>& jobs) {
   if constexpr (RunsPoetJobs<Exec, Env, Agent>) {
