@@ -56,6 +56,9 @@ if(TARGET roel_command)
   set_tests_properties(command_end_to_end PROPERTIES LABELS "command" TIMEOUT 900)
 endif()
 
+# The concept diagnostics a user meets first: compile-fail tests (tests/compile_fail/).
+add_subdirectory(compile_fail)
+
 # Across processes: POET under mpiexec equals the serial run (only when MPI is found).
 if(TARGET roel_mpi)
   add_subdirectory(mpi)

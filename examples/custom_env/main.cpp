@@ -58,7 +58,7 @@ struct HillEncoding {
   }
 };
 
-/// Original POET's hand-designed novelty metric (unused by PataEc, required of an Encoding).
+/// Original POET's hand-designed novelty metric: only EncodingDistance needs it (PataEc does not).
 inline double distance(const HillEncoding& a, const HillEncoding& b) {
   return std::hypot(a.steepness - b.steepness, (a.hills - b.hills) / 6.0, a.friction - b.friction);
 }

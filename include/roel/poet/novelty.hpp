@@ -139,8 +139,12 @@ struct EncodingDistance {
   static constexpr const char* name = "encoding_distance";
   static constexpr NoveltyEvaluations evaluations = NoveltyEvaluations::none;
 
-  template <EncodingWithDistance Encoding>
+  template <class Encoding>
   std::vector<double> operator()(const NoveltyInput<Encoding>& in) const {
+    // An assertion rather than a constraint: the error then names `distance`, not only the call.
+    static_assert(EncodingWithDistance<Encoding>,
+                  "EncodingDistance (original POET's novelty) needs the encoding's distance: "
+                  "double distance(const Encoding&, const Encoding&), found by argument-dependent lookup");
     std::vector<double> novelty;
     for (const auto& c : in.candidates) {
       std::vector<double> distances;
