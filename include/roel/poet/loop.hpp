@@ -13,9 +13,9 @@
 ///
 /// @tparam Env      an EvolvableEnvironment (BipedalWalker, PointMass, or the user's own)
 /// @tparam Agent    a Learner<Env> (DadsLearner for ROEL, EsLearner for original POET)
-/// @tparam Novelty  PataEc (ROEL) or EncodingDistance (original POET)
-/// @tparam Exec     SerialExecutor, ThreadExecutor, MpiExecutor, ... (runs the independent jobs,
-///                  given as data: PoetJob, see exec/jobs.hpp)
+/// @tparam Novelty  a Novelty: PataEc (ROEL) or EncodingDistance (original POET)
+/// @tparam Exec     a PoetExecutor: SerialExecutor, ThreadExecutor, MpiExecutor, ... (runs the
+///                  independent jobs, given as data: PoetJob, see exec/jobs.hpp)
 ///
 /// The loop builds the job batches and applies decisions; the rules that decide are pure
 /// functions of scores (poet/reproduction.hpp, poet/transfer.hpp, poet/annecs.hpp), the metrics
