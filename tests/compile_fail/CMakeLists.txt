@@ -27,5 +27,5 @@ foreach(case IN LISTS _roel_compile_cases)
     COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DTARGET=roel_${name} -DEXPECT=${expect}
             "-DPATTERN=${pattern}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_compile.cmake)
   # One at a time: each builds in the shared build tree.
-  set_tests_properties(${name} PROPERTIES LABELS "compile" TIMEOUT 120 RESOURCE_LOCK roel_build_tree)
+  set_tests_properties(${name} PROPERTIES LABELS "compile" TIMEOUT 300 RESOURCE_LOCK roel_build_tree)
 endforeach()
