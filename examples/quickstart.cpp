@@ -2,7 +2,7 @@
 // (20 skills, no extrinsic reward), logging and checkpointing into runs/quickstart.
 #include <cstdio>
 
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 int main() try {
   roel::PoetConfig config;              // the paper's ROEL settings (appendix A.2)

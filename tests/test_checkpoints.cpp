@@ -20,7 +20,7 @@
 #include <string>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 #include <roel/run/learner_run.hpp>
 #include <stdexcept>
 

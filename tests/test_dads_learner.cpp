@@ -16,7 +16,7 @@
 #include <roel/dads/learner.hpp>
 #include <roel/render.hpp>
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
 

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 #include <roel/rl/es.hpp>
 
 #include "support/fixtures.hpp"

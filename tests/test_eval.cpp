@@ -1,6 +1,5 @@
 // eval/: lockstep skill rollouts, the figure-3 normal fits, the figure-4 prediction error,
-// skill selection by demonstration, demonstration files, the DADS-DR encoding region, and the
-// TOML config reader of the roel command.
+// skill selection by demonstration, demonstration files, the DADS-DR encoding region.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -12,14 +11,17 @@
 #include <string>
 
 #include <roel/dads/learner.hpp>
+#include <roel/envs/bipedal_walker.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/envs/point_mass.hpp>
 #include <roel/eval/dynamics_error.hpp>
 #include <roel/eval/skill_returns.hpp>
+#include <roel/eval/skill_choice.hpp>
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_planning.hpp>
 #include <roel/eval/skill_selection.hpp>
-#include <roel/io/toml_config.hpp>
+#include <roel/exec/serial.hpp>
+#include <roel/exec/threads.hpp>
 
 #include "support/fixtures.hpp"
 
@@ -148,6 +150,44 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   CHECK(tuned.sac().actor().parameters() == source.actor().parameters());
 }
 
+TEST_CASE("the walker's skill choice takes the skill with the best return, and fine-tuning reports the same skill before") {
+  // An untrained walker agent (tiny networks): its skills differ only by chance, which is all
+  // the choice needs — the oracle is each skill's mean return computed on its own.
+  const int skills = 4;
+  roel::Rng made(3);
+  const roel::dads::DadsLearner<roel::BipedalWalker> agent(roel::testing::tiny_dads_config(),
+                                                            roel::dads::DiscreteUniformPrior(skills), made);
+  const auto& sac = agent.agent().sac();
+  const auto encoding = roel::TerrainEncoding::normal();
+  std::vector<double> alone;
+  for (int k = 0; k < skills; ++k) alone.push_back(roel::eval::mean_skill_return(sac, k, skills, encoding, 2, 9, 0));
+  roel::ThreadExecutor two(2);
+  roel::SerialExecutor one;
+  const auto threaded = roel::eval::skill_with_best_return(sac, skills, encoding, 2, 9, two);
+  const auto serial = roel::eval::skill_with_best_return(sac, skills, encoding, 2, 9, one);
+  CHECK(threaded.scores == alone);
+  CHECK(serial.scores == alone);
+  CHECK(threaded.skill == static_cast<int>(std::max_element(alone.begin(), alone.end()) - alone.begin()));
+  CHECK(alone[0] != alone[1]);  // the skills do act differently: the choice is not vacuous
+  CHECK_THROWS_WITH_AS(roel::eval::skill_with_best_return(sac, skills, encoding, 0, 9, one),
+                       doctest::Contains("episodes"), roel::Error);
+
+  // Fine-tuning: the config is the skill's own loop; "before" is the untouched skill on the
+  // training terrain, measured like "after"; training moves the actor.
+  const auto config = roel::eval::fine_tuning_config(agent.config().agent, 1);
+  CHECK(config.collect_steps == agent.config().agent.collect_steps);
+  CHECK(config.evaluation_episodes == 1);
+  const int k = threaded.skill;
+  auto tuned = roel::eval::fine_tune_skill(sac, k, skills, config, encoding, 2, 1, 5);
+  CHECK(tuned.learner.sac().actor().parameters() != sac.actor().parameters());
+  roel::Rng init(1);
+  auto untouched = roel::eval::fine_tuning_learner<roel::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
+  roel::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
+  roel::Rng before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
+  CHECK(tuned.return_before == untouched.evaluate(env, 1, before));
+  CHECK(std::isfinite(tuned.return_after));
+}
+
 TEST_CASE("the skill dynamics predicts a skill's own episodes better than another skill's") {
   const Learner& learner = trained_learner();
   roel::Rng rng(5);
@@ -274,75 +314,6 @@ TEST_CASE("the DomainRandomizedWalker draws a new encoding from its region at ev
   }
   std::sort(seen.begin(), seen.end());
   CHECK(seen.front() < seen.back());
-}
-
-namespace {
-
-struct TomlFixture {
-  CLI::App app{"test"};
-  int iterations = 24;
-  double rate = 3e-4;
-  std::vector<int> hidden{512, 512};
-  bool flag = false;
-  std::string name = "x";
-  TomlFixture() {
-    roel::io::add_toml_config(app);
-    app.add_option("--poet.iterations", iterations);
-    app.add_option("--dads.learning_rate", rate);
-    app.add_option("--dads.hidden", hidden);
-    app.add_flag("--resume", flag);
-    app.add_option("--name", name);
-  }
-  void parse(const std::string& toml, std::vector<std::string> args) {
-    const auto path = temp_file("config.toml");
-    {
-      std::ofstream out(path);
-      out << toml;
-    }
-    args.insert(args.begin(), {"test", "--config", path.string()});
-    std::vector<const char*> argv;
-    for (const auto& a : args) argv.push_back(a.c_str());
-    app.parse(static_cast<int>(argv.size()), argv.data());
-    roel::io::apply_toml_config(app);
-  }
-};
-
-}  // namespace
-
-TEST_CASE("a TOML config sets options by dotted keys, and the command line overrides it") {
-  TomlFixture f;
-  f.parse("name = \"run\"\nresume = true\n[poet]\niterations = 6\n[dads]\nlearning_rate = 1e-3\nhidden = [64, 32]\n",
-          {"--poet.iterations", "9"});
-  CHECK(f.iterations == 9);
-  CHECK(f.rate == doctest::Approx(1e-3));
-  CHECK(f.hidden == std::vector<int>{64, 32});
-  CHECK(f.flag);
-  CHECK(f.name == "run");
-}
-
-TEST_CASE("a TOML config with an unknown key names it and suggests the closest known one") {
-  TomlFixture f;
-  CHECK_THROWS_WITH_AS(f.parse("[poet]\niteratons = 6\n", {}),
-                       doctest::Contains("config.toml:2: key 'poet.iteratons' = 6: expected a setting of this command "
-                                         "(did you mean 'poet.iterations'?)"),
-                       roel::Error);
-  TomlFixture g;
-  CHECK_THROWS_WITH_AS(g.parse("learning_rate = 0.1\n", {}), doctest::Contains("did you mean 'dads.learning_rate'?"),
-                       roel::Error);
-}
-
-TEST_CASE("a TOML config refuses wrong types and malformed text with file and line") {
-  TomlFixture a;
-  CHECK_THROWS_WITH_AS(a.parse("[poet]\niterations = \"six\"\n", {}),
-                       doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"), roel::Error);
-  TomlFixture b;
-  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"), roel::Error);
-  TomlFixture c;
-  CHECK_THROWS_WITH_AS(c.parse("resume = 1\n", {}), doctest::Contains("expected true or false"), roel::Error);
-  TomlFixture d;
-  CHECK_THROWS_WITH_AS(d.parse("[poet\niterations = 3\n", {}), doctest::Contains("config.toml:1:"), roel::Error);
-  CHECK_THROWS_WITH_AS(TomlFixture().parse("[dads]\nlearning_rate = 1e-3\nlearning_rate = 2e-3\n", {}),
-                       doctest::Contains("malformed TOML"), roel::Error);
 }
 
 namespace {

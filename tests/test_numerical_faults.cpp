@@ -14,7 +14,7 @@
 #include <string>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 namespace fs = std::filesystem;
 

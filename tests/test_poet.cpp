@@ -12,7 +12,7 @@
 #include <string>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 #include "support/count_allocations.hpp"
 #include "support/fixtures.hpp"

@@ -20,13 +20,13 @@
 #include <roel/core/progress.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/exec/lanes.hpp>
-#include <roel/io/toml_config.hpp>
 #include <roel/poet/run_directory.hpp>
 #include <roel/run/learner_run.hpp>
 
 #include "runs.hpp"
 #include "settings.hpp"
 #include "subcommand.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -35,7 +35,7 @@ class DadsCommand {
   void add(CLI::App& root) {
     app_ = root.add_subcommand("dads", "the DADS baseline on the normal walker; --domain-randomization for DADS-DR");
     app_->footer("The learner settings are ROEL's inner loop (the paper trains its baseline the same way).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/")
         ->capture_default_str();
     app_->add_option("--steps", steps_, "DADS training steps (each: collect, dynamics, SAC updates)")
@@ -69,7 +69,7 @@ class DadsCommand {
 
   /// `on_chunk` sees each chunk's metrics line (the progress line is printed without it).
   int run(const ProgressCallback& on_chunk = {}) {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
     return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt, on_chunk);
   }

@@ -20,10 +20,10 @@
 #include <roel/eval/paper_evaluation.hpp>
 #include <roel/exec/threads.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/io/toml_config.hpp>
 
 #include "plots.hpp"
 #include "runs.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -33,7 +33,7 @@ class EvalCommand {
     app_ = root.add_subcommand("eval", "paper §5.2 on trained runs: skill-return dispersion (fig. 3), dynamics error (fig. 4)");
     app_->footer("Writes summary.json, per-run CSV files and PNG figures (gnuplot) into --out. With --add, runs\n"
                  "join an earlier evaluation in --out made with the same settings (same terrains and episodes).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dirs_, "trained runs (roel train / roel dads); several are compared")->required();
     app_->add_option("--out", out_, "output directory (default: <first run>/eval)");
     app_->add_option("--pair", pair_, "ROEL: the active pair whose agent is evaluated (default: the oldest)");
@@ -52,7 +52,7 @@ class EvalCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run() {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     options_.validate();
     const std::vector<std::pair<std::string, TerrainEncoding>> encodings{
         {"in_sample", parse_encoding(in_sample_, "roel eval --in-sample")},

@@ -17,8 +17,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include <roel/io/toml_config.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 #include <roel/run/pipeline.hpp>
 
 #include "dads_baseline.hpp"
@@ -28,6 +27,7 @@
 #include "settings.hpp"
 #include "subcommand.hpp"
 #include "summary.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -36,7 +36,7 @@ class ExperimentCommand {
   void add(CLI::App& root) {
     app_ = root.add_subcommand("experiment", "the paper's comparison, ROEL vs DADS vs DADS-DR, as one resumable pipeline");
     app_->footer("Run the same command again to continue. Stage outputs: DIR/<stage>/final/ (docs/results.md).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "experiment directory (keep it outside the repository checkout)")->required();
     app_->add_option("--threads", threads_, "cores to use in every stage (0: all); results do not depend on it")
         ->capture_default_str();
@@ -60,7 +60,7 @@ class ExperimentCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run() {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     poet_.validate("roel experiment settings");
     terrain_.validate("roel experiment settings");
     dads_.learner_config("roel experiment settings");

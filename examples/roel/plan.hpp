@@ -21,10 +21,10 @@
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/exec/threads.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/io/toml_config.hpp>
 
 #include "runs.hpp"
 #include "settings.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -34,7 +34,7 @@ class PlanCommand {
     app_ = root.add_subcommand("plan", "plan over skills with the learned skill dynamics (MPC) for a task");
     app_->footer("Task 'forward': the predicted forward distance, from the predicted hull velocity "
                  "(observation 2 = 0.12 vx, so a step covers obs[2] / 6 m).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "a trained run (roel train / roel dads) or models/ entry")->required();
     app_->add_option("--pair", pair_, "ROEL: the active pair whose skills plan (default: the oldest)");
     app_->add_option("--task", task_, "'forward': move forward as far as possible")->capture_default_str();
@@ -51,7 +51,7 @@ class PlanCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run() {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     if (task_ != "forward") throw Error::invalid("roel plan", "task", task_, "'forward'");
     if (episodes_ <= 0) throw Error::invalid("roel plan", "episodes", episodes_, "a positive count");
     if (max_steps_ < 0) throw Error::invalid("roel plan", "max-steps", max_steps_, "0 or a positive step count");

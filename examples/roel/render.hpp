@@ -14,12 +14,12 @@
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_selection.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/io/toml_config.hpp>
 #ifdef ROEL_HAVE_CAIRO
 #include <roel/render/png.hpp>
 #endif
 
 #include "runs.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -95,7 +95,7 @@ class RenderCommand {
  public:
   void add(CLI::App& root) {
     app_ = root.add_subcommand("render", "draw skills' rollouts as a filmstrip PNG (and GIF): paper figures 1 and 2");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dirs_, "trained runs (one row per run and skill)")->required();
     app_->add_option("--pair", pair_, "ROEL: the active pair whose agent acts (default: the oldest)");
     app_->add_option("--skill", skills_, "skills to draw (default: 0)");
@@ -113,7 +113,7 @@ class RenderCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run() {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     if (skills_.empty()) skills_ = {0};
     if (steps_ <= 0) throw Error::invalid("roel render", "steps", steps_, "a positive number of steps");
     if (frames_ <= 0) throw Error::invalid("roel render", "frames", frames_, "a positive number of panels");

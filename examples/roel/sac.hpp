@@ -38,7 +38,6 @@
 #include <roel/eval/skill_selection.hpp>
 #include <roel/exec/lanes.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/io/toml_config.hpp>
 #include <roel/rl/sac_learner.hpp>
 #include <roel/run/learner_run.hpp>
 
@@ -46,6 +45,7 @@
 #include "runs.hpp"
 #include "settings.hpp"
 #include "subcommand.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -122,7 +122,7 @@ class SacCommand {
     app_ = root.add_subcommand("sac", "SAC on the extrinsic reward: from scratch, or fine-tuning a skill (--from-run)");
     app_->footer("Defaults: Stable-Baselines3 zoo's SAC for BipedalWalker-v3 on gym's normal walker "
                  "(500k steps; goal: mean return >= 300).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/, curve, evaluation")
         ->capture_default_str();
     app_->add_option("--steps", steps_, "environment steps in all")->capture_default_str();
@@ -146,7 +146,7 @@ class SacCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run(const ProgressCallback& on_chunk = {}) {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
     const exec::LaneScope lane_scope(&lanes);
     const std::filesystem::path dir(run_dir_);

@@ -14,14 +14,13 @@
 #include <nlohmann/json.hpp>
 
 #include <roel/core/progress.hpp>
-#include <roel/eval/skill_rollouts.hpp>
-#include <roel/eval/skill_selection.hpp>
+#include <roel/eval/skill_choice.hpp>
 #include <roel/exec/threads.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/io/toml_config.hpp>
 #include <roel/nn/mlp_io.hpp>
 
 #include "runs.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -30,7 +29,7 @@ class SelectCommand {
   void add(CLI::App& root) {
     app_ = root.add_subcommand("select", "choose a skill (by index, demonstration or task) and optionally fine-tune it");
     app_->footer("Exactly one of --skill, --demo, --task.");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "a trained run (roel train / roel dads)")->required();
     app_->add_option("--pair", pair_, "ROEL: the active pair whose skills are used (default: the oldest)");
     app_->add_option("--skill", skill_, "take this skill");
@@ -48,7 +47,7 @@ class SelectCommand {
   CLI::App* app() const noexcept { return app_; }
 
   int run() {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     const int ways = (skill_ ? 1 : 0) + (demo_.empty() ? 0 : 1) + (task_.empty() ? 0 : 1);
     if (ways != 1)
       throw Error::invalid("roel select", "--skill/--demo/--task", std::to_string(ways) + " given", "exactly one of them");
@@ -64,13 +63,6 @@ class SelectCommand {
     nlohmann::json report{{"run_dir", run_dir_}, {"kind", run.label}, {"encoding", encoding.to_json_object()}};
     if (run.label == "ROEL") report["pair"] = pair_used;
 
-    auto returns_on = [&](const rl::Sac<typename WalkerAgent::Reward>& sac, int k, std::uint64_t stream) {
-      const auto e = eval::skill_episodes_on(sac, k, skills, encoding, episodes_, seed_, stream);
-      double mean = 0.0;
-      for (double r : e.returns) mean += r;
-      return mean / static_cast<double>(e.returns.size());
-    };
-
     int chosen = 0;
     if (skill_) {
       chosen = *skill_;
@@ -78,26 +70,27 @@ class SelectCommand {
       report["how"] = "index";
     } else if (!demo_.empty()) {
       const Matrix demo = eval::read_demonstration_csv(demo_, BipedalWalker::observation_dim);
-      const auto ll = eval::demonstration_log_likelihoods(agent.skill_dynamics(), skills, demo);
-      chosen = eval::best_index(ll);
+      const eval::SkillChoice choice = eval::skill_explaining(agent.skill_dynamics(), skills, demo);
+      chosen = choice.skill;
       report["how"] = "demonstration";
-      report["demonstration"] = {{"file", demo_}, {"steps", demo.cols() - 1}, {"log_likelihood_per_skill", ll}};
+      report["demonstration"] = {{"file", demo_}, {"steps", demo.cols() - 1}, {"log_likelihood_per_skill", choice.scores}};
       std::printf("log q(demonstration | z) per skill (%lld transitions):\n", static_cast<long long>(demo.cols() - 1));
-      for (int k = 0; k < skills; ++k) std::printf("  skill %2d  %12.2f%s\n", k, ll[k], k == chosen ? "  <- chosen" : "");
+      for (int k = 0; k < skills; ++k)
+        std::printf("  skill %2d  %12.2f%s\n", k, choice.scores[k], k == chosen ? "  <- chosen" : "");
     } else {
-      const auto mean = executor.map(static_cast<std::size_t>(skills), [&](std::size_t k) {
-        return returns_on(agent.agent().sac(), static_cast<int>(k), 0);
-      });
-      chosen = eval::best_index(mean);
+      const eval::SkillChoice choice =
+          eval::skill_with_best_return(agent.agent().sac(), skills, encoding, episodes_, seed_, executor);
+      chosen = choice.skill;
       report["how"] = "task:extrinsic";
-      report["mean_return_per_skill"] = mean;
+      report["mean_return_per_skill"] = choice.scores;
       std::printf("mean extrinsic return per skill on %s (%d episodes each):\n", encoding.name().c_str(), episodes_);
-      for (int k = 0; k < skills; ++k) std::printf("  skill %2d  %9.2f%s\n", k, mean[k], k == chosen ? "  <- chosen" : "");
+      for (int k = 0; k < skills; ++k)
+        std::printf("  skill %2d  %9.2f%s\n", k, choice.scores[k], k == chosen ? "  <- chosen" : "");
     }
     report["skill"] = chosen;
     const std::filesystem::path out = out_.empty() ? std::filesystem::path(run_dir_) / "selected" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
-    const double before = returns_on(agent.agent().sac(), chosen, 1);
+    const double before = eval::mean_skill_return(agent.agent().sac(), chosen, skills, encoding, episodes_, seed_, 1);
     report["mean_return"] = before;
     std::printf("skill %d: mean extrinsic return %.2f on %s over %d episodes\n", chosen, before, encoding.name().c_str(),
                 episodes_);
@@ -109,36 +102,20 @@ class SelectCommand {
     io::save_safetensors(out / "policy.safetensors", policy);
 
     if (fine_tune_steps_ > 0) {
-      const DadsSettings& d = run.dads;
-      rl::SacLearnerConfig config;
-      config.collect_steps = d.collect_steps;
-      config.gradient_steps = d.gradient_steps;
-      config.replay_capacity = std::max(d.replay_capacity, d.batch_size);
-      config.evaluation_episodes = episodes_;
-      config.sac = agent.agent().sac().config();  // the skill's own SAC settings
-      Rng init = Rng::stream(seed_, {2}, Purpose::initialization);
-      auto learner = eval::fine_tuning_learner<BipedalWalker>(agent.agent().sac(), eval::one_hot_skill(chosen, skills),
-                                                             config, init);
-      BipedalWalker env(encoding, Rng::stream(seed_, {2}, Purpose::terrain).next());
-      Rng rng = Rng::stream(seed_, {2}, Purpose::training);
+      const rl::SacLearnerConfig config = eval::fine_tuning_config(agent.config().agent, episodes_);
       Progress progress(fine_tune_steps_);
-      for (int s = 1; s <= fine_tune_steps_; ++s) {
-        const auto step = learner.train_step(env, rng);
-        char status[96];
-        std::snprintf(status, sizeof status, "episode return %.1f", step.mean_episode_return);
-        progress.update(s, status);
-      }
-      Rng eval_rng = Rng::stream(seed_, {3}, Purpose::evaluation);
-      const double after = learner.evaluate(env, episodes_, eval_rng);
-      Rng before_rng = Rng::stream(seed_, {3}, Purpose::evaluation);
-      auto untouched = eval::fine_tuning_learner<BipedalWalker>(agent.agent().sac(), eval::one_hot_skill(chosen, skills),
-                                                               config, init);
-      const double start = untouched.evaluate(env, episodes_, before_rng);
+      auto tuned = eval::fine_tune_skill(agent.agent().sac(), chosen, skills, config, encoding, fine_tune_steps_, episodes_,
+                                         seed_, [&](int step, const rl::TrainStepReport& r) {
+                                           char status[96];
+                                           std::snprintf(status, sizeof status, "episode return %.1f", r.mean_episode_return);
+                                           progress.update(step, status);
+                                         });
+      const double start = tuned.return_before, after = tuned.return_after;
       report["fine_tuning"] = {{"steps", fine_tune_steps_}, {"return_before", start}, {"return_after", after},
                                {"terrain", "one terrain of the encoding, seed from --seed"}};
       std::printf("fine-tuned %d SAC steps on the extrinsic reward: return %.2f -> %.2f (same terrain, %d episodes)\n",
                   fine_tune_steps_, start, after, episodes_);
-      learner.sac().save(out / "fine_tuned");
+      tuned.learner.sac().save(out / "fine_tuned");
     }
     io::write_file_atomically(out / "selection.json", report.dump(2) + "\n");
     std::printf("outputs: %s/selection.json, %s/policy.safetensors%s\n", out.c_str(), out.c_str(),

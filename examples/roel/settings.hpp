@@ -1,6 +1,6 @@
 #pragma once
 // The `roel` command's settings: one aggregate per area, bound to CLI11 options (and so to
-// TOML keys through io::TomlConfig), stored in a run's config.json, and read back from it by
+// TOML keys through TomlConfig), stored in a run's config.json, and read back from it by
 // the commands that load a trained run (eval, render, select). Ranges are checked by the
 // library's own validate() functions, so there is one place per rule.
 #include <string>
@@ -12,48 +12,20 @@
 
 #include <roel/core/error.hpp>
 #include <roel/core/rng.hpp>
+#include <roel/core/settings.hpp>
 #include <roel/dads/learner.hpp>
 #include <roel/envs/bipedal_walker.hpp>
 #include <roel/poet/config.hpp>
 
 namespace roel::cli {
 
-/// A settings aggregate S declares its table once — `static void for_each_setting(f)` calling
-/// f(key, &S::member, help) — and `void validate(const std::string& where) const`; these three
-/// give it its `--<prefix>.<key>` options, its config.json object and its reading back.
-template <class S>
+/// The `--<prefix>.<key>` options of a settings table (core/settings.hpp gives its JSON), so
+/// TOML keys `[<prefix>] <key> = …` too.
+template <SettingsTable S>
 void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) {
   S::for_each_setting([&](const char* key, auto member, const char* help) {
     app.add_option("--" + prefix + "." + key, settings.*member, help)->capture_default_str();
   });
-}
-template <class S>
-nlohmann::json settings_to_json(const S& settings) {
-  nlohmann::json j = nlohmann::json::object();
-  S::for_each_setting([&](const char* key, auto member, const char*) { j[key] = settings.*member; });
-  return j;
-}
-/// Reads `j` (the object under `prefix` in a config.json) over the defaults: an unknown key or
-/// a wrong type is an error naming it; then validates.
-template <class S>
-S settings_from_json(const nlohmann::json& j, const std::string& where, const std::string& prefix) {
-  S s;
-  if (!j.is_object()) throw Error(where + ": '" + prefix + "' is not an object");
-  const nlohmann::json known = settings_to_json(s);
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (!known.contains(it.key()))
-      throw Error::invalid(where, prefix + "." + it.key(), it.value().dump(), "a " + prefix + " setting");
-  std::string key;
-  try {
-    S::for_each_setting([&](const char* k, auto member, const char*) {
-      key = k;
-      s.*member = j.value(k, s.*member);
-    });
-  } catch (const nlohmann::json::exception& e) {
-    throw Error::invalid(where, prefix + "." + key, j.at(key).dump(), "the type of its default (" + std::string(e.what()) + ")");
-  }
-  s.validate(where);
-  return s;
 }
 
 /// The DADS learner of ROEL's inner loop and of the DADS baselines (paper appendix A.1).

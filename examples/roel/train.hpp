@@ -8,14 +8,14 @@
 
 #include <CLI/CLI.hpp>
 
-#include <roel/io/toml_config.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 #ifdef ROEL_HAVE_MPI
 #include <roel/exec/mpi.hpp>
 #endif
 
 #include "settings.hpp"
 #include "subcommand.hpp"
+#include "toml_config.hpp"
 
 namespace roel::cli {
 
@@ -27,7 +27,7 @@ class TrainCommand {
         "Defaults are the paper's (appendix A.1, A.2); configs/paper.toml spells them out. With --resume,\n"
         "the run's own settings are used; only --poet.iterations (to extend) and the executor options apply.\n"
         "Across processes and nodes: mpiexec -n R roel train --executor mpi [--lanes-per-rank K] (docs/cluster.md).");
-    io::add_toml_config(*app_);
+    add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/")
         ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir from its latest checkpoint");
@@ -61,7 +61,7 @@ class TrainCommand {
 
   /// `on_iteration` sees each iteration's metrics line (the progress line is printed without it).
   int run(const ProgressCallback& on_iteration = {}) {
-    io::apply_toml_config(*app_);
+    apply_toml_config(*app_);
     if (executor_ == "mpi") return run_mpi();
     if (executor_ != "threads")
       throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");

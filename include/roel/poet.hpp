@@ -1,7 +1,35 @@
 #pragma once
-/// roel's main entry point: the generic POET<Env, Learner, Novelty, Executor> loop with its
-/// executors, novelty policies and run directory, plus everything the umbrella header brings.
-#include "roel/roel.hpp"
+/// The generic POET<Env, Learner, Novelty, Executor> loop for a user's own environment: the loop
+/// with its executors, novelty policies and run directory, and the learners it can train (DADS,
+/// SAC, ES) with their networks. No environment comes with it — in particular no Box2D — so a
+/// project with its own environment compiles against it alone. The paper's BipedalWalker, the
+/// ROEL and OriginalPOET instantiations and rendering are in <roel/roel.hpp>.
+#include "roel/version.hpp"
+#include "roel/concepts.hpp"
+#include "roel/core/error.hpp"
+#include "roel/core/progress.hpp"
+#include "roel/core/rng.hpp"
+#include "roel/core/types.hpp"
+#include "roel/io/atomic_file.hpp"
+#include "roel/io/safetensors.hpp"
+#include "roel/nn/activation.hpp"
+#include "roel/nn/adam.hpp"
+#include "roel/nn/init.hpp"
+#include "roel/nn/loss.hpp"
+#include "roel/nn/mixture_gaussian.hpp"
+#include "roel/nn/mlp.hpp"
+#include "roel/nn/mlp_io.hpp"
+#include "roel/nn/normalizer.hpp"
+#include "roel/nn/tanh_gaussian.hpp"
+#include "roel/rl/es.hpp"
+#include "roel/rl/replay_buffer.hpp"
+#include "roel/rl/reward.hpp"
+#include "roel/rl/sac.hpp"
+#include "roel/rl/sac_learner.hpp"
+#include "roel/dads/dads_reward.hpp"
+#include "roel/dads/learner.hpp"
+#include "roel/dads/skill_dynamics.hpp"
+#include "roel/dads/skill_prior.hpp"
 #include "roel/exec/serial.hpp"
 #include "roel/exec/threads.hpp"
 #include "roel/poet/config.hpp"
@@ -9,15 +37,3 @@
 #include "roel/poet/loop.hpp"
 #include "roel/poet/novelty.hpp"
 #include "roel/poet/run_directory.hpp"
-
-namespace roel {
-
-/// ROEL (the paper): POET over BipedalWalker with the DADS learner and PATA-EC novelty.
-template <class Exec = ThreadExecutor>
-using ROEL = POET<BipedalWalker, dads::DadsLearner<BipedalWalker>, PataEc, Exec>;
-
-/// Original POET (Wang et al. 2019): ES on extrinsic return, hand-designed encoding distance.
-template <class Exec = ThreadExecutor>
-using OriginalPOET = POET<BipedalWalker, rl::EsLearner<BipedalWalker>, EncodingDistance, Exec>;
-
-}  // namespace roel

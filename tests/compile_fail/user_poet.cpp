@@ -8,6 +8,12 @@
 #include <nlohmann/json.hpp>
 #include <roel/poet.hpp>
 
+// <roel/poet.hpp> is the generic loop: a user's environment must not pay for Box2D (b2_math.h is
+// included by every Box2D header the walker uses).
+#ifdef B2_MATH_H
+#error "<roel/poet.hpp> includes Box2D"
+#endif
+
 namespace user {
 
 /// The fewest members an encoding needs under PATA-EC: no `distance`.

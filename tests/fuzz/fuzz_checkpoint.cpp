@@ -21,7 +21,7 @@
 #include <vector>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
 

@@ -1,4 +1,4 @@
-// libFuzzer target: the `roel` command's TOML config reader (io::TomlConfig) on the real
+// libFuzzer target: the `roel` command's TOML config reader (cli::TomlConfig) on the real
 // option set of `roel train` and `roel dads`. Any text is either applied or refused with
 // roel::Error (malformed TOML, unknown keys, wrong types, values the settings' validate()
 // refuses); no other exception or crash gets through.
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include <roel/io/toml_config.hpp>
+#include "toml_config.hpp"
 
 #include "dads_baseline.hpp"
 #include "train.hpp"
@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     root.parse(2, argv);
     try {
       std::istringstream input(text);
-      const roel::io::TomlConfig reader(&app, "fuzz.toml");
-      roel::io::apply_config_items(app, reader.from_config(input), "fuzz.toml");
+      const roel::cli::TomlConfig reader(&app, "fuzz.toml");
+      roel::cli::apply_config_items(app, reader.from_config(input), "fuzz.toml");
       train.settings_check();
       dads.settings_check();
     } catch (const roel::Error&) {

@@ -22,7 +22,7 @@
 
 #include <roel/envs/point_mass.hpp>
 #include <roel/exec/mpi.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
 

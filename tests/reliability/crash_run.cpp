@@ -25,7 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/poet.hpp>
+#include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
 

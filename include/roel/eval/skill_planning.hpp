@@ -34,6 +34,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 
 namespace roel::eval {
@@ -74,11 +75,7 @@ struct SkillPlannerConfig {
     f("state_clip", &SkillPlannerConfig::state_clip,
       "keep predicted states within this many sigma of the dynamics' training states (0: unbounded)");
   }
-  nlohmann::json to_json() const {
-    nlohmann::json j = nlohmann::json::object();
-    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
-    return j;
-  }
+  nlohmann::json to_json() const { return settings_to_json(*this); }
 };
 
 /// What a skill dynamics model must offer the planner: widths, which observation entries it

@@ -1,20 +1,20 @@
 #pragma once
 /// PoetConfig — the parameters of the POET loop, with ROEL's values (paper appendix A.2) as the
-/// defaults. Validated in one place, serialized to/from JSON in one place.
+/// defaults. Validated in one place; JSON and the command's options from its settings table.
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
-#include "roel/core/suggest.hpp"
+#include "roel/core/settings.hpp"
 
 namespace roel {
 
 struct PoetConfig {
+  static constexpr const char* settings_name = "POET";
   std::uint64_t seed = 0;                 ///< master seed: every random stream derives from it
   int iterations = 24;                    ///< outer-loop iterations (paper: 24)
   int capacity = 6;                       ///< active ea-pairs (paper: 6)
@@ -113,55 +113,11 @@ struct PoetConfig {
       throw Error::invalid(where, "mc_upper", mc_upper, "a finite number ≥ mc_lower (" + std::to_string(mc_lower) + ")");
   }
 
-  nlohmann::json to_json() const {
-    nlohmann::json j = nlohmann::json::object();
-    for_each_setting([&](const char* key, auto member, const char*) { j[key] = this->*member; });
-    return j;
-  }
-
+  nlohmann::json to_json() const { return settings_to_json(*this); }
   /// Reads every key present (absent keys keep their defaults); unknown keys and wrong types
   /// are errors naming the key.
   static PoetConfig from_json(const nlohmann::json& j, const std::string& where = "PoetConfig") {
-    if (!j.is_object()) throw Error(where + ": expected a JSON object of POET settings");
-    PoetConfig c;
-    const nlohmann::json known = c.to_json();
-    std::vector<std::string> names;
-    for (auto it = known.begin(); it != known.end(); ++it) names.push_back(it.key());
-    for (auto it = j.begin(); it != j.end(); ++it)
-      if (!known.contains(it.key()))
-        throw Error::invalid(where, it.key(), it.value().dump(),
-                             "a known POET setting" + did_you_mean(it.key(), names));
-    for_each_setting([&](const char* key, auto member, const char*) {
-      if (!j.contains(key)) return;
-      auto& field = c.*member;
-      const auto& v = j.at(key);
-      using T = std::remove_reference_t<decltype(field)>;
-      if constexpr (std::is_same_v<T, std::string>) {
-        if (!v.is_string()) throw Error::invalid(where, key, v.dump(), "a string");
-      } else if constexpr (std::is_same_v<T, bool>) {
-        if (!v.is_boolean()) throw Error::invalid(where, key, v.dump(), "true or false");
-      } else if constexpr (std::is_same_v<T, double>) {
-        if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
-      } else {
-        if (!v.is_number_integer()) throw Error::invalid(where, key, v.dump(), "an integer");
-        if constexpr (std::is_unsigned_v<T>) {
-          if (v.is_number_integer() && !v.is_number_unsigned())
-            throw Error::invalid(where, key, v.dump(), "a non-negative integer");
-        } else {
-          // get<int> would wrap 4294967297 to 1: refuse what does not fit.
-          const bool fits = v.is_number_unsigned()
-                                ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
-                                : v.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
-                                      v.get<std::int64_t>() <= std::numeric_limits<T>::max();
-          if (!fits)
-            throw Error::invalid(where, key, v.dump(),
-                                 "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
-        }
-      }
-      field = v.get<T>();
-    });
-    c.validate(where);
-    return c;
+    return settings_from_json<PoetConfig>(j, where);
   }
 };
 

@@ -11,8 +11,8 @@
 /// refused with the closest known one suggested. Every error is a `roel::Error` naming the file,
 /// the key, the value and what was expected.
 ///
-/// Needs CLI11 and toml++ (Debian: libcli11-dev, libtomlplusplus-dev); not part of the
-/// umbrella header, so the library itself does not depend on them.
+/// Needs CLI11 and toml++ (Debian: libcli11-dev, libtomlplusplus-dev): the command's alone, not
+/// the library's, which depends on neither.
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -27,7 +27,7 @@
 #include "roel/core/error.hpp"
 #include "roel/core/suggest.hpp"
 
-namespace roel::io {
+namespace roel::cli {
 
 class TomlConfig : public CLI::ConfigTOML {
  public:
@@ -187,4 +187,4 @@ inline void apply_toml_config(CLI::App& app) {
   apply_config_items(app, reader.from_config(input), path);
 }
 
-}  // namespace roel::io
+}  // namespace roel::cli

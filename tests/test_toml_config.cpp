@@ -1,0 +1,85 @@
+// The roel command's TOML config reader (examples/roel/toml_config.hpp): dotted keys set
+// options, the command line overrides the file, and every bad key, type or line is refused with
+// file, key, value and what was expected.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "support/fixtures.hpp"
+#include "toml_config.hpp"
+
+namespace {
+
+std::filesystem::path temp_file(const std::string& name) {
+  return roel::testing::scratch_dir("test_toml_config", name);
+}
+
+struct TomlFixture {
+  CLI::App app{"test"};
+  int iterations = 24;
+  double rate = 3e-4;
+  std::vector<int> hidden{512, 512};
+  bool flag = false;
+  std::string name = "x";
+  TomlFixture() {
+    roel::cli::add_toml_config(app);
+    app.add_option("--poet.iterations", iterations);
+    app.add_option("--dads.learning_rate", rate);
+    app.add_option("--dads.hidden", hidden);
+    app.add_flag("--resume", flag);
+    app.add_option("--name", name);
+  }
+  void parse(const std::string& toml, std::vector<std::string> args) {
+    const auto path = temp_file("config.toml");
+    {
+      std::ofstream out(path);
+      out << toml;
+    }
+    args.insert(args.begin(), {"test", "--config", path.string()});
+    std::vector<const char*> argv;
+    for (const auto& a : args) argv.push_back(a.c_str());
+    app.parse(static_cast<int>(argv.size()), argv.data());
+    roel::cli::apply_toml_config(app);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a TOML config sets options by dotted keys, and the command line overrides it") {
+  TomlFixture f;
+  f.parse("name = \"run\"\nresume = true\n[poet]\niterations = 6\n[dads]\nlearning_rate = 1e-3\nhidden = [64, 32]\n",
+          {"--poet.iterations", "9"});
+  CHECK(f.iterations == 9);
+  CHECK(f.rate == doctest::Approx(1e-3));
+  CHECK(f.hidden == std::vector<int>{64, 32});
+  CHECK(f.flag);
+  CHECK(f.name == "run");
+}
+
+TEST_CASE("a TOML config with an unknown key names it and suggests the closest known one") {
+  TomlFixture f;
+  CHECK_THROWS_WITH_AS(f.parse("[poet]\niteratons = 6\n", {}),
+                       doctest::Contains("config.toml:2: key 'poet.iteratons' = 6: expected a setting of this command "
+                                         "(did you mean 'poet.iterations'?)"),
+                       roel::Error);
+  TomlFixture g;
+  CHECK_THROWS_WITH_AS(g.parse("learning_rate = 0.1\n", {}), doctest::Contains("did you mean 'dads.learning_rate'?"),
+                       roel::Error);
+}
+
+TEST_CASE("a TOML config refuses wrong types and malformed text with file and line") {
+  TomlFixture a;
+  CHECK_THROWS_WITH_AS(a.parse("[poet]\niterations = \"six\"\n", {}),
+                       doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"), roel::Error);
+  TomlFixture b;
+  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"), roel::Error);
+  TomlFixture c;
+  CHECK_THROWS_WITH_AS(c.parse("resume = 1\n", {}), doctest::Contains("expected true or false"), roel::Error);
+  TomlFixture d;
+  CHECK_THROWS_WITH_AS(d.parse("[poet\niterations = 3\n", {}), doctest::Contains("config.toml:1:"), roel::Error);
+  CHECK_THROWS_WITH_AS(TomlFixture().parse("[dads]\nlearning_rate = 1e-3\nlearning_rate = 2e-3\n", {}),
+                       doctest::Contains("malformed TOML"), roel::Error);
+}
