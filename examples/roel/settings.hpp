@@ -131,16 +131,7 @@ struct DadsSettings {
 };
 
 /// How ROEL's terrains mutate (roel::TerrainMutation) as options `--terrain.<field>`.
-inline void add_terrain_options(CLI::App& app, TerrainMutation& m) {
-  app.add_option("--terrain.max_ground_roughness", m.max_ground_roughness,
-                 "highest roughness a mutation reaches (POET: 10; the paper's ROEL saw at most 1)")
-      ->capture_default_str();
-  app.add_option("--terrain.max_pit_gap", m.max_pit_gap, "highest pit-gap bound a mutation reaches (POET: 8)")
-      ->capture_default_str();
-  app.add_option("--terrain.max_stump_height", m.max_stump_height, "highest stump-height bound (POET: 5)")
-      ->capture_default_str();
-  app.add_option("--terrain.stair", m.stair, "mutate stairs too (paper: not used in training)")->capture_default_str();
-}
+inline void add_terrain_options(CLI::App& app, TerrainMutation& m) { add_setting_options(app, m, "terrain"); }
 
 /// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
 inline void add_poet_options(CLI::App& app, PoetConfig& c) {

@@ -30,6 +30,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 
 namespace roel {
 
@@ -60,10 +61,26 @@ struct TerrainMutation {
   double max_stump_height = 5.0;
   double max_stair_height = 5.0;
 
+  static constexpr const char* settings_name = "terrain mutation";
+  /// The settings as a table (core/settings.hpp): its JSON and the command's --terrain.* options.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("roughness", &TerrainMutation::roughness, "mutate the ground roughness (POET: yes)");
+    f("pit", &TerrainMutation::pit, "mutate pits (POET: yes)");
+    f("stump", &TerrainMutation::stump, "mutate stumps (POET: yes)");
+    f("stair", &TerrainMutation::stair, "mutate stairs too (paper: not used in training)");
+    f("max_ground_roughness", &TerrainMutation::max_ground_roughness,
+      "highest roughness a mutation reaches (POET: 10; the paper's ROEL saw at most 1)");
+    f("max_pit_gap", &TerrainMutation::max_pit_gap, "highest pit-gap bound a mutation reaches (POET: 8)");
+    f("max_stump_height", &TerrainMutation::max_stump_height, "highest stump-height bound (POET: 5)");
+    f("max_stair_height", &TerrainMutation::max_stair_height, "highest stair-height bound (POET: 5)");
+  }
   /// Throws roel::Error naming the bound that lies outside [0, the encoding's maximum].
   void validate(const std::string& where = "TerrainMutation") const;
-  nlohmann::json to_json() const;
-  static TerrainMutation from_json(const nlohmann::json& j, const std::string& where);
+  nlohmann::json to_json() const { return settings_to_json(*this); }
+  static TerrainMutation from_json(const nlohmann::json& j, const std::string& where) {
+    return settings_from_json<TerrainMutation>(j, where);
+  }
   friend bool operator==(const TerrainMutation&, const TerrainMutation&) = default;
 };
 
@@ -381,38 +398,6 @@ inline void TerrainMutation::validate(const std::string& where) const {
   check("max_stump_height", max_stump_height, TerrainEncoding::max_stump_height);
   check("max_stair_height", max_stair_height, TerrainEncoding::max_stair_height);
   if (!roughness && !pit && !stump && !stair) throw Error(where + ": no mutation category enabled");
-}
-
-inline nlohmann::json TerrainMutation::to_json() const {
-  return {{"roughness", roughness},
-          {"pit", pit},
-          {"stump", stump},
-          {"stair", stair},
-          {"max_ground_roughness", max_ground_roughness},
-          {"max_pit_gap", max_pit_gap},
-          {"max_stump_height", max_stump_height},
-          {"max_stair_height", max_stair_height}};
-}
-
-inline TerrainMutation TerrainMutation::from_json(const nlohmann::json& j, const std::string& where) {
-  TerrainMutation m;
-  if (!j.is_object()) throw Error(where + ": the terrain mutation settings are not an object");
-  const nlohmann::json known = m.to_json();
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!known.contains(it.key())) throw Error::invalid(where, it.key(), it.value().dump(), "a terrain mutation setting");
-    if (known[it.key()].is_boolean() != it.value().is_boolean() || !(it.value().is_boolean() || it.value().is_number()))
-      throw Error::invalid(where, it.key(), it.value().dump(), known[it.key()].is_boolean() ? "true or false" : "a number");
-  }
-  m.roughness = j.value("roughness", m.roughness);
-  m.pit = j.value("pit", m.pit);
-  m.stump = j.value("stump", m.stump);
-  m.stair = j.value("stair", m.stair);
-  m.max_ground_roughness = j.value("max_ground_roughness", m.max_ground_roughness);
-  m.max_pit_gap = j.value("max_pit_gap", m.max_pit_gap);
-  m.max_stump_height = j.value("max_stump_height", m.max_stump_height);
-  m.max_stair_height = j.value("max_stair_height", m.max_stair_height);
-  m.validate(where);
-  return m;
 }
 
 /// Original POET's hand-designed novelty metric: the unnormalized Euclidean distance between
