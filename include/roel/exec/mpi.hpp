@@ -133,21 +133,14 @@ inline std::pair<nlohmann::json, std::string_view> unpack(std::string_view bytes
   return {nlohmann::json::parse(bytes.substr(8, n)), bytes.substr(8 + n)};
 }
 
-// Doubles travel as their bit patterns: exact, and NaN-safe (JSON has no NaN).
+// Scores travel as their bit patterns: exact, and NaN-safe (JSON has no NaN).
 inline std::uint64_t bits(double x) noexcept { return std::bit_cast<std::uint64_t>(x); }
 inline double from_bits(std::uint64_t b) noexcept { return std::bit_cast<double>(b); }
 
-inline nlohmann::json rng_to_json(const Rng& rng) {
-  const Rng::State s = rng.state();
-  return {{"words", s.words}, {"has_spare", s.has_spare}, {"spare", bits(s.spare)}};
-}
+// Streams travel in the checkpoints' form (core/rng.hpp): one serializer of Rng::State.
 inline Rng rng_from_json(const nlohmann::json& j) {
-  Rng::State s;
-  s.words = j.at("words").get<std::array<std::uint64_t, 4>>();
-  s.has_spare = j.at("has_spare").get<bool>();
-  s.spare = from_bits(j.at("spare").get<std::uint64_t>());
   Rng rng;
-  rng.set_state(s);
+  rng.set_state(rng_state_from_json(j));
   return rng;
 }
 
@@ -500,8 +493,8 @@ class MpiExecutor {
                                   {"terrain_seed", job.terrain_seed},
                                   {"training_steps", job.training_steps},
                                   {"keep_trained", job.trained_in_place != nullptr},
-                                  {"training", mpi_detail::rng_to_json(job.training)},
-                                  {"evaluation", mpi_detail::rng_to_json(job.evaluation)}};
+                                  {"training", roel::to_json(job.training.state())},
+                                  {"evaluation", roel::to_json(job.evaluation.state())}};
       evict.clear();
       const std::string message = mpi_detail::pack(header, payload);
       send(message, worker, mpi_detail::job_tag, "job " + std::to_string(i));
