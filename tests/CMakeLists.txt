@@ -38,11 +38,11 @@ endforeach()
 if("ffmpeg" IN_LIST ROEL_REQUIRE)
   target_compile_definitions(roel_test_render PRIVATE ROEL_EXPECT_FFMPEG)
 endif()
-# The roel command's TOML reader (examples/roel/toml_config.hpp: the command's, not the library's).
+# The roel command's settings and TOML reader (examples/roel: the command's, not the library's).
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
-target_link_libraries(roel_test_toml_config PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
-target_include_directories(roel_test_toml_config PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)
+target_link_libraries(roel_test_command_settings PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
+target_include_directories(roel_test_command_settings PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)
 # The shipped skills (models/) load as the command loads runs (examples/roel/runs.hpp).
 target_link_libraries(roel_test_models PRIVATE CLI11::CLI11 tomlplusplus::tomlplusplus)
 target_include_directories(roel_test_models PRIVATE ${PROJECT_SOURCE_DIR}/examples/roel)

@@ -28,25 +28,38 @@ void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) 
   });
 }
 
-/// The DADS learner of ROEL's inner loop and of the DADS baselines (paper appendix A.1).
+/// The library's DADS learner defaults (the paper's appendix A.1 as the reference runs them):
+/// DadsSettings reads every default it has from here instead of declaring it again.
+inline const dads::DadsLearnerConfig& library_dads_defaults() {
+  static const dads::DadsLearnerConfig defaults;
+  return defaults;
+}
+
+/// The DADS learner of ROEL's inner loop and of the DADS baselines (paper appendix A.1), as flat
+/// settings: one value where the learner has several fields (`hidden` sets the actor, critics and
+/// skill dynamics; `learning_rate` their three Adam rates).
 struct DadsSettings {
-  int skills = 20;                         ///< D one-hot skills, uniform prior
-  std::vector<int> hidden{512, 512};       ///< actor, critics and skill dynamics
-  int collect_steps = 500;                 ///< environment steps per DADS step
-  int gradient_steps = 64;                 ///< SAC updates per DADS step
-  int dynamics_steps = 8;                  ///< skill-dynamics Adam steps per DADS step
-  int batch_size = 256;
-  double learning_rate = 3e-4;             ///< actor, critics and dynamics
-  double alpha = 1.0;                      ///< entropy temperature: initial value when learned
-  bool learn_alpha = true;                 ///< tune α towards target_entropy (reference) or keep it fixed
-  double target_entropy = -2.0;            ///< −|A|/2, TF-Agents 0.4's default (DADS pins it)
-  double reward_scale = 10.0;              ///< 1/agent_entropy (reference: agent_entropy 0.1)
-  int replay_capacity = 10000;
-  int initial_collect_steps = 2000;        ///< untrained-policy steps before the first DADS step's
-  int evaluation_episodes = 5;             ///< episodes of a POET score
-  std::string score = "step_mean";         ///< POET score: intrinsic reward per step, or episode_return
-  std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
-  bool reward_once_per_step = true;        ///< score the buffer once per DADS step (same rewards, faster)
+  int skills = 20;  ///< D one-hot skills, uniform prior (paper: 20; the prior's size, not a learner field)
+  std::vector<int> hidden = library_dads_defaults().agent.sac.actor_hidden;  ///< actor, critics, skill dynamics
+  int collect_steps = library_dads_defaults().agent.collect_steps;         ///< environment steps per DADS step
+  int gradient_steps = library_dads_defaults().agent.gradient_steps;       ///< SAC updates per DADS step
+  int dynamics_steps = library_dads_defaults().dynamics.steps_per_iteration;  ///< skill-dynamics Adam steps per DADS step
+  int batch_size = library_dads_defaults().agent.sac.batch_size;
+  double learning_rate = library_dads_defaults().agent.sac.actor_learning_rate;  ///< actor, critics and dynamics
+  double alpha = library_dads_defaults().agent.sac.alpha;  ///< entropy temperature: initial value when learned
+  bool learn_alpha = library_dads_defaults().agent.sac.learn_alpha;  ///< tune α towards target_entropy (reference)
+  /// −|A|/2, TF-Agents 0.4's default (DADS pins it): what DadsLearner fills in for an unset one.
+  double target_entropy = -0.5 * BipedalWalker::action_dim;
+  double reward_scale = library_dads_defaults().agent.sac.reward_scale;  ///< 1/agent_entropy (reference: 10)
+  int replay_capacity = library_dads_defaults().agent.replay_capacity;
+  int initial_collect_steps = library_dads_defaults().initial_collect_steps;  ///< untrained-policy steps first
+  int evaluation_episodes = library_dads_defaults().agent.evaluation_episodes;  ///< episodes of a POET score
+  /// POET score: intrinsic reward per step ("step_mean"), or "episode_return".
+  std::string score = library_dads_defaults().score == dads::DadsLearnerConfig::Score::step_mean ? "step_mean"
+                                                                                                 : "episode_return";
+  /// Skill-dynamics σ: "fixed" (unit, reference) or "learned".
+  std::string variance = library_dads_defaults().dynamics.variance == nn::MixtureVariance::fixed_unit ? "fixed" : "learned";
+  bool reward_once_per_step = library_dads_defaults().reward_once_per_step;  ///< score the buffer once per DADS step
 
   /// The settings as a table: f(key, &DadsSettings::member, help). The --dads.* options and the
   /// JSON of config.json both come from it.

@@ -1,6 +1,7 @@
-// The roel command's TOML config reader (examples/roel/toml_config.hpp): dotted keys set
-// options, the command line overrides the file, and every bad key, type or line is refused with
-// file, key, value and what was expected.
+// The roel command's settings (examples/roel/settings.hpp): their defaults are the library's;
+// and its TOML config reader (toml_config.hpp): dotted keys set options, the command line
+// overrides the file, and every bad key, type or line is refused with file, key, value and what
+// was expected.
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -8,13 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "settings.hpp"
 #include "support/fixtures.hpp"
 #include "toml_config.hpp"
 
 namespace {
 
 std::filesystem::path temp_file(const std::string& name) {
-  return roel::testing::scratch_dir("test_toml_config", name);
+  return roel::testing::scratch_dir("test_command_settings", name);
 }
 
 struct TomlFixture {
@@ -82,4 +84,40 @@ TEST_CASE("a TOML config refuses wrong types and malformed text with file and li
   CHECK_THROWS_WITH_AS(d.parse("[poet\niterations = 3\n", {}), doctest::Contains("config.toml:1:"), roel::Error);
   CHECK_THROWS_WITH_AS(TomlFixture().parse("[dads]\nlearning_rate = 1e-3\nlearning_rate = 2e-3\n", {}),
                        doctest::Contains("malformed TOML"), roel::Error);
+}
+
+TEST_CASE("the command's default DADS settings make the library's default DADS learner") {
+  // The flat settings hold one value where the learner has several fields: a library default
+  // they cannot express (say, critics wider than the actor) would show here.
+  const roel::dads::DadsLearnerConfig made = roel::cli::DadsSettings{}.learner_config();
+  const roel::dads::DadsLearnerConfig library;
+  CHECK(made.agent.collect_steps == library.agent.collect_steps);
+  CHECK(made.agent.gradient_steps == library.agent.gradient_steps);
+  CHECK(made.agent.replay_capacity == library.agent.replay_capacity);
+  CHECK(made.agent.evaluation_episodes == library.agent.evaluation_episodes);
+  CHECK(made.agent.warmup_steps == library.agent.warmup_steps);
+  CHECK(made.agent.sac.actor_hidden == library.agent.sac.actor_hidden);
+  CHECK(made.agent.sac.critic_hidden == library.agent.sac.critic_hidden);
+  CHECK(made.agent.sac.batch_size == library.agent.sac.batch_size);
+  CHECK(made.agent.sac.actor_learning_rate == library.agent.sac.actor_learning_rate);
+  CHECK(made.agent.sac.critic_learning_rate == library.agent.sac.critic_learning_rate);
+  CHECK(made.agent.sac.alpha == library.agent.sac.alpha);
+  CHECK(made.agent.sac.learn_alpha == library.agent.sac.learn_alpha);
+  CHECK(made.agent.sac.reward_scale == library.agent.sac.reward_scale);
+  CHECK(made.initial_collect_steps == library.initial_collect_steps);
+  CHECK(made.score == library.score);
+  CHECK(made.reward_once_per_step == library.reward_once_per_step);
+  CHECK(made.dynamics.hidden == library.dynamics.hidden);
+  CHECK(made.dynamics.batch_size == library.dynamics.batch_size);
+  CHECK(made.dynamics.learning_rate == library.dynamics.learning_rate);
+  CHECK(made.dynamics.steps_per_iteration == library.dynamics.steps_per_iteration);
+  CHECK(made.dynamics.variance == library.dynamics.variance);
+  // The one default filled in by type: DadsLearner's −|A|/2 for an unset target entropy.
+  CHECK_FALSE(library.agent.sac.target_entropy.has_value());
+  CHECK(*made.agent.sac.target_entropy == -0.5 * roel::BipedalWalker::action_dim);
+  // And they round-trip through config.json.
+  const roel::cli::DadsSettings s;
+  CHECK(roel::settings_to_json(roel::cli::DadsSettings::from_json(s.to_json(), "t")) == s.to_json());
+  CHECK_THROWS_WITH_AS(roel::cli::DadsSettings::from_json({{"skils", 8}}, "config.json"),
+                       doctest::Contains("did you mean 'skills'"), roel::Error);
 }
