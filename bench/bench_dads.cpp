@@ -54,7 +54,7 @@ void one_hot_enumerated(benchmark::State& state, Eigen::Index chunk_columns, std
   roel::Rng rng(1);
   const auto dynamics = paper_dynamics(rng, skill_count);
   const roel::dads::DiscreteUniformPrior prior(skill_count);
-  const Batch b = random_batch(rng, prior.sample(transitions, rng));
+  const Batch b = random_batch(rng, prior.sample(rng, transitions));
   roel::dads::DadsRewardWorkspace<float> ws;
   if (chunk_columns > 0) ws.chunk_columns = chunk_columns;
   roel::Vector rewards(transitions);
@@ -76,8 +76,8 @@ void BM_dads_reward_continuous_L100(benchmark::State& state) {
   roel::Rng rng(2);
   const auto dynamics = paper_dynamics(rng, skill_count);
   const roel::dads::ContinuousUniformPrior prior(skill_count);
-  const Batch b = random_batch(rng, prior.sample(transitions, rng));
-  const roel::Matrix alternatives = prior.sample(100 * transitions, rng);
+  const Batch b = random_batch(rng, prior.sample(rng, transitions));
+  const roel::Matrix alternatives = prior.sample(rng, 100 * transitions);
   roel::dads::DadsRewardWorkspace<float> ws;
   roel::Vector rewards(transitions);
   for (auto _ : state) {
@@ -93,7 +93,7 @@ void BM_dads_reward_naive_one_hot(benchmark::State& state) {
   roel::Rng rng(1);
   const auto dynamics = paper_dynamics(rng, skill_count);
   const roel::dads::DiscreteUniformPrior prior(skill_count);
-  const Batch b = random_batch(rng, prior.sample(transitions, rng));
+  const Batch b = random_batch(rng, prior.sample(rng, transitions));
   roel::Vector rewards(transitions);
   for (auto _ : state) {
     roel::dads::naive::dads_reward(dynamics, b.observations, b.next_observations, b.skills,
@@ -108,7 +108,7 @@ void BM_skill_dynamics_train_8_steps(benchmark::State& state) {
   auto dynamics = paper_dynamics(rng, skill_count);
   const roel::dads::DiscreteUniformPrior prior(skill_count);
   roel::Rng data_rng(4);
-  roel::Matrix skills = prior.sample(2048, data_rng);
+  roel::Matrix skills = prior.sample(data_rng, 2048);
   Batch b;
   b.observations = roel::Matrix::Random(observation_dim, 2048);
   b.next_observations = b.observations + 0.1f * roel::Matrix::Random(observation_dim, 2048);

@@ -77,7 +77,7 @@ Transitions random_transitions(Rng& rng, int obs_dim, int D, Eigen::Index B) {
   Transitions t;
   t.observations = uniform_matrix<float>(rng, obs_dim, B);
   t.next_observations = t.observations + uniform_matrix<float>(rng, obs_dim, B, -0.3, 0.3);
-  t.skills = DiscreteUniformPrior(D).sample(B, rng);
+  t.skills = DiscreteUniformPrior(D).sample(rng, B);
   return t;
 }
 
@@ -89,7 +89,7 @@ Transitions random_transitions(Rng& rng, int obs_dim, int D, Eigen::Index B) {
 TEST_CASE("DiscreteUniformPrior draws one-hot skills with uniform frequencies") {
   Rng rng(1);
   const DiscreteUniformPrior prior(20);
-  const roel::Matrix z = prior.sample(20000, rng);
+  const roel::Matrix z = prior.sample(rng, 20000);
   CHECK(z.rows() == 20);
   CHECK(((z.array() == 0.0f) || (z.array() == 1.0f)).all());
   CHECK((z.colwise().sum().array() == 1.0f).all());
@@ -111,7 +111,7 @@ TEST_CASE("DiscreteUniformPrior enumerates every skill once") {
 TEST_CASE("ContinuousUniformPrior draws within [-1, 1] with the uniform's moments") {
   Rng rng(2);
   const ContinuousUniformPrior prior(3);
-  const roel::Matrix z = prior.sample(30000, rng);
+  const roel::Matrix z = prior.sample(rng, 30000);
   CHECK(z.rows() == 3);
   CHECK(z.minCoeff() >= -1.0f);
   CHECK(z.maxCoeff() < 1.0f);
@@ -123,8 +123,8 @@ TEST_CASE("ContinuousUniformPrior draws within [-1, 1] with the uniform's moment
 
 TEST_CASE("Priors are deterministic given the stream") {
   Rng a(9), b(9);
-  CHECK(DiscreteUniformPrior(5).sample(100, a) == DiscreteUniformPrior(5).sample(100, b));
-  CHECK(ContinuousUniformPrior(2).sample(100, a) == ContinuousUniformPrior(2).sample(100, b));
+  CHECK(DiscreteUniformPrior(5).sample(a, 100) == DiscreteUniformPrior(5).sample(b, 100));
+  CHECK(ContinuousUniformPrior(2).sample(a, 100) == ContinuousUniformPrior(2).sample(b, 100));
 }
 
 TEST_CASE("Skill resampling is off by default and consumes no random numbers") {
@@ -157,7 +157,7 @@ TEST_CASE("Priors and resampling refuse invalid settings with roel::Error") {
   CHECK_THROWS_AS(ContinuousUniformPrior(2, {0.0, -1}), roel::Error);
   Rng rng(1);
   roel::Matrix wrong(3, 4);
-  CHECK_THROWS_AS(DiscreteUniformPrior(4).sample(wrong, rng), roel::Error);
+  CHECK_THROWS_AS(DiscreteUniformPrior(4).sample(rng, wrong), roel::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -355,7 +355,7 @@ TEST_CASE("Skill dynamics learns a known linear system") {
   C << 0.5f, -0.5f, 0.0f, 0.0f, 0.0f, 0.0f, 0.5f, -0.5f, 0.2f, 0.2f, -0.2f, -0.2f;
   auto make = [&](Eigen::Index n, roel::Matrix& s, roel::Matrix& next, roel::Matrix& z) {
     s = uniform_matrix<float>(rng, 3, n);
-    z = DiscreteUniformPrior(4).sample(n, rng);
+    z = DiscreteUniformPrior(4).sample(rng, n);
     next = s + A * s + C * z;
   };
   roel::Matrix s, next, z;
@@ -380,7 +380,7 @@ TEST_CASE("Skill dynamics restricted to chosen dimensions sees and predicts only
   CHECK(dynamics.head().target_dim() == 2);
   roel::Matrix obs = uniform_matrix<float>(rng, 5, 4);
   roel::Matrix next = obs + uniform_matrix<float>(rng, 5, 4, -0.1, 0.1);
-  const roel::Matrix z = DiscreteUniformPrior(3).sample(4, rng);
+  const roel::Matrix z = DiscreteUniformPrior(3).sample(rng, 4);
   const roel::Vector before = dynamics.log_prob(obs, next, z);
   const roel::Matrix predicted = dynamics.predict_next(obs, z);
   CHECK(predicted.rows() == 2);
@@ -398,7 +398,7 @@ TEST_CASE("Skill dynamics training moves the moving statistics; inference leaves
   SkillDynamics<float> dynamics(small_config(2, 2, {8}), rng);
   const roel::Matrix obs = uniform_matrix<float>(rng, 2, 64, 2.0, 4.0);
   const roel::Matrix next = obs + uniform_matrix<float>(rng, 2, 64, 0.0, 1.0);
-  const roel::Matrix z = DiscreteUniformPrior(2).sample(64, rng);
+  const roel::Matrix z = DiscreteUniformPrior(2).sample(rng, 64);
   dynamics.log_prob(obs, next, z);
   CHECK(dynamics.input_normalizer().mean().isZero());
   dynamics.train(obs, next, z, 1, rng);
@@ -535,8 +535,8 @@ TEST_CASE("Reward kernel equals the naive implementation for continuous skills")
   const ContinuousUniformPrior prior(3);
   const roel::Matrix obs = uniform_matrix<float>(rng, 4, 29);
   const roel::Matrix next = obs + uniform_matrix<float>(rng, 4, 29, -0.3, 0.3);
-  const roel::Matrix z = prior.sample(29, rng);
-  const roel::Matrix alternatives = prior.sample(100 * 29, rng);
+  const roel::Matrix z = prior.sample(rng, 29);
+  const roel::Matrix alternatives = prior.sample(rng, 100 * 29);
   roel::Vector fast(29), naive(29);
   roel::dads::DadsRewardWorkspace<float> ws;
   roel::dads::dads_reward(dynamics, obs, next, z, alternatives, fast, ws);
@@ -549,7 +549,7 @@ TEST_CASE("Reward kernel gives the same rewards for any chunk size") {
   const auto dynamics = random_dynamics<double>(small_config(3, 4, {16}), rng);
   const MatD obs = uniform_matrix<double>(rng, 3, 23);
   const MatD next = obs + uniform_matrix<double>(rng, 3, 23, -0.3, 0.3);
-  const MatD z = DiscreteUniformPrior(4).sample_as<double>(23, rng);
+  const MatD z = DiscreteUniformPrior(4).sample_as<double>(rng, 23);
   VecD naive(23);
   roel::dads::naive::dads_reward(dynamics, obs, next, z, nullptr, naive);
   for (Eigen::Index chunk : {1, 5, 23, 46, 50, 1000}) {
@@ -583,7 +583,7 @@ TEST_CASE("Rewards approach log(L+1) when the dynamics separates skills perfectl
   dynamics.network().weight(0).rightCols(5) *= 200.0f;
   dynamics.network().bias(1).head(4) << 20.0f, 0.0f, 0.0f, 0.0f;  // one dominant expert
   const roel::Matrix obs = uniform_matrix<float>(rng, 2, 50);
-  const roel::Matrix z = DiscreteUniformPrior(5).sample(50, rng);
+  const roel::Matrix z = DiscreteUniformPrior(5).sample(rng, 50);
   const roel::Matrix next = dynamics.predict_next(obs, z);
   roel::Vector r(50);
   roel::dads::DadsRewardWorkspace<float> ws;
@@ -601,7 +601,7 @@ TEST_CASE("Rewards are zero when every skill predicts the same distribution") {
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
   CHECK(r.cwiseAbs().maxCoeff() < 1e-6f);
   // The same with sampled continuous-style alternatives.
-  const roel::Matrix alternatives = DiscreteUniformPrior(5).sample(10 * 40, rng);
+  const roel::Matrix alternatives = DiscreteUniformPrior(5).sample(rng, 10 * 40);
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, alternatives, r, ws);
   CHECK(r.cwiseAbs().maxCoeff() < 1e-6f);
 }
@@ -631,7 +631,7 @@ TEST_CASE("Reward kernel gives the same bits on 1, 2 and 3 lanes") {
   Rng rng(23);
   const auto dynamics = random_dynamics<float>(small_config(4, 6, {32, 32}), rng);
   const Transitions t = random_transitions(rng, 4, 6, 100);
-  const roel::Matrix alternatives = ContinuousUniformPrior(6).sample(7 * 100, rng);
+  const roel::Matrix alternatives = ContinuousUniformPrior(6).sample(rng, 7 * 100);
   auto rewards = [&](std::size_t lanes, bool enumerate) {
     roel::exec::LanePool pool(lanes);
     const roel::exec::LaneScope scope(&pool);
@@ -656,7 +656,7 @@ TEST_CASE("Reward kernel refuses to enumerate skills that are not one-hot") {
   Rng rng(22);
   const auto dynamics = random_dynamics<float>(small_config(2, 3, {8}), rng);
   const roel::Matrix obs = uniform_matrix<float>(rng, 2, 4);
-  const roel::Matrix z = ContinuousUniformPrior(3).sample(4, rng);
+  const roel::Matrix z = ContinuousUniformPrior(3).sample(rng, 4);
   roel::Vector r(4);
   roel::dads::DadsRewardWorkspace<float> ws;
   CHECK_THROWS_WITH_AS(roel::dads::dads_reward(dynamics, obs, obs, z, r, ws),
@@ -679,7 +679,7 @@ TEST_CASE("Reward from a prior enumerates a discrete prior and samples a continu
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, direct, ws);
   CHECK(enumerated == direct);
   const ContinuousUniformPrior continuous(4);
-  const roel::Matrix z = continuous.sample(16, rng);
+  const roel::Matrix z = continuous.sample(rng, 16);
   roel::Vector a(16), b(16);
   Rng s1(5), s2(5);
   roel::dads::dads_reward(dynamics, continuous, t.observations, t.next_observations, z, 50, s1, a, ws);
@@ -769,7 +769,7 @@ TEST_CASE("DadsReward that scored the replay buffer relabels sampled batches wit
   DiscreteUniformPrior prior(20);
   roel::Vector skill(20), action(2);
   for (int i = 0; i < 1500; ++i) {
-    prior.sample(skill, rng);
+    prior.sample(rng, skill);
     const roel::Vector s = uniform_matrix<float>(rng, 6, 1, -1.0f, 1.0f).col(0);
     const roel::Vector s2 = s + 0.1f * uniform_matrix<float>(rng, 6, 1, -1.0f, 1.0f).col(0);
     action.setZero();

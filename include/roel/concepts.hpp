@@ -136,6 +136,61 @@ concept Executor = requires(X executor, std::size_t count, std::function<Result(
   { executor.workers() } -> std::convertible_to<std::size_t>;
 };
 
+namespace rl {
+struct TransitionBatch;  // rl/replay_buffer.hpp
+}
+
+/// A reward policy: turns a sampled batch of transitions into the rewards SAC learns from.
+///
+/// Required: `void relabel(const TransitionBatch& batch, Eigen::Ref<roel::Vector> rewards)`.
+/// Contract:
+/// - `rewards` has `batch.size()` entries on entry; `relabel` writes every one of them, the
+///   reward of column j of `batch` (before SAC's reward scale, which SAC applies itself);
+/// - it may read every field of `batch` (s, z, a, stored r, s', terminated) but not keep
+///   references to it past the call (the batch is refilled for the next update);
+/// - it is called once per SAC update, before any network is changed, so it sees the same
+///   policy the batch is about to train; it may keep state and draw randomness (DADS draws its
+///   alternative skills), which is why it is called on a non-const object: such a model must
+///   take its randomness from an `Rng` stream it owns, for determinism;
+/// - rewards must be finite; SAC refuses a non-finite reward with `roel::Error`.
+template <class R>
+concept Reward = requires(R& reward, const rl::TransitionBatch& batch, Eigen::Ref<Vector> rewards) {
+  { reward.relabel(batch, rewards) } -> std::same_as<void>;
+};
+
+/// Where SAC's episode skills come from: a skill prior (SkillPrior, DADS' p(z)), one fixed skill
+/// (fine-tuning), or none (plain SAC).
+///
+/// Required: `skill_dim()` — the skill vector's size (0: no skills, plain SAC);
+/// `void sample(Rng&, Eigen::Ref<roel::Vector> skill)` — draw one skill into `skill` (sized
+/// skill_dim), taking all randomness from the given stream.
+template <class S>
+concept SkillSource = requires(S& source, Rng& rng, Eigen::Ref<Vector> skill) {
+  { source.skill_dim() } -> std::convertible_to<int>;
+  { source.sample(rng, skill) } -> std::same_as<void>;
+};
+
+/// A skill source that may also redraw the skill inside an episode provides
+/// `bool resample_now(std::int64_t episode_step, Rng&)` (DADS priors' optional resampling).
+template <class S>
+concept ResamplingSkillSource = SkillSource<S> && requires(const S& source, std::int64_t step, Rng& rng) {
+  { source.resample_now(step, rng) } -> std::convertible_to<bool>;
+};
+
+/// A skill prior p(z), what DADS draws skills from: a skill source (episode skills, redrawn
+/// inside an episode when `resample_now` says so) that also fills a whole batch at once — the
+/// reward's L alternatives: `sample(rng, skills)` fills every column of a skill_dim × n matrix,
+/// one draw per column in column order, so a one-column batch is one episode's draw.
+/// `static constexpr bool enumerable`: true when the reward may marginalize over every skill
+/// exactly; then also `enumerate<float>()` → skill_dim × D with each skill once.
+template <class P>
+concept SkillPrior = ResamplingSkillSource<P> && requires(const P prior, Matrix& skills, Rng& rng) {
+  { P::enumerable } -> std::convertible_to<bool>;
+  prior.sample(rng, skills);
+} && (!P::enumerable || requires(const P prior) {
+  { prior.template enumerate<float>() } -> std::convertible_to<Matrix>;
+});
+
 template <class Env, class Agent>
 struct PoetJob;  // exec/jobs.hpp
 template <class Agent>

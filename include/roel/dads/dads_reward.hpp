@@ -294,7 +294,7 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics, const Prior& prior,
     throw Error::invalid("dads_reward", "alternative_count", alternative_count,
                          "0 (enumerate) or a positive sample count");
   ws.alternatives.resize(dynamics.skill_dim(), Eigen::Index(alternative_count) * observations.cols());
-  prior.sample(ws.alternatives, rng);
+  prior.sample(rng, ws.alternatives);
   dads_reward(dynamics, observations, next_observations, skills, ws.alternatives, rewards, ws);
 }
 
@@ -468,7 +468,7 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
 
 }  // namespace naive
 
-static_assert(rl::Reward<DadsReward<SkillDynamics<float>, DiscreteUniformPrior>>);
-static_assert(rl::Reward<DadsReward<SkillDynamics<float>, ContinuousUniformPrior>>);
+static_assert(Reward<DadsReward<SkillDynamics<float>, DiscreteUniformPrior>>);
+static_assert(Reward<DadsReward<SkillDynamics<float>, ContinuousUniformPrior>>);
 
 }  // namespace roel::dads

@@ -34,18 +34,6 @@
 
 namespace roel::dads {
 
-/// The prior as SacLearner's skill source: a skill per episode, redrawn inside it only when
-/// the prior's resampling option says so (off by default, as in the paper).
-template <SkillPrior Prior>
-struct PriorSkills {
-  Prior prior;
-  int skill_dim() const { return prior.skill_dim(); }
-  void sample(Rng& rng, Eigen::Ref<Vector> skill) const { prior.sample(skill, rng); }
-  bool resample_now(std::int64_t episode_step, Rng& rng) const {
-    return prior.resampling().resample_now(episode_step, rng);
-  }
-};
-
 struct DadsLearnerConfig {
   rl::SacLearnerConfig agent = default_agent();
   SkillDynamicsConfig dynamics;  ///< observation_dim and skill_dim are filled from Env and prior
@@ -98,7 +86,7 @@ class DadsLearner {
  public:
   using Dynamics = SkillDynamics<float>;
   using Reward = DadsReward<Dynamics, Prior>;
-  using Agent = rl::SacLearner<Env, Reward, PriorSkills<Prior>>;
+  using Agent = rl::SacLearner<Env, Reward, Prior>;  // the prior is SAC's skill source
 
   DadsLearner(DadsLearnerConfig config, Prior prior, Rng& init_rng)
       : config_(prepared(std::move(config), prior)),
@@ -107,7 +95,7 @@ class DadsLearner {
         agent_(config_.agent, init_rng,
                Reward(dynamics_, prior_, config_.alternatives,
                       Rng(mix64(init_rng.next() ^ static_cast<std::uint64_t>(Purpose::skill_prior)))),
-               PriorSkills<Prior>{prior_}) {}
+               prior_) {}
 
   // The reward points at this object's dynamics: every copy and move re-points it.
   DadsLearner(const DadsLearner& other)
@@ -210,7 +198,7 @@ class DadsLearner {
     std::int64_t steps = 0;
     for (int e = 0; e < config_.agent.evaluation_episodes; ++e) {
       env.reset(rng);
-      prior_.sample(skill, rng);
+      prior_.sample(rng, skill);
       observations.clear();
       next_observations.clear();
       skills.clear();

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
@@ -69,10 +70,12 @@ class DiscreteUniformPrior {
   int skill_dim() const noexcept { return skill_count_; }
   int skill_count() const noexcept { return skill_count_; }
   const SkillResampling& resampling() const noexcept { return resampling_; }
+  /// Whether to redraw the skill at this step of an episode (ResamplingSkillSource).
+  bool resample_now(std::int64_t episode_step, Rng& rng) const { return resampling_.resample_now(episode_step, rng); }
 
   /// Fills every column of `skills` (skill_dim × n) with a one-hot skill, column by column.
   template <class Derived>
-  void sample(const Eigen::MatrixBase<Derived>& skills, Rng& rng) const {
+  void sample(Rng& rng, const Eigen::MatrixBase<Derived>& skills) const {
     auto& out = detail::writable(skills);
     if (out.rows() != skill_count_)
       throw Error::invalid("DiscreteUniformPrior::sample", "skill rows", out.rows(),
@@ -82,11 +85,11 @@ class DiscreteUniformPrior {
       out(rng.integer(0, skill_count_ - 1), j) = typename Derived::Scalar(1);
   }
   /// n fresh skills (skill_dim × n) in float, or in `Scalar` with sample_as.
-  Matrix sample(Eigen::Index n, Rng& rng) const { return sample_as<float>(n, rng); }
+  Matrix sample(Rng& rng, Eigen::Index n) const { return sample_as<float>(rng, n); }
   template <class Scalar>
-  MatrixT<Scalar> sample_as(Eigen::Index n, Rng& rng) const {
+  MatrixT<Scalar> sample_as(Rng& rng, Eigen::Index n) const {
     MatrixT<Scalar> skills(skill_count_, n);
-    sample(skills, rng);
+    sample(rng, skills);
     return skills;
   }
 
@@ -124,10 +127,12 @@ class ContinuousUniformPrior {
 
   int skill_dim() const noexcept { return skill_dim_; }
   const SkillResampling& resampling() const noexcept { return resampling_; }
+  /// Whether to redraw the skill at this step of an episode (ResamplingSkillSource).
+  bool resample_now(std::int64_t episode_step, Rng& rng) const { return resampling_.resample_now(episode_step, rng); }
 
   /// Fills `skills` (skill_dim × n) column by column with U(−1, 1) entries.
   template <class Derived>
-  void sample(const Eigen::MatrixBase<Derived>& skills, Rng& rng) const {
+  void sample(Rng& rng, const Eigen::MatrixBase<Derived>& skills) const {
     auto& out = detail::writable(skills);
     if (out.rows() != skill_dim_)
       throw Error::invalid("ContinuousUniformPrior::sample", "skill rows", out.rows(),
@@ -137,11 +142,11 @@ class ContinuousUniformPrior {
         out(i, j) = static_cast<typename Derived::Scalar>(rng.uniform(-1.0, 1.0));
   }
   /// n fresh skills (skill_dim × n) in float, or in `Scalar` with sample_as.
-  Matrix sample(Eigen::Index n, Rng& rng) const { return sample_as<float>(n, rng); }
+  Matrix sample(Rng& rng, Eigen::Index n) const { return sample_as<float>(rng, n); }
   template <class Scalar>
-  MatrixT<Scalar> sample_as(Eigen::Index n, Rng& rng) const {
+  MatrixT<Scalar> sample_as(Rng& rng, Eigen::Index n) const {
     MatrixT<Scalar> skills(skill_dim_, n);
-    sample(skills, rng);
+    sample(rng, skills);
     return skills;
   }
 
@@ -150,22 +155,7 @@ class ContinuousUniformPrior {
   SkillResampling resampling_;
 };
 
-/// What DADS needs of a skill prior p(z).
-/// Required: `skill_dim()`; `static constexpr bool enumerable` (true when the reward may sum
-/// over every skill exactly; then also `enumerate()` → skill_dim × D with each skill once);
-/// `sample(matrix, rng)` filling every column with a draw; `resampling()` for within-episode
-/// redraws.
-template <class P>
-concept SkillPrior = requires(const P prior, Matrix& skills, Rng& rng) {
-  { prior.skill_dim() } -> std::convertible_to<int>;
-  { P::enumerable } -> std::convertible_to<bool>;
-  prior.sample(skills, rng);
-  { prior.resampling() } -> std::convertible_to<const SkillResampling&>;
-} && (!P::enumerable || requires(const P prior) {
-  { prior.template enumerate<float>() } -> std::convertible_to<Matrix>;
-});
-
-static_assert(SkillPrior<DiscreteUniformPrior>);
+static_assert(SkillPrior<DiscreteUniformPrior>);  // concepts.hpp
 static_assert(SkillPrior<ContinuousUniformPrior>);
 
 }  // namespace roel::dads

@@ -28,25 +28,6 @@
 
 namespace roel::rl {
 
-/// Where episode skills come from (DADS' skill prior p(z)).
-///
-/// Required: `skill_dim()` — the skill vector's size (0: no skills, plain SAC);
-/// `void sample(Rng&, Eigen::Ref<roel::Vector> skill)` — draw one skill into `skill` (sized
-/// skill_dim), taking all randomness from the given stream.
-template <class S>
-concept SkillSource = requires(S& source, Rng& rng, Eigen::Ref<Vector> skill) {
-  { source.skill_dim() } -> std::convertible_to<int>;
-  { source.sample(rng, skill) } -> std::same_as<void>;
-};
-
-/// A skill source that may also redraw the skill inside an episode provides
-/// `bool resample_now(std::int64_t episode_step, Rng&)` (DADS priors' optional resampling).
-template <class S>
-concept ResamplingSkillSource = SkillSource<S> && requires(const S& source, std::int64_t step, Rng& rng) {
-  { source.resample_now(step, rng) } -> std::convertible_to<bool>;
-};
-
-
 /// The empty skill: SAC on the extrinsic reward alone.
 struct NoSkill {
   int skill_dim() const noexcept { return 0; }
