@@ -16,7 +16,7 @@ build_dir=${ROEL_BUILD_DIR:-build}
 # configure instead of building fewer tests.
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROEL_BUILD_TESTS=ON \
   -DROEL_BUILD_EXAMPLES=ON -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF -DROEL_BUILD_PYTHON=ON \
-  "-DROEL_REQUIRE=cairo;mpi;blas;python;ffmpeg" >/dev/null
+  "-DROEL_REQUIRE=cairo;mpi;blas;dnnl;python;ffmpeg" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 scripts/install-python.sh "$build_dir"  # `import roel` in Debian's python3 (README)
 # The tests this checkout defines, counted from its sources: a suite per tests/test_*.cpp and

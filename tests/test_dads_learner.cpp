@@ -160,6 +160,23 @@ TEST_CASE("DADS discovers 8 distinguishable skills on PointMass (learned σ), on
   }
 }
 
+TEST_CASE("DADS in bf16 discovers 8 distinguishable skills on PointMass (learned σ), on every seed") {
+  // The learned-σ test above with every network product in bf16 (SAC's actor and critics, the
+  // skill dynamics' training and eq. 3), fp32 accumulation, weights and Adam: the same bars.
+  roel::dads::DadsLearnerConfig config = small_config();
+  config.agent.sac.precision = config.dynamics.precision = roel::nn::Precision::bf16;
+  if (roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16())) {
+    MESSAGE("bf16 is not available here");
+    return;
+  }
+  for (const std::uint64_t seed : discovery_seeds()) {
+    CAPTURE(seed);
+    const Discovery d = discover(config, seed);
+    CHECK(d.after > 0.7 * std::log(8.0));
+    CHECK(d.nearest > 0.5);
+  }
+}
+
 TEST_CASE("DADS with the reference's fixed unit variance discovers distinguishable skills too, on every seed") {
   // Fixed σ = 1 in normalized Δs: eq. 3 is then bounded well below log 8 on PointMass (8
   // directions in 2-D overlap at unit width), so the bar is what that bound leaves.

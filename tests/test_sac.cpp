@@ -720,6 +720,32 @@ TEST_CASE("SAC learns Pendulum swing-up: mean return above -200 over 10 evaluati
   CHECK(best > -200.0);
 }
 
+TEST_CASE("SAC in bf16 learns Pendulum swing-up too: mean return above -200 over 10 evaluation episodes") {
+  // The test above with the networks' products in bf16 (fp32 accumulation, fp32 weights and
+  // Adam): the same budget and bar. Where the CPU or the build has no bf16 the config refuses
+  // (tests/test_gemm.cpp checks that), so the test says so and stops.
+  auto config = roel::rl::SacLearnerConfig::small_control();
+  config.sac.precision = roel::nn::Precision::bf16;
+  if (roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16())) {
+    MESSAGE("bf16 is not available here");
+    return;
+  }
+  Rng init(1), train_rng(2), eval_rng(3);
+  roel::rl::SacLearner<Pendulum> learner(config, init);
+  REQUIRE(learner.sac().critic1().precision() == roel::nn::Precision::bf16);
+  Pendulum env, eval_env;
+  double best = -1e9;
+  while (learner.environment_steps() < 12000 && best <= -200.0) {
+    learner.train_step(env, train_rng);
+    const auto steps = learner.environment_steps();
+    if (steps >= 6000 && steps % 1000 == 0) {
+      best = std::max(best, learner.evaluate(eval_env, 10, eval_rng));
+      MESSAGE("Pendulum (bf16): ", steps, " steps, best mean return ", best);
+    }
+  }
+  CHECK(best > -200.0);
+}
+
 TEST_CASE("SacLearner is a POET Learner: save then load continues training exactly") {
   using Learner = roel::rl::SacLearner<roel::PointMass>;
   static_assert(roel::Learner<Learner, roel::PointMass>);

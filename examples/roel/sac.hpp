@@ -64,6 +64,7 @@ struct SacSettings {
   bool learn_alpha = true;
   double target_entropy = -4.0;  ///< −|A|
   double reward_scale = 1.0;
+  std::string precision = "fp32";  ///< the networks' products: fp32 or bf16 (fp32 accumulation)
 
   template <class F>
   static void for_each_setting(F&& f) {
@@ -81,6 +82,8 @@ struct SacSettings {
     f("learn_alpha", &SacSettings::learn_alpha, "tune alpha towards target_entropy (SB3 'auto') or keep it fixed");
     f("target_entropy", &SacSettings::target_entropy, "target entropy of learned alpha (SB3: -|A| = -4)");
     f("reward_scale", &SacSettings::reward_scale, "reward scale in the TD target (SB3: 1)");
+    f("precision", &SacSettings::precision,
+      "the networks' products: fp32 (paper) or bf16 with fp32 accumulation (CPUs with AVX512_BF16)");
   }
 
   /// The learner configuration; `fine_tuning`: no random warm-up (acting starts from the skill).
@@ -96,6 +99,7 @@ struct SacSettings {
     c.sac.learn_alpha = learn_alpha;
     c.sac.target_entropy = target_entropy;
     c.sac.reward_scale = reward_scale;
+    c.sac.precision = nn::parse_precision(precision, where, "sac.precision");
     c.collect_steps = train_freq;
     c.gradient_steps = gradient_steps;
     c.replay_capacity = buffer_size;

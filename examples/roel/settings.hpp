@@ -75,6 +75,7 @@ struct DadsSettings {
   std::string score = "step_mean";         ///< POET score: intrinsic reward per step, or episode_return
   std::string variance = "fixed";          ///< skill-dynamics σ: "fixed" (unit, reference) or "learned"
   bool reward_once_per_step = true;        ///< score the buffer once per DADS step (same rewards, faster)
+  std::string precision = "fp32";          ///< the networks' products: fp32 (paper) or bf16
 
   /// The settings as a table: f(key, &DadsSettings::member, help). The --dads.* options and the
   /// JSON of config.json both come from it.
@@ -100,6 +101,9 @@ struct DadsSettings {
     f("variance", &DadsSettings::variance, "skill-dynamics variance: fixed (reference) or learned");
     f("reward_once_per_step", &DadsSettings::reward_once_per_step,
       "score the replay buffer once per DADS step rather than every batch (bit-identical rewards)");
+    f("precision", &DadsSettings::precision,
+      "the networks' products (actor, critics, skill dynamics, eq. 3): fp32 (paper) or bf16 with fp32 "
+      "accumulation (CPUs with AVX512_BF16)");
   }
 
   void add_options(CLI::App& app) { add_setting_options(app, *this, "dads"); }
@@ -114,6 +118,7 @@ struct DadsSettings {
     if (score != "episode_return" && score != "step_mean")
       throw Error::invalid(where, "dads.score", score, "'episode_return' or 'step_mean'");
     dads::DadsLearnerConfig c;
+    c.agent.sac.precision = c.dynamics.precision = nn::parse_precision(precision, where, "dads.precision");
     c.agent.collect_steps = collect_steps;
     c.agent.gradient_steps = gradient_steps;
     c.agent.replay_capacity = replay_capacity;

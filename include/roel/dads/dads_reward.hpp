@@ -24,6 +24,8 @@
 ///   (exec/lanes.hpp): the chunking depends only on the sizes, never on the lane count, so the
 ///   rewards are the same bits on any number of lanes.
 /// - Every buffer lives in a `DadsRewardWorkspace`, sized on the first call.
+/// - Every product goes through nn::gemm in the dynamics network's precision (fp32, or bf16
+///   factors with fp32 accumulation); the density and the log-sum-exps stay fp32.
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
@@ -39,6 +41,7 @@
 #include "roel/dads/skill_prior.hpp"
 #include "roel/exec/lanes.hpp"
 #include "roel/nn/activation.hpp"
+#include "roel/nn/gemm.hpp"
 #include "roel/rl/reward.hpp"
 
 namespace roel::dads {
@@ -114,7 +117,7 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
       ws.state_part.resize(w0.rows(), block);
     auto state_part = ws.state_part.leftCols(b);
     state_part.colwise() = net.bias(0);
-    state_part.noalias() += w_state * ws.states.middleCols(t0, b);
+    nn::gemm(net.precision(), w_state, ws.states.middleCols(t0, b), state_part, true);
     // Chunk c covers alternatives [c·group, c·group + na) of this block: one task each.
     const Eigen::Index chunks = (count + group - 1) / group;
     exec::for_each_task(static_cast<std::size_t>(chunks), [&](std::size_t chunk, std::size_t lane) {
@@ -134,7 +137,7 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
         // Bias first, then C += W·X: Eigen's `C = W·X` would zero C before the same GEMM,
         // one more pass over the chunk.
         out.colwise() = net.bias(l);
-        out.noalias() += net.weight(l) * in;
+        nn::gemm(net.precision(), net.weight(l), in, out, true);
         if (net.activation_of(l) == nn::Activation::relu)
           out = out.cwiseMax(Scalar(0));
         else
@@ -248,10 +251,12 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
                          [&](Eigen::Index a, Eigen::Index t0, Eigen::Index b, auto& h,
                              nn::Activation) {
                            h = ws.state_part.leftCols(b);
+                           const auto precision = dynamics.network().precision();
                            if (a == 0)
-                             h.noalias() += w_skill * skills.middleCols(t0, b);
+                             nn::gemm(precision, w_skill, skills.middleCols(t0, b), h, true);
                            else
-                             h.noalias() += w_skill * alternatives.middleCols((a - 1) * B + t0, b);
+                             nn::gemm(precision, w_skill, alternatives.middleCols((a - 1) * B + t0, b),
+                                      h, true);
                            return false;
                          });
   const Scalar log_count = Scalar(std::log(static_cast<double>(L + 1)));

@@ -32,6 +32,7 @@
 #include "roel/core/types.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/nn/adam.hpp"
+#include "roel/nn/gemm.hpp"
 #include "roel/nn/init.hpp"
 #include "roel/nn/mixture_gaussian.hpp"
 #include "roel/nn/mlp.hpp"
@@ -68,6 +69,9 @@ struct SkillDynamicsConfig {
   int steps_per_iteration = 8;         ///< dynamics Adam steps per DADS iteration (reference: 8)
   nn::Init init = nn::Init::glorot_uniform;  ///< TF Dense default, what the reference used
   PredictionMean prediction = PredictionMean::mixture;
+  /// The network's products, in training and in eq. 3: fp32 (the paper's) or bf16 with fp32
+  /// accumulation (nn/gemm.hpp); normalizers, density and Adam stay fp32.
+  nn::Precision precision = nn::Precision::fp32;
 
   int input_width() const {
     return input_dimensions.empty() ? observation_dim : static_cast<int>(input_dimensions.size());
@@ -108,6 +112,7 @@ struct SkillDynamicsConfig {
     if (batch_size < 1) throw Error::invalid(where, "batch_size", batch_size, "at least 1");
     if (steps_per_iteration < 0)
       throw Error::invalid(where, "steps_per_iteration", steps_per_iteration, "0 or more");
+    nn::require_precision(precision, where);
   }
 };
 
@@ -144,6 +149,7 @@ class SkillDynamics {
                                     head_.output_size(), nn::Activation::relu,
                                     nn::Activation::identity},
                        config_.init, rng);
+    if constexpr (std::is_same_v<Scalar, float>) network_.set_precision(config_.precision, "SkillDynamicsConfig");
     input_normalizer_ = nn::Normalizer<Scalar>(config_.input_width(), config_.normalizer);
     target_normalizer_ = nn::Normalizer<Scalar>(config_.target_width(), config_.normalizer);
     adam_ = nn::Adam<Scalar>(network_.parameter_count(), {config_.learning_rate});

@@ -8,8 +8,12 @@
 /// All parameters live in one contiguous vector (layer by layer: W then b, W column-major), so
 /// Adam, Polyak averaging, checksums and copies are single vector operations; `weight(l)` and
 /// `bias(l)` are views into it.
+///
+/// Every product goes through nn::gemm in the network's `precision()` (fp32 by default; bf16
+/// products with fp32 accumulation where asked for, nn/gemm.hpp); parameters stay fp32.
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -19,6 +23,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/nn/activation.hpp"
+#include "roel/nn/gemm.hpp"
 #include "roel/nn/init.hpp"
 
 namespace roel::nn {
@@ -91,6 +96,14 @@ class Mlp {
   int outputs() const noexcept { return shape_.outputs; }
   Eigen::Index parameter_count() const noexcept { return parameters_.size(); }
 
+  /// The precision of the network's products; bf16 throws where it cannot run (nn/gemm.hpp).
+  /// Not part of the parameters: copies keep it, loads and checkpoints do not touch it.
+  Precision precision() const noexcept { return precision_; }
+  void set_precision(Precision precision, std::string_view where = "Mlp") {
+    require_precision(precision, where);
+    precision_ = precision;
+  }
+
   Vec& parameters() noexcept { return parameters_; }
   const Vec& parameters() const noexcept { return parameters_; }
 
@@ -137,7 +150,7 @@ class Mlp {
   template <class In>
   void layer_forward(int l, const Eigen::MatrixBase<In>& in, Mat& out) const {
     out.resize(layers_[l].outputs, in.cols());
-    out.noalias() = weight(l) * in;
+    gemm(precision_, weight(l), in, out);
     out.colwise() += bias(l);
     activate(activation_of(l), out);
   }
@@ -168,22 +181,20 @@ class Mlp {
       if (gradient != nullptr) {
         auto gw = weight_view(gradient->data(), l);
         auto gb = bias_view(gradient->data(), l);
-        if (accumulate) {
-          gw.noalias() += delta * ws.activations[l].transpose();
+        gemm(precision_, delta, ws.activations[l].transpose(), gw, accumulate);
+        if (accumulate)
           gb.noalias() += delta.rowwise().sum();
-        } else {
-          gw.noalias() = delta * ws.activations[l].transpose();
+        else
           gb.noalias() = delta.rowwise().sum();
-        }
       }
       if (l > 0) {
         Mat& below = ws.deltas[l - 1];
         below.resize(layers_[l].inputs, n);
-        below.noalias() = weight(l).transpose() * delta;
+        gemm(precision_, weight(l).transpose(), delta, below);
         activation_backward(activation_of(l - 1), ws.activations[l], below);
       } else if (input_gradient) {
         ws.input_gradient.resize(inputs(), n);
-        ws.input_gradient.noalias() = weight(0).transpose() * delta;
+        gemm(precision_, weight(0).transpose(), delta, ws.input_gradient);
       }
     }
   }
@@ -210,6 +221,7 @@ class Mlp {
   MlpShape shape_;
   std::vector<Layer> layers_;
   Vec parameters_;
+  Precision precision_ = Precision::fp32;
 };
 
 /// Polyak (soft) target update: θ_target ← (1 − τ)·θ_target + τ·θ_source.

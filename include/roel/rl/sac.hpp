@@ -36,6 +36,7 @@
 #include "roel/io/atomic_file.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/nn/adam.hpp"
+#include "roel/nn/gemm.hpp"
 #include "roel/nn/init.hpp"
 #include "roel/nn/mlp.hpp"
 #include "roel/nn/mlp_io.hpp"
@@ -60,6 +61,8 @@ struct SacConfig {
   std::optional<double> target_entropy;  ///< H̄; unset means −action_dim (SAC's heuristic)
   double reward_scale = 1.0;             ///< DADS' agent_entropy 0.1 is a reward scale of 10
   nn::Init init = nn::Init::glorot_uniform;  ///< TF-Agents' Dense default
+  /// The networks' products: fp32 (the paper's) or bf16 with fp32 accumulation (nn/gemm.hpp).
+  nn::Precision precision = nn::Precision::fp32;
 
   /// Throws roel::Error::invalid naming the first field out of range.
   void validate() const {
@@ -85,6 +88,7 @@ struct SacConfig {
       throw Error::invalid("SacConfig", "target_entropy", *target_entropy, "a finite value");
     if (!(reward_scale > 0.0 && std::isfinite(reward_scale)))
       throw Error::invalid("SacConfig", "reward_scale", reward_scale, "a positive finite scale");
+    nn::require_precision(precision, "SacConfig");
   }
 
   nlohmann::json to_json() const {
@@ -101,7 +105,8 @@ struct SacConfig {
                         {"reward_scale", reward_scale},
                         {"init", init == nn::Init::glorot_uniform ? "glorot_uniform"
                                  : init == nn::Init::he_uniform   ? "he_uniform"
-                                                                  : "he_normal"}};
+                                                                  : "he_normal"},
+                        {"precision", nn::to_string(precision)}};
     j["target_entropy"] = target_entropy ? nlohmann::json(*target_entropy) : nlohmann::json(nullptr);
     return j;
   }
@@ -153,6 +158,10 @@ struct SacConfig {
           if (!v.is_string() || (v != "glorot_uniform" && v != "he_uniform" && v != "he_normal"))
             throw Error::invalid(where, k, v.dump(), "one of \"glorot_uniform\", \"he_uniform\", \"he_normal\"");
           c.init = nn::init_from_string(v.get<std::string>());
+        }
+        else if (k == "precision") {
+          if (!v.is_string()) throw Error::invalid(where, k, v.dump(), "\"fp32\" or \"bf16\"");
+          c.precision = nn::parse_precision(v.get<std::string>(), where, k);
         }
         else if (k == "target_entropy") {
           if (v.is_null()) c.target_entropy.reset();
@@ -290,7 +299,9 @@ class SacLosses {
       const Net& q = j == 0 ? q1 : q2;
       auto& ws = j == 0 ? q1_workspace_ : q2_workspace_;
       q.backward(j == 0 ? output_gradient1_ : output_gradient2_, ws, nullptr);
-      action_gradients_[j].noalias() = q.weight(0).rightCols(a_dim).transpose() * ws.deltas[0];
+      action_gradients_[j].resize(a_dim, ws.deltas[0].cols());
+      nn::gemm(q.precision(), q.weight(0).rightCols(a_dim).transpose(), ws.deltas[0],
+               action_gradients_[j]);
     });
     action_gradient_ = action_gradients_[0] + action_gradients_[1];
     log_probability_gradient_.setConstant(n, alpha * inv_n);
@@ -355,6 +366,7 @@ class Sac {
     const nn::MlpShape critic_shape{policy_in + action_dim, config_.critic_hidden, 1};
     critic1_ = nn::Mlp<float>(critic_shape, config_.init, rng);
     critic2_ = nn::Mlp<float>(critic_shape, config_.init, rng);
+    for (nn::Mlp<float>* net : {&actor_, &critic1_, &critic2_}) net->set_precision(config_.precision, "SacConfig");
     target_critic1_ = critic1_;
     target_critic2_ = critic2_;
     actor_optimizer_ = nn::Adam<float>(actor_.parameter_count(), {config_.actor_learning_rate});
