@@ -75,9 +75,10 @@ roel::rl::TransitionBatch random_batch(roel::Rng& rng) {
 }
 
 /// One SAC update: relabel (extrinsic), TD targets, critic step, actor step, α step, Polyak.
-void sac_update(benchmark::State& state) {
+void update(benchmark::State& state, roel::nn::Precision precision) {
   roel::rl::SacConfig config;  // the paper's: (512, 512), batch 256
   config.learn_alpha = true;   // include the α step, as DADS' TF-Agents SAC does
+  config.precision = precision;
   roel::Rng rng(1), data_rng(2);
   roel::rl::Sac<> sac(observation_dim, skill_dim, action_dim, config, rng);
   const auto data = random_batch(data_rng);
@@ -89,7 +90,15 @@ void sac_update(benchmark::State& state) {
   set_gflops(state, update_flops(sac, batch));
   state.counters["GFLOP/update"] = update_flops(sac, batch) * 1e-9;
 }
+void sac_update(benchmark::State& state) { update(state, roel::nn::Precision::fp32); }
 BENCHMARK(sac_update)->Unit(benchmark::kMillisecond);
+/// The same update in the bf16 compute mode (nn/gemm.hpp); registered where the CPU has it.
+void sac_update_bf16(benchmark::State& state) { update(state, roel::nn::Precision::bf16); }
+const bool sac_update_bf16_registered = [] {
+  if (!roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16()))
+    benchmark::RegisterBenchmark("sac_update_bf16", sac_update_bf16)->Unit(benchmark::kMillisecond);
+  return true;
+}();
 
 /// Training wall time until the deterministic policy's mean return over 10 evaluation
 /// episodes exceeds −200 (evaluations every 1,000 steps from 3,000 on, not timed), the

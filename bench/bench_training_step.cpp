@@ -15,24 +15,37 @@ namespace {
 
 using Learner = roel::dads::DadsLearner<roel::BipedalWalker>;
 
-Learner warmed_up_learner() {
+Learner warmed_up_learner(roel::nn::Precision precision = roel::nn::Precision::fp32) {
   roel::Rng init(1);
-  Learner learner(roel::dads::DadsLearnerConfig{}, roel::dads::DiscreteUniformPrior(20), init);
+  roel::dads::DadsLearnerConfig config;
+  config.agent.sac.precision = config.dynamics.precision = precision;
+  Learner learner(config, roel::dads::DiscreteUniformPrior(20), init);
   roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
   roel::Rng rng(2);
   learner.train(env, 2, rng);  // replay past one batch, so every step does all its updates
   return learner;
 }
 
-void dads_training_step_walker(benchmark::State& state) {
+void training_step(benchmark::State& state, roel::nn::Precision precision) {
   roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));
   const roel::exec::LaneScope scope(&lanes);
-  Learner learner = warmed_up_learner();
+  Learner learner = warmed_up_learner(precision);
   roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
   roel::Rng rng(3);
   for (auto _ : state) benchmark::DoNotOptimize(learner.train_step(env, rng).updates);
   state.counters["env_steps/s"] = benchmark::Counter(500, benchmark::Counter::kIsIterationInvariantRate);
 }
+void dads_training_step_walker(benchmark::State& state) { training_step(state, roel::nn::Precision::fp32); }
+/// The same step with every network product in bf16 (SAC, skill dynamics, eq. 3).
+void dads_training_step_walker_bf16(benchmark::State& state) {
+  training_step(state, roel::nn::Precision::bf16);
+}
+const bool bf16_registered = [] {
+  if (!roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16()))
+    benchmark::RegisterBenchmark("dads_training_step_walker_bf16", dads_training_step_walker_bf16)
+        ->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+  return true;
+}();
 
 void dads_score_walker(benchmark::State& state) {
   roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));

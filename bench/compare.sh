@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs every roel benchmark (Eigen GEMM and OpenBLAS builds) and every PyTorch reference in
+# Runs every roel benchmark (the default build: OpenBLAS, oneDNN for bf16; and the Eigen-only
+# build, -DROEL_USE_BLAS=OFF) and every PyTorch reference in
 # bench/reference/, one thread each, and writes the side-by-side table into docs/benchmarks.md
 # (between the "generated" markers; the hand-written text around it is kept).
 #
@@ -13,25 +14,30 @@ cd "$here"
 ROEL_DEPS_EXTRA=1 scripts/install-deps.sh
 filter=${1:-.}
 build=${ROEL_BENCH_BUILD_DIR:-build-bench}
+jobs=${ROEL_BENCH_JOBS:-$(nproc)}
+# The default build (what a project linking roel::roel gets) and the Eigen-only one; their
+# results are <program>_blas.json and <program>.json for compare.py.
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DROEL_BUILD_TESTS=OFF -DROEL_BUILD_EXAMPLES=OFF \
-  -DROEL_BUILD_BENCH=ON >/dev/null
+  -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF "-DROEL_REQUIRE=blas;dnnl" >/dev/null
+cmake -S . -B "$build-eigen" -DCMAKE_BUILD_TYPE=Release -DROEL_BUILD_TESTS=OFF -DROEL_BUILD_EXAMPLES=OFF \
+  -DROEL_BUILD_BENCH=ON -DROEL_BENCH_BLAS_VARIANTS=OFF -DROEL_USE_BLAS=OFF "-DROEL_REQUIRE=dnnl" >/dev/null
 targets=()
 for src in bench/bench_*.cpp; do
   area=$(basename "$src" .cpp); area=${area#bench_}
-  for t in "roel_bench_$area" "roel_bench_${area}_blas"; do
-    [[ "$t" =~ $filter ]] && targets+=("$t")
-  done
+  [[ "roel_bench_$area" =~ $filter ]] && targets+=("roel_bench_$area")
 done
-cmake --build "$build" -j "$(nproc)" --target "${targets[@]}" >/dev/null
+cmake --build "$build" -j "$jobs" --target "${targets[@]}" >/dev/null
+cmake --build "$build-eigen" -j "$jobs" --target "${targets[@]}" >/dev/null
 out=$(mktemp -d)
 run() { env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 "$@"; }
-for exe in "$build"/bench/roel_bench_*; do
-  [[ -x "$exe" ]] || continue
-  name=$(basename "$exe")
-  [[ "$name" =~ $filter ]] || continue
-  echo "compare: $name" >&2
-  run "$exe" --benchmark_format=json --benchmark_out="$out/$name.json" \
-    --benchmark_out_format=json --benchmark_min_time="${ROEL_BENCH_MIN_TIME:-0.5}" >/dev/null
+for target in "${targets[@]}"; do
+  for variant in blas eigen; do
+    if [[ $variant == blas ]]; then exe="$build/bench/$target"; name="${target}_blas"
+    else exe="$build-eigen/bench/$target"; name=$target; fi
+    echo "compare: $name" >&2
+    run "$exe" --benchmark_format=json --benchmark_out="$out/$name.json" \
+      --benchmark_out_format=json --benchmark_min_time="${ROEL_BENCH_MIN_TIME:-0.5}" >/dev/null
+  done
 done
 for ref in bench/reference/*.py; do
   area=$(basename "$ref" .py)

@@ -4,7 +4,8 @@ actor with log-std clipped to [-20, 2], TD targets from Polyak target critics (t
 Adam 3e-4 for critics, actor and log alpha (learned, target entropy -|A|) — in the usual
 PyTorch form (Spinning Up / pranz24 style: critics frozen during the actor step), one thread.
 Prints one JSON object mapping the Google Benchmark names of bench_sac.cpp to mean seconds per
-iteration."""
+iteration: `sac_update` in fp32 and `sac_update_bf16` with every forward pass inside
+torch.autocast("cpu", dtype=torch.bfloat16) (backward outside it, as PyTorch's docs ask)."""
 import json
 import math
 import sys
@@ -66,24 +67,28 @@ def sample(x):
     return a, log_prob
 
 
-def update():
+def update(bf16=False):
+    autocast = lambda: torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16)  # noqa: E731
     alpha = log_alpha.exp().detach()
-    with torch.no_grad():
+    with torch.no_grad(), autocast():
         next_a, next_log_prob = sample(next_policy_input)
-        x = torch.cat([next_policy_input, next_a], 1)
-        soft_value = torch.min(q1_target(x), q2_target(x)) - alpha * next_log_prob
+        x = torch.cat([next_policy_input, next_a.to(next_policy_input.dtype)], 1)
+        soft_value = torch.min(q1_target(x), q2_target(x)).float() - alpha * next_log_prob.float()
         y = reward + GAMMA * (1.0 - terminated) * soft_value
-    x = torch.cat([policy_input, action], 1)
-    critic_loss = (q1(x) - y).pow(2).mean() + (q2(x) - y).pow(2).mean()
+    with autocast():
+        x = torch.cat([policy_input, action], 1)
+        critic_loss = (q1(x).float() - y).pow(2).mean() + (q2(x).float() - y).pow(2).mean()
     critic_optimizer.zero_grad()
     critic_loss.backward()
     critic_optimizer.step()
 
     for p in critic_parameters:
         p.requires_grad_(False)
-    a, log_prob = sample(policy_input)
-    x = torch.cat([policy_input, a], 1)
-    actor_loss = (alpha * log_prob - torch.min(q1(x), q2(x))).mean()
+    with autocast():
+        a, log_prob = sample(policy_input)
+        log_prob = log_prob.float()
+        x = torch.cat([policy_input, a.float()], 1)
+        actor_loss = (alpha * log_prob - torch.min(q1(x), q2(x)).float()).mean()
     actor_optimizer.zero_grad()
     actor_loss.backward()
     actor_optimizer.step()
@@ -101,4 +106,5 @@ def update():
                 pt.mul_(1.0 - TAU).add_(p, alpha=TAU)
 
 
-print(json.dumps({"sac_update": time_per_iteration(update, min_seconds=2.0)}))
+print(json.dumps({"sac_update": time_per_iteration(update, min_seconds=2.0),
+                  "sac_update_bf16": time_per_iteration(lambda: update(bf16=True), min_seconds=2.0)}))

@@ -1,6 +1,6 @@
-"""Shared timing for the PyTorch references: warm up, then the median of repeated batches of
-calls, in seconds per call (comparable to Google Benchmark's real time per iteration)."""
-import statistics
+"""Shared timing for the PyTorch references: warm up, then the mean over repeated batches of
+calls, in seconds per call — the statistic of Google Benchmark's real time per iteration (the
+mean of one run), so both sides of docs/benchmarks.md's table use the same one."""
 import time
 
 
@@ -23,4 +23,4 @@ def time_per_iteration(fn, min_seconds=0.5, repeats=5):
         for _ in range(n):
             fn()
         samples.append((time.perf_counter() - start) / n)
-    return statistics.median(samples)
+    return sum(samples) / len(samples)
