@@ -142,6 +142,7 @@ printf '[dads]\nskills = "many"\n' > type.toml
 expect_bad "expected an integer" train --config type.toml --run-dir x3
 expect_bad "a readable TOML file" train --config missing.toml --run-dir x4
 expect_bad "key 'capacity' = 0" train --poet.capacity 0 --run-dir x5
+expect_bad "key 'dads.precision' = fp16: expected fp32 or bf16" dads --dads.precision fp16 --steps 1 --run-dir x5p
 expect_bad "already holds a run" train --config "$src/configs/quick.toml" --run-dir roel
 expect_bad "ground_roughness" render --run-dir roel --encoding '{"ground_roughness": 50}'
 expect_bad "not valid JSON\|invalid JSON" render --run-dir roel --encoding '{"ground_roughness": '
