@@ -39,12 +39,17 @@ for target in "${targets[@]}"; do
       --benchmark_out_format=json --benchmark_min_time="${ROEL_BENCH_MIN_TIME:-0.5}" >/dev/null
   done
 done
+# The statistic of both sides: CPU time per iteration (default; on a shared machine wall time
+# counts other jobs' time) or wall time (ROEL_BENCH_CLOCK=real, for a quiet machine).
+clock=${ROEL_BENCH_CLOCK:-cpu}
+cpu_flag=()
+[[ $clock == cpu ]] && cpu_flag=(--cpu)
 for ref in bench/reference/*.py; do
   area=$(basename "$ref" .py)
   [[ "$area" == timing ]] && continue
   [[ "roel_bench_$area" =~ $filter ]] || continue
   echo "compare: PyTorch $area" >&2
-  run /usr/bin/python3 "$ref" >"$out/torch_$area.json"
+  run /usr/bin/python3 "$ref" "${cpu_flag[@]}" >"$out/torch_$area.json"
 done
-/usr/bin/python3 bench/compare.py "$out" docs/benchmarks.md "bench/compare.sh${1:+ $1}"
+/usr/bin/python3 bench/compare.py "$out" docs/benchmarks.md "bench/compare.sh${1:+ $1}" "$clock"
 echo "compare: wrote docs/benchmarks.md (raw results in $out)" >&2
