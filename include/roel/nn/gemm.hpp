@@ -29,7 +29,12 @@
 
 #if defined(ROEL_HAVE_DNNL)
 #include <immintrin.h>
+#if __has_include(<omp.h>)
 #include <omp.h>
+#else
+// libgomp's entry point (oneDNN's OpenMP runtime), for compilers that ship no omp.h of their own.
+extern "C" void omp_set_num_threads(int);
+#endif
 
 #include <algorithm>
 #include <oneapi/dnnl/dnnl.hpp>
