@@ -760,9 +760,26 @@ TEST_CASE("DadsReward relabels a SAC batch with eq. 3 from the current skill dyn
   CHECK_THROWS_AS(Continuous(dynamics, ContinuousUniformPrior(3), 10, Rng(1)), roel::Error);
 }
 
+namespace {
+/// Whether this build's fp32 GEMM gives a column the same bits wherever it sits in the right
+/// factor: Eigen's kernel and OpenBLAS's AVX-512 one do; OpenBLAS's Haswell kernel (the
+/// OPENBLAS_CORETYPE=Haswell of some machines) rounds a column's last bit by its position.
+bool gemm_columns_position_independent() {
+  Rng rng(5);
+  const roel::Matrix w = uniform_matrix<float>(rng, 64, 64, -1.0f, 1.0f);
+  const roel::Matrix x = uniform_matrix<float>(rng, 64, 301, -1.0f, 1.0f);
+  const roel::Matrix a = w * x.rightCols(300), b = w * x.leftCols(300);  // column j of x at j−1 and j
+  return a.leftCols(299) == b.rightCols(299);
+}
+}  // namespace
+
 TEST_CASE("DadsReward that scored the replay buffer relabels sampled batches with the same bits") {
   // The paper's sizes where they matter for the kernel's chunking: 20 one-hot skills, a buffer
-  // of several chunks (1,500 transitions), batches of 256 sampled from it.
+  // of several chunks (1,500 transitions), batches of 256 sampled from it. Same bits where the
+  // GEMM's are independent of a column's position; else (OpenBLAS's Haswell kernel) the
+  // transitions sit at other columns in the two computations, so only last bits may differ.
+  const bool bitwise = gemm_columns_position_independent();
+  MESSAGE("GEMM columns position-independent: ", bitwise);
   Rng rng(27);
   auto dynamics = random_dynamics<float>(small_config(6, 20, {64, 64}), rng);
   roel::rl::ReplayBuffer buffer(2000, 6, 20, 2);
@@ -784,7 +801,10 @@ TEST_CASE("DadsReward that scored the replay buffer relabels sampled batches wit
     buffer.sample(rng, batch);
     per_batch.relabel(batch, a);
     scored.relabel(batch, b);
-    CHECK(a == b);
+    if (bitwise)
+      CHECK(a == b);
+    else
+      CHECK((a - b).cwiseAbs().maxCoeff() <= 1e-5f);
   }
   // After forget_buffer_scores the batch is computed again from the dynamics as it is now.
   scored.forget_buffer_scores();
