@@ -16,8 +16,8 @@ build_dir=${ROEL_SANITIZE_BUILD_DIR:-build-sanitize}
 # its suites run in seconds either way, and the sanitizers see at least as much unoptimized.
 flags="-O0 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 # The bf16 twins of the learning tests ("SAC in bf16 learns Pendulum …", "DADS in bf16 discovers
-# 8 …") match the same patterns.
-exclude="*learns Pendulum*,*discovers 8*,*fixed unit variance discovers*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
+# distinguishable …") match the same patterns.
+exclude="*learns Pendulum*,*discovers distinguishable*,*bars fail for a learner*,*fixed unit variance discovers*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
 # test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
 exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*,*committed check evaluation*"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
