@@ -82,7 +82,9 @@ TEST_CASE("lockstep rollouts of a skill equal episodes run one at a time") {
     double total = 0.0;
     int steps = 0;
     for (;;) {
-      CHECK(batch.observations[e].col(steps).isApprox(roel::Vector(env.observation()), 1e-6f));
+      // Equal up to the rounding of a batched product against a one-column one (OpenBLAS's
+      // sgemm against its sgemv: 1.4e-6 relative seen at one step of episode 3).
+      CHECK(batch.observations[e].col(steps).isApprox(roel::Vector(env.observation()), 1e-5f));
       learner.agent().sac().act_deterministic(env.observation(), z, ws, input, action);
       const auto r = env.step(action.col(0));
       total += r.reward;
