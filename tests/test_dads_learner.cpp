@@ -173,7 +173,8 @@ TEST_CASE("DADS discovers distinguishable skills on PointMass (learned σ), on e
 
 TEST_CASE("DADS discovery's bars fail for a learner that does not learn (learning rates 1e-12)") {
   // The bars' own check: with (almost) zero learning rates for SAC and the skill dynamics the
-  // same 150 steps must fail them. One seed: the bars are per seed.
+  // same 150 steps must fail them. One seed: the bars are per seed. Measured: score 0.029
+  // (bar 1.456) and 5 distinct end points (bar 6).
   roel::dads::DadsLearnerConfig config = small_config();
   config.agent.sac.actor_learning_rate = config.agent.sac.critic_learning_rate = 1e-12;
   config.dynamics.learning_rate = 1e-12;
