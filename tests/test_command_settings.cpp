@@ -112,6 +112,8 @@ TEST_CASE("the command's default DADS settings make the library's default DADS l
   CHECK(made.dynamics.learning_rate == library.dynamics.learning_rate);
   CHECK(made.dynamics.steps_per_iteration == library.dynamics.steps_per_iteration);
   CHECK(made.dynamics.variance == library.dynamics.variance);
+  CHECK(made.agent.sac.precision == library.agent.sac.precision);
+  CHECK(made.dynamics.precision == library.dynamics.precision);
   // The one default filled in by type: DadsLearner's −|A|/2 for an unset target entropy.
   CHECK_FALSE(library.agent.sac.target_entropy.has_value());
   CHECK(*made.agent.sac.target_entropy == -0.5 * roel::BipedalWalker::action_dim);
