@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Saves where an experiment stage that is still training stands into the repository, so the
-# run can continue on another machine (the home directory of this one may not survive):
+# Saves where an experiment stage that is still training stands into the checkout's working
+# tree, untracked (checkpoints are run state and stay out of git), so the run can continue from
+# the checkout when the home directory does not survive:
 # the stage's run/config.json, metrics.jsonl and its latest checkpoint, and the pipeline's
 # pipeline.json (stage wall time and sessions), into docs/data/paper_run/<stage>/resume/.
 # The training process is paused (SIGSTOP) while the files are copied, so they are one state.
