@@ -82,16 +82,18 @@ std::vector<BadInput> bad_inputs() {
   // SAC settings.
   sac(c, R"({"discont": 0.9})", {"'discont'", "did you mean 'discount'?"});
   sac(c, R"({"discount": 1.5})", {"'discount'", "[0, 1]"});
-  sac(c, R"({"discount": "high"})", {"'discount'", "type"});
+  sac(c, R"({"discount": "high"})", {"'discount'", "a number"});
   sac(c, R"({"batch_size": 0})", {"'batch_size'", "positive"});
-  sac(c, R"({"batch_size": 4294967552})", {"'batch_size'", "at most 2^30"});
+  sac(c, R"({"batch_size": 4294967552})", {"'batch_size'", "at most 2147483647"});
   sac(c, R"({"actor_hidden": [512, -1]})", {"'actor_hidden'", "positive"});
-  sac(c, R"({"actor_hidden": [512, 4294967808]})", {"'actor_hidden'", "at most 2^30"});
-  sac(c, R"({"critic_hidden": 512})", {"'critic_hidden'", "a list of layer widths"});
+  sac(c, R"({"actor_hidden": [512, 4294967808]})", {"'actor_hidden'", "at most 2147483647"});
+  sac(c, R"({"critic_hidden": 512})", {"'critic_hidden'", "a list, e.g. [512, 512]"});
   sac(c, R"({"init": "xavier"})", {"xavier", "glorot_uniform"});
   sac(c, R"({"alpha": 0})", {"'alpha'", "positive"});
-  sac(c, R"({"learn_alpha": "yes"})", {"'learn_alpha'", "type"});
+  sac(c, R"({"learn_alpha": "yes"})", {"'learn_alpha'", "true or false"});
   sac(c, R"({"actor_learning_rate": -3e-4})", {"'actor_learning_rate'", "positive"});
+  sac(c, R"({"precision": "fp16"})", {"'precision'", "fp32 or bf16"});
+  sac(c, R"({"target_entropy": "low"})", {"'target_entropy'", "a number"});
   // Encodings: out of range, malformed, unknown keys, overflowing numbers.
   terrain(c, R"({"ground_roughness": -1})", {"'ground_roughness'", "[0, 10]"});
   terrain(c, R"({"ground_roughness": 1e999})", {"invalid JSON"});  // the fuzzer's find
@@ -99,7 +101,7 @@ std::vector<BadInput> bad_inputs() {
   terrain(c, R"({"pit_gap": [1]})", {"'pit_gap'", "[low, high] or []"});
   terrain(c, R"({"stump_height": ["a", 1]})", {"'stump_height'", "a number"});
   terrain(c, R"({"stair_steps": [0.5, 100]})", {"'stair_steps'"});
-  terrain(c, R"({"stairs": [1, 2]})", {"'stairs'", "one of ground_roughness"});
+  terrain(c, R"({"stairs": [1, 2]})", {"'stairs'", "a known TerrainEncoding setting"});
   terrain(c, R"({"pit_gap": [0, 1],)", {"invalid JSON"});
   terrain(c, R"("flat")", {"a JSON object"});
   point_mass(c, R"({"box_size": 100, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 0.1}, "walls": []})",

@@ -114,12 +114,75 @@ TEST_CASE("the command's default DADS settings make the library's default DADS l
   CHECK(made.dynamics.variance == library.dynamics.variance);
   CHECK(made.agent.sac.precision == library.agent.sac.precision);
   CHECK(made.dynamics.precision == library.dynamics.precision);
-  // The one default filled in by type: DadsLearner's −|A|/2 for an unset target entropy.
+  // The one default filled in by type: DadsLearner's −|A|/2 for an unset target entropy, left
+  // unset by both and filled in when a learner is made for an environment.
   CHECK_FALSE(library.agent.sac.target_entropy.has_value());
-  CHECK(*made.agent.sac.target_entropy == -0.5 * roel::BipedalWalker::action_dim);
+  CHECK_FALSE(made.agent.sac.target_entropy.has_value());
+  const auto learner = roel::cli::DadsSettings{}.make_learner<roel::BipedalWalker>(0);
+  CHECK(*learner.config().agent.sac.target_entropy == -0.5 * roel::BipedalWalker::action_dim);
   // And they round-trip through config.json.
   const roel::cli::DadsSettings s;
   CHECK(roel::settings_to_json(roel::cli::DadsSettings::from_json(s.to_json(), "t")) == s.to_json());
   CHECK_THROWS_WITH_AS(roel::cli::DadsSettings::from_json({{"skils", 8}}, "config.json"),
                        doctest::Contains("did you mean 'skills'"), roel::Error);
+  // An optional setting: null is unset, a number sets it, anything else names key and value.
+  CHECK(s.to_json().at("target_entropy").is_null());
+  CHECK(*roel::cli::DadsSettings::from_json({{"target_entropy", -3.0}}, "t").target_entropy == -3.0);
+  CHECK_FALSE(roel::cli::DadsSettings::from_json({{"target_entropy", nullptr}}, "t").target_entropy.has_value());
+  CHECK_THROWS_WITH_AS(roel::cli::DadsSettings::from_json({{"target_entropy", "low"}}, "config.json"),
+                       doctest::Contains("dads.target_entropy"), roel::Error);
+}
+
+TEST_CASE("an optional setting is an option that leaves the library's default until given") {
+  roel::cli::DadsSettings unset, given;
+  CLI::App a, b;
+  roel::cli::add_dads_options(a, unset);
+  roel::cli::add_dads_options(b, given);
+  const char* none[] = {"roel"};
+  a.parse(1, none);
+  CHECK_FALSE(unset.target_entropy.has_value());
+  const char* args[] = {"roel", "--dads.target_entropy", "-1.5"};
+  b.parse(3, args);
+  REQUIRE(given.target_entropy.has_value());
+  CHECK(*given.target_entropy == -1.5);
+}
+
+TEST_CASE("an enum setting is an option by name: a bad name lists the choices, on the command line and in TOML") {
+  roel::cli::DadsSettings s;
+  CLI::App app;
+  roel::cli::add_toml_config(app);
+  roel::cli::add_dads_options(app, s);
+  const char* args[] = {"roel", "--dads.variance", "learned", "--dads.score", "episode_return"};
+  app.parse(5, args);
+  CHECK(s.variance == roel::nn::MixtureVariance::learned);
+  CHECK(s.score == roel::dads::DadsLearnerConfig::Score::episode_return);
+  CHECK(s.to_json().at("variance") == "learned");
+
+  roel::cli::DadsSettings t;
+  CLI::App bad;
+  roel::cli::add_dads_options(bad, t);
+  const char* wide[] = {"roel", "--dads.variance", "wide"};
+  CHECK_THROWS_WITH_AS(bad.parse(3, wide), doctest::Contains("key 'dads.variance' = wide: expected fixed or learned"),
+                       CLI::ValidationError);
+
+  roel::cli::DadsSettings u;
+  CLI::App file;
+  roel::cli::add_toml_config(file);
+  roel::cli::add_dads_options(file, u);
+  const auto path = temp_file("enum.toml");
+  {
+    std::ofstream out(path);
+    out << "[dads]\nprecision = \"fp16\"\n";
+  }
+  const std::string p = path.string();
+  const char* with_file[] = {"roel", "--config", p.c_str()};
+  file.parse(3, with_file);
+  std::string message;
+  try {
+    roel::cli::apply_toml_config(file);
+  } catch (const roel::Error& e) {
+    message = e.what();
+  }
+  CHECK(message.find("enum.toml") != std::string::npos);
+  CHECK(message.find("key 'dads.precision' = fp16: expected fp32 or bf16") != std::string::npos);
 }

@@ -55,7 +55,7 @@ class DadsCommand {
     app_->add_flag("--domain-randomization", domain_randomization_,
                    "DADS-DR: draw the encoding per episode from the region the --from-run ROEL run visited");
     app_->add_option("--from-run", from_run_, "the ROEL run whose visited encodings DADS-DR randomizes over");
-    dads_.add_options(*app_);
+    add_dads_options(*app_, dads_);
   }
   CLI::App* app() const noexcept { return app_; }
 

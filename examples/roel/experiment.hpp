@@ -55,7 +55,7 @@ class ExperimentCommand {
     app_->add_option("--experiment.render_skills", render_skills_, "ROEL skills drawn in figure 1")->capture_default_str();
     add_poet_options(*app_, poet_);
     add_terrain_options(*app_, terrain_);
-    dads_.add_options(*app_);
+    add_dads_options(*app_, dads_);
   }
   CLI::App* app() const noexcept { return app_; }
 

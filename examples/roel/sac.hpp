@@ -64,7 +64,7 @@ struct SacSettings {
   bool learn_alpha = true;
   double target_entropy = -4.0;  ///< −|A|
   double reward_scale = 1.0;
-  std::string precision = "fp32";  ///< the networks' products: fp32 or bf16 (fp32 accumulation)
+  nn::Precision precision = nn::Precision::fp32;  ///< the networks' products: fp32 or bf16 (fp32 accumulation)
 
   template <class F>
   static void for_each_setting(F&& f) {
@@ -99,7 +99,7 @@ struct SacSettings {
     c.sac.learn_alpha = learn_alpha;
     c.sac.target_entropy = target_entropy;
     c.sac.reward_scale = reward_scale;
-    c.sac.precision = nn::parse_precision(precision, where, "sac.precision");
+    c.sac.precision = precision;
     c.collect_steps = train_freq;
     c.gradient_steps = gradient_steps;
     c.replay_capacity = buffer_size;

@@ -46,7 +46,7 @@ class TrainCommand {
     app_->add_option("--seed", poet_.seed, "master seed")->capture_default_str();
     add_poet_options(*app_, poet_);
     add_terrain_options(*app_, terrain_);
-    dads_.add_options(*app_);
+    add_dads_options(*app_, dads_);
   }
   CLI::App* app() const noexcept { return app_; }
 

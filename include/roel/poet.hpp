@@ -29,6 +29,7 @@
 #include "roel/dads/dads_reward.hpp"
 #include "roel/dads/learner.hpp"
 #include "roel/dads/skill_dynamics.hpp"
+#include "roel/dads/settings.hpp"
 #include "roel/dads/skill_prior.hpp"
 #include "roel/exec/serial.hpp"
 #include "roel/exec/threads.hpp"
@@ -37,3 +38,5 @@
 #include "roel/poet/loop.hpp"
 #include "roel/poet/novelty.hpp"
 #include "roel/poet/run_directory.hpp"
+#include "roel/run/learner_run.hpp"
+#include "roel/run/trained_run.hpp"

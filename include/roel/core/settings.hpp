@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -21,15 +23,127 @@
 
 namespace roel {
 
+/// How a setting of type T is written to JSON and read back: `to_json(value)` and
+/// `from_json(v, where, key)`, which refuses a value of the wrong kind with an Error naming
+/// where, key, value and what was expected. Built in: bool, integers (refused when they do not
+/// fit), floating point, std::string, std::vector<T>, std::optional<T> (null: unset, the
+/// library fills it in) and enums with SettingChoices. An area gives its own types one by
+/// specializing SettingCodec (envs/terrain_encoding.hpp: a terrain range).
+template <class T>
+struct SettingCodec {
+  static_assert(!sizeof(T), "a setting of this type has no JSON form: specialize roel::SettingCodec for it");
+};
+
+/// An enum's names, for settings of that type: specialize with
+///   static constexpr std::array<std::pair<E, const char*>, N> values{{{E::a, "a"}, ...}};
+template <class E>
+struct SettingChoices;
+
+template <>
+struct SettingCodec<bool> {
+  static nlohmann::json to_json(bool v) { return v; }
+  static bool from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_boolean()) throw Error::invalid(where, key, v.dump(), "true or false");
+    return v.get<bool>();
+  }
+};
+
+template <>
+struct SettingCodec<std::string> {
+  static nlohmann::json to_json(const std::string& v) { return v; }
+  static std::string from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_string()) throw Error::invalid(where, key, v.dump(), "a string");
+    return v.get<std::string>();
+  }
+};
+
+template <class T>
+  requires std::is_floating_point_v<T>
+struct SettingCodec<T> {
+  static nlohmann::json to_json(T v) { return v; }
+  static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
+    return v.get<T>();
+  }
+};
+
+template <class T>
+  requires(std::is_integral_v<T> && !std::is_same_v<T, bool>)
+struct SettingCodec<T> {
+  static nlohmann::json to_json(T v) { return v; }
+  static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_number_integer()) throw Error::invalid(where, key, v.dump(), "an integer");
+    if constexpr (std::is_unsigned_v<T>) {
+      if (!v.is_number_unsigned()) throw Error::invalid(where, key, v.dump(), "a non-negative integer");
+    }
+    // get<int> would wrap 4294967297 to 1: refuse what does not fit.
+    const bool fits = v.is_number_unsigned()
+                          ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                          : v.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                                v.get<std::int64_t>() <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+    if (!fits)
+      throw Error::invalid(where, key, v.dump(), "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
+    return v.get<T>();
+  }
+};
+
+template <class T>
+struct SettingCodec<std::vector<T>> {
+  static nlohmann::json to_json(const std::vector<T>& v) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& x : v) j.push_back(SettingCodec<T>::to_json(x));
+    return j;
+  }
+  static std::vector<T> from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_array()) throw Error::invalid(where, key, v.dump(), "a list, e.g. [512, 512]");
+    std::vector<T> out;
+    for (const auto& x : v) out.push_back(SettingCodec<T>::from_json(x, where, key));
+    return out;
+  }
+};
+
+template <class T>
+struct SettingCodec<std::optional<T>> {
+  static nlohmann::json to_json(const std::optional<T>& v) { return v ? SettingCodec<T>::to_json(*v) : nlohmann::json(); }
+  static std::optional<T> from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (v.is_null()) return std::nullopt;
+    return SettingCodec<T>::from_json(v, where, key);
+  }
+};
+
+template <class E>
+  requires(std::is_enum_v<E> && requires { SettingChoices<E>::values; })
+struct SettingCodec<E> {
+  /// The names, for messages and help: "a", "b" or "c".
+  static std::string names() {
+    std::string out;
+    const auto& values = SettingChoices<E>::values;
+    for (std::size_t i = 0; i < values.size(); ++i)
+      out += (i == 0 ? "" : i + 1 == values.size() ? " or " : ", ") + std::string(values[i].second);
+    return out;
+  }
+  static const char* name(E e) {
+    for (const auto& [value, name] : SettingChoices<E>::values)
+      if (value == e) return name;
+    throw Error("SettingCodec: an enum value without a name");
+  }
+  static nlohmann::json to_json(E e) { return name(e); }
+  static E parse(std::string_view text, const std::string& where, const std::string& key) {
+    for (const auto& [value, name] : SettingChoices<E>::values)
+      if (text == name) return value;
+    throw Error::invalid(where, key, std::string(text), names());
+  }
+  static E from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_string()) throw Error::invalid(where, key, v.dump(), names());
+    return parse(v.get<std::string>(), where, key);
+  }
+};
+
 namespace detail {
 struct IgnoreSetting {
   template <class Member>
   void operator()(const char*, Member, const char*) const {}
 };
-template <class T>
-struct IsVector : std::false_type {};
-template <class T>
-struct IsVector<std::vector<T>> : std::true_type {};
 }  // namespace detail
 
 /// A type that declares its settings as a table (see the file comment).
@@ -39,42 +153,19 @@ concept SettingsTable = requires(const S& s, const std::string& where) {
   s.validate(where);
 };
 
+/// The type of the setting a member pointer names.
+template <class S, class T>
+T setting_type_of(T S::*);
+
 /// The settings as a JSON object, one key per table row, in declaration order of the table.
 template <SettingsTable S>
 nlohmann::json settings_to_json(const S& settings) {
   nlohmann::json j = nlohmann::json::object();
-  S::for_each_setting([&](const char* key, auto member, const char*) { j[key] = settings.*member; });
+  S::for_each_setting([&](const char* key, auto member, const char*) {
+    using T = decltype(setting_type_of(member));
+    j[key] = SettingCodec<T>::to_json(settings.*member);
+  });
   return j;
-}
-
-/// Checks that `v` can be read as a T without loss; throws roel::Error naming `key` otherwise.
-template <class T>
-void check_setting_value(const std::string& where, const std::string& key, const nlohmann::json& v) {
-  if constexpr (std::is_same_v<T, std::string>) {
-    if (!v.is_string()) throw Error::invalid(where, key, v.dump(), "a string");
-  } else if constexpr (std::is_same_v<T, bool>) {
-    if (!v.is_boolean()) throw Error::invalid(where, key, v.dump(), "true or false");
-  } else if constexpr (std::is_floating_point_v<T>) {
-    if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
-  } else if constexpr (std::is_integral_v<T>) {
-    if (!v.is_number_integer()) throw Error::invalid(where, key, v.dump(), "an integer");
-    if constexpr (std::is_unsigned_v<T>) {
-      if (!v.is_number_unsigned()) throw Error::invalid(where, key, v.dump(), "a non-negative integer");
-    } else {
-      // get<int> would wrap 4294967297 to 1: refuse what does not fit.
-      const bool fits = v.is_number_unsigned()
-                            ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
-                            : v.get<std::int64_t>() >= std::numeric_limits<T>::min() &&
-                                  v.get<std::int64_t>() <= std::numeric_limits<T>::max();
-      if (!fits)
-        throw Error::invalid(where, key, v.dump(), "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
-    }
-  } else if constexpr (detail::IsVector<T>::value) {
-    if (!v.is_array()) throw Error::invalid(where, key, v.dump(), "a list, e.g. [512, 512]");
-    for (const auto& x : v) check_setting_value<typename T::value_type>(where, key, x);
-  } else {
-    static_assert(!sizeof(T), "a setting of this type has no JSON reading yet: add it to check_setting_value");
-  }
 }
 
 /// Reads `j` over the defaults of S: keys absent keep their defaults; unknown keys and wrong
@@ -94,9 +185,8 @@ S settings_from_json(const nlohmann::json& j, const std::string& where, const st
                            "a known " + name + " setting" + did_you_mean(it.key(), names));
   S::for_each_setting([&](const char* key, auto member, const char*) {
     if (!j.contains(key)) return;
-    using T = std::remove_reference_t<decltype(s.*member)>;
-    check_setting_value<T>(where, path + key, j.at(key));
-    s.*member = j.at(key).template get<T>();
+    using T = decltype(setting_type_of(member));
+    s.*member = SettingCodec<T>::from_json(j.at(key), where, path + key);
   });
   s.validate(where);
   return s;

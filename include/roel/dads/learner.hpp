@@ -13,6 +13,7 @@
 /// Its POET score (paper A.2) is the intrinsic reward per step of the deterministic policy
 /// over `evaluation_episodes` (5) episodes, one prior skill per episode (or, as a setting, the
 /// mean episode return).
+#include <array>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -24,6 +25,7 @@
 #include "roel/core/error.hpp"
 #include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 #include "roel/dads/dads_reward.hpp"
 #include "roel/dads/skill_dynamics.hpp"
@@ -80,6 +82,17 @@ struct DadsLearnerConfig {
       throw Error::invalid("DadsLearnerConfig", "initial_collect_steps", initial_collect_steps, "0 or more");
   }
 };
+
+}  // namespace roel::dads
+
+template <>
+struct roel::SettingChoices<roel::dads::DadsLearnerConfig::Score> {
+  using Score = dads::DadsLearnerConfig::Score;
+  static constexpr std::array<std::pair<Score, const char*>, 2> values{
+      {{Score::step_mean, "step_mean"}, {Score::episode_return, "episode_return"}}};
+};
+
+namespace roel::dads {
 
 template <Environment Env, SkillPrior Prior = DiscreteUniformPrior>
 class DadsLearner {

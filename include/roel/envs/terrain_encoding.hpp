@@ -45,6 +45,26 @@ struct TerrainRange {
   friend bool operator==(const TerrainRange&, const TerrainRange&) = default;
 };
 
+}  // namespace roel
+
+/// A range as a setting: [low, high], or POET's empty list [] for [0, 0]; −0 reads as 0 (one
+/// encoding, one name).
+template <>
+struct roel::SettingCodec<roel::TerrainRange> {
+  static nlohmann::json to_json(const TerrainRange& r) { return nlohmann::json::array({r.low, r.high}); }
+  static TerrainRange from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_array() || (v.size() != 0 && v.size() != 2)) throw Error::invalid(where, key, v.dump(), "[low, high] or []");
+    if (v.empty()) return {};
+    const auto number = [&](const nlohmann::json& x) {
+      const double d = SettingCodec<double>::from_json(x, where, key);
+      return d == 0.0 ? 0.0 : d;
+    };
+    return {number(v[0]), number(v[1])};
+  }
+};
+
+namespace roel {
+
 /// Which parts of the encoding `TerrainEncoding::mutate` changes: POET's `--envs` categories.
 /// The defaults are POET's run scripts (`--envs stump pit roughness`) and ROEL's training
 /// setup (stairs "are not used during training", paper B.3).
@@ -149,11 +169,27 @@ struct TerrainEncoding {
     return stair_height.configured() && stair_width.configured() && stair_steps.configured();
   }
 
+  static constexpr const char* settings_name = "TerrainEncoding";
+  /// The fields as a settings table (core/settings.hpp), in POET's key names: the encoding's
+  /// JSON and its strict reading.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("ground_roughness", &TerrainEncoding::ground_roughness, "grass noise scale (gym's normal walker: 1)");
+    f("pit_gap", &TerrainEncoding::pit_gap, "extra pit width in terrain steps");
+    f("stump_width", &TerrainEncoding::stump_width, "stump width, integer terrain steps");
+    f("stump_height", &TerrainEncoding::stump_height, "stump height in terrain steps");
+    f("stump_float", &TerrainEncoding::stump_float, "stump height above ground, integer terrain steps");
+    f("stair_height", &TerrainEncoding::stair_height, "terrain steps per stair");
+    f("stair_width", &TerrainEncoding::stair_width, "stair width, integer terrain steps");
+    f("stair_steps", &TerrainEncoding::stair_steps, "number of stairs, integer");
+  }
+
   /// Throws `roel::Error` naming the key, value and expected range when a field is NaN,
   /// negative, beyond its maximum, has low > high, an integer field is fractional, or an
   /// obstacle type is only partly configured.
-  void validate() const {
-    constexpr std::string_view where = "TerrainEncoding";
+  /// `where` names the source in messages.
+  void validate() const { validate(settings_name); }
+  void validate(std::string_view where) const {
     if (!(ground_roughness >= 0.0 && ground_roughness <= max_ground_roughness))
       throw Error::invalid(where, "ground_roughness", ground_roughness, "a number in [0, 10]");
     const auto check = [&](std::string_view key, const TerrainRange& r, double max,
@@ -285,42 +321,17 @@ struct TerrainEncoding {
   }
 
   /// {"ground_roughness": r, "pit_gap": [lo, hi], ...}: every field, in POET's key names.
-  nlohmann::json to_json_object() const {
-    const auto pair = [](const TerrainRange& r) { return nlohmann::json::array({r.low, r.high}); };
-    return {{"ground_roughness", ground_roughness}, {"pit_gap", pair(pit_gap)},
-            {"stump_width", pair(stump_width)},    {"stump_height", pair(stump_height)},
-            {"stump_float", pair(stump_float)},    {"stair_height", pair(stair_height)},
-            {"stair_width", pair(stair_width)},    {"stair_steps", pair(stair_steps)}};
-  }
+  nlohmann::json to_json_object() const { return settings_to_json(*this); }
   std::string to_json() const { return to_json_object().dump(); }
 
   /// Parses and validates. Missing keys are [0, 0] (absent); `[]` is accepted as [0, 0], as in
   /// POET's saved configs; a "name" key is ignored (it is derived); any other key is an error.
   static TerrainEncoding from_json_object(const nlohmann::json& j) {
-    constexpr std::string_view where = "TerrainEncoding";
-    if (!j.is_object()) throw Error::invalid(where, "<root>", j.dump(), "a JSON object");
-    TerrainEncoding e;
-    const auto number = [&](std::string_view key, const nlohmann::json& v) {
-      if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
-      const double x = v.get<double>();
-      return x == 0.0 ? 0.0 : x;  // -0 and 0 are one encoding with one name
-    };
-    for (const auto& [key, value] : j.items()) {
-      if (key == "name") continue;
-      if (key == "ground_roughness") {
-        e.ground_roughness = number(key, value);
-        continue;
-      }
-      TerrainRange* range = e.range_by_key(key);
-      if (range == nullptr)
-        throw Error::invalid(where, key, value.dump(),
-                             "one of ground_roughness, pit_gap, stump_width, stump_height, "
-                             "stump_float, stair_height, stair_width, stair_steps");
-      if (!value.is_array() || (value.size() != 0 && value.size() != 2))
-        throw Error::invalid(where, key, value.dump(), "[low, high] or []");
-      if (value.size() == 2) *range = {number(key, value[0]), number(key, value[1])};
-    }
-    e.validate();
+    if (!j.is_object()) throw Error::invalid(settings_name, "<root>", j.dump(), "a JSON object");
+    nlohmann::json fields = j;
+    fields.erase("name");
+    TerrainEncoding e = settings_from_json<TerrainEncoding>(fields, settings_name);
+    if (e.ground_roughness == 0.0) e.ground_roughness = 0.0;  // -0 and 0 are one encoding with one name
     return e;
   }
   static TerrainEncoding from_json(const std::string& text) {
@@ -336,16 +347,6 @@ struct TerrainEncoding {
   friend bool operator==(const TerrainEncoding&, const TerrainEncoding&) = default;
 
  private:
-  TerrainRange* range_by_key(std::string_view key) {
-    if (key == "pit_gap") return &pit_gap;
-    if (key == "stump_width") return &stump_width;
-    if (key == "stump_height") return &stump_height;
-    if (key == "stump_float") return &stump_float;
-    if (key == "stair_height") return &stair_height;
-    if (key == "stair_width") return &stair_width;
-    if (key == "stair_steps") return &stair_steps;
-    return nullptr;
-  }
 
   /// numpy's np.round(x, 1): x·10 rounded half to even, divided by 10.
   static double round_to_tenth(double x) { return std::nearbyint(x * 10.0) / 10.0; }

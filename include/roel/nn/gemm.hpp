@@ -14,6 +14,7 @@
 /// bf16 copies of the factors, so a step at a fixed batch size allocates nothing. oneDNN runs
 /// on one OpenMP thread per calling thread: parallelism lives in the executor and the lanes
 /// (design.md), and a product's bits then depend only on its operands, never on thread counts.
+#include <array>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -21,11 +22,13 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "roel/core/error.hpp"
+#include "roel/core/settings.hpp"
 
 #if defined(ROEL_HAVE_DNNL)
 #include <immintrin.h>
@@ -45,14 +48,22 @@ namespace roel::nn {
 /// The precision of a network's products (see the file comment).
 enum class Precision { fp32, bf16 };
 
-inline std::string to_string(Precision p) { return p == Precision::bf16 ? "bf16" : "fp32"; }
+}  // namespace roel::nn
+
+template <>
+struct roel::SettingChoices<roel::nn::Precision> {
+  static constexpr std::array<std::pair<nn::Precision, const char*>, 2> values{
+      {{nn::Precision::fp32, "fp32"}, {nn::Precision::bf16, "bf16"}}};
+};
+
+namespace roel::nn {
+
+inline std::string to_string(Precision p) { return SettingCodec<Precision>::name(p); }
 
 /// "fp32" or "bf16"; anything else is an Error naming `where`, `key` and the value.
 inline Precision parse_precision(std::string_view value, std::string_view where,
                                  std::string_view key = "precision") {
-  if (value == "fp32") return Precision::fp32;
-  if (value == "bf16") return Precision::bf16;
-  throw Error::invalid(where, key, std::string(value), "fp32 or bf16");
+  return SettingCodec<Precision>::parse(value, std::string(where), std::string(key));
 }
 
 /// Why bf16 cannot run, given what the build and the CPU offer; nothing when it can. The one

@@ -1,12 +1,15 @@
 #pragma once
 /// Seeded weight initialization. Biases start at zero in every scheme.
+#include <array>
 #include <cmath>
 #include <string_view>
+#include <utility>
 
 #include <Eigen/Core>
 
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 
 namespace roel::nn {
 
@@ -16,12 +19,17 @@ enum class Init {
   he_normal,       ///< N(0, 2/fan_in).
 };
 
-inline Init init_from_string(std::string_view name) {
-  if (name == "glorot_uniform") return Init::glorot_uniform;
-  if (name == "he_uniform") return Init::he_uniform;
-  if (name == "he_normal") return Init::he_normal;
-  throw Error::invalid("init", "name", name, "one of glorot_uniform, he_uniform, he_normal");
-}
+}  // namespace roel::nn
+
+template <>
+struct roel::SettingChoices<roel::nn::Init> {
+  static constexpr std::array<std::pair<nn::Init, const char*>, 3> values{
+      {{nn::Init::glorot_uniform, "glorot_uniform"}, {nn::Init::he_uniform, "he_uniform"}, {nn::Init::he_normal, "he_normal"}}};
+};
+
+namespace roel::nn {
+
+inline Init init_from_string(std::string_view name) { return SettingCodec<Init>::parse(name, "init", "name"); }
 
 /// Fills `weight` (fan_out × fan_in) from `rng` in column-major order.
 template <class Derived>

@@ -11,13 +11,16 @@
 /// With fixed variance (the reference's default) σ = 1 and the head has K + K·d rows.
 ///
 /// Everything is batched: a few column-wise Eigen expressions per expert, no per-sample loops.
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include <Eigen/Core>
 
 #include "roel/core/error.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 
 namespace roel::nn {
@@ -27,6 +30,16 @@ enum class MixtureVariance {
   fixed_unit,  ///< σ = 1 in normalized target space (reference default, fix_variance = 1)
   learned,     ///< a softplus head per expert, clipped to [σ_min, σ_max]
 };
+
+}  // namespace roel::nn
+
+template <>
+struct roel::SettingChoices<roel::nn::MixtureVariance> {
+  static constexpr std::array<std::pair<nn::MixtureVariance, const char*>, 2> values{
+      {{nn::MixtureVariance::fixed_unit, "fixed"}, {nn::MixtureVariance::learned, "learned"}}};
+};
+
+namespace roel::nn {
 
 /// The mixture-of-Gaussian-experts head: log-density, its gradient, and point predictions.
 template <class Scalar = float>

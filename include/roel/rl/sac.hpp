@@ -31,6 +31,7 @@
 #include "roel/core/error.hpp"
 #include "roel/core/suggest.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 #include "roel/exec/lanes.hpp"
 #include "roel/io/atomic_file.hpp"
@@ -91,94 +92,37 @@ struct SacConfig {
     nn::require_precision(precision, "SacConfig");
   }
 
-  nlohmann::json to_json() const {
-    nlohmann::json j = {{"actor_hidden", actor_hidden},
-                        {"critic_hidden", critic_hidden},
-                        {"discount", discount},
-                        {"target_update_rate", target_update_rate},
-                        {"actor_learning_rate", actor_learning_rate},
-                        {"critic_learning_rate", critic_learning_rate},
-                        {"alpha_learning_rate", alpha_learning_rate},
-                        {"batch_size", batch_size},
-                        {"alpha", alpha},
-                        {"learn_alpha", learn_alpha},
-                        {"reward_scale", reward_scale},
-                        {"init", init == nn::Init::glorot_uniform ? "glorot_uniform"
-                                 : init == nn::Init::he_uniform   ? "he_uniform"
-                                                                  : "he_normal"},
-                        {"precision", nn::to_string(precision)}};
-    j["target_entropy"] = target_entropy ? nlohmann::json(*target_entropy) : nlohmann::json(nullptr);
-    return j;
+  /// The settings as a table (core/settings.hpp): its JSON, and the keys a reader knows.
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("actor_hidden", &SacConfig::actor_hidden, "actor hidden widths (paper: 512 512)");
+    f("critic_hidden", &SacConfig::critic_hidden, "each critic's hidden widths");
+    f("discount", &SacConfig::discount, "discount γ");
+    f("target_update_rate", &SacConfig::target_update_rate, "τ of the Polyak target update");
+    f("actor_learning_rate", &SacConfig::actor_learning_rate, "actor Adam learning rate");
+    f("critic_learning_rate", &SacConfig::critic_learning_rate, "critics' Adam learning rate");
+    f("alpha_learning_rate", &SacConfig::alpha_learning_rate, "Adam learning rate of log α");
+    f("batch_size", &SacConfig::batch_size, "minibatch size");
+    f("alpha", &SacConfig::alpha, "entropy temperature α, its initial value when learned");
+    f("learn_alpha", &SacConfig::learn_alpha, "tune log α against target_entropy");
+    f("target_entropy", &SacConfig::target_entropy, "target entropy H̄ (unset: −action_dim)");
+    f("reward_scale", &SacConfig::reward_scale, "reward scale in the TD target");
+    f("init", &SacConfig::init, "weight initialization: glorot_uniform, he_uniform or he_normal");
+    f("precision", &SacConfig::precision, "the networks' products: fp32 or bf16 (fp32 accumulation)");
   }
-
-  /// The keys `from_json` knows.
-  static std::vector<std::string> field_names() {
-    std::vector<std::string> names;
-    const nlohmann::json j = SacConfig{}.to_json();
-    for (auto it = j.begin(); it != j.end(); ++it) names.push_back(it.key());
-    return names;
-  }
-
-  /// Reads the fields present in `j` over the defaults, then validates. `where` names the source.
-  static SacConfig from_json(const nlohmann::json& j, const std::string& where) {
-    SacConfig c;
-    if (!j.is_object()) throw Error(where + ": SAC config is not a JSON object");
-    std::string key;  // the field being read, for the error message
+  static constexpr const char* settings_name = "SacConfig";
+  void validate(const std::string& where) const {
     try {
-      for (auto it = j.begin(); it != j.end(); ++it) {
-        const std::string& k = it.key();
-        const auto& v = it.value();
-        key = k;
-        // get<int> would wrap 4294967297 to 1: widths and sizes must fit an int.
-        auto integer = [&](const nlohmann::json& x) {
-          const bool fits = x.is_number_unsigned() ? x.get<std::uint64_t>() <= 1u << 30
-                                                   : x.is_number_integer() && x.get<std::int64_t>() <= 1 << 30;
-          if (!x.is_number_integer() || !fits)
-            throw Error::invalid(where, k, v.dump(), "integers of at most 2^30");
-          return x.get<int>();
-        };
-        auto widths = [&] {
-          if (!v.is_array()) throw Error::invalid(where, k, v.dump(), "a list of layer widths, e.g. [512, 512]");
-          std::vector<int> out;
-          for (const auto& x : v) out.push_back(integer(x));
-          return out;
-        };
-        if (k == "actor_hidden") c.actor_hidden = widths();
-        else if (k == "critic_hidden") c.critic_hidden = widths();
-        else if (k == "discount") c.discount = v.get<double>();
-        else if (k == "target_update_rate") c.target_update_rate = v.get<double>();
-        else if (k == "actor_learning_rate") c.actor_learning_rate = v.get<double>();
-        else if (k == "critic_learning_rate") c.critic_learning_rate = v.get<double>();
-        else if (k == "alpha_learning_rate") c.alpha_learning_rate = v.get<double>();
-        else if (k == "batch_size") c.batch_size = integer(v);
-        else if (k == "alpha") c.alpha = v.get<double>();
-        else if (k == "learn_alpha") c.learn_alpha = v.get<bool>();
-        else if (k == "reward_scale") c.reward_scale = v.get<double>();
-        else if (k == "init") {
-          if (!v.is_string() || (v != "glorot_uniform" && v != "he_uniform" && v != "he_normal"))
-            throw Error::invalid(where, k, v.dump(), "one of \"glorot_uniform\", \"he_uniform\", \"he_normal\"");
-          c.init = nn::init_from_string(v.get<std::string>());
-        }
-        else if (k == "precision") {
-          if (!v.is_string()) throw Error::invalid(where, k, v.dump(), "\"fp32\" or \"bf16\"");
-          c.precision = nn::parse_precision(v.get<std::string>(), where, k);
-        }
-        else if (k == "target_entropy") {
-          if (v.is_null()) c.target_entropy.reset();
-          else c.target_entropy = v.get<double>();
-        } else
-          throw Error::invalid(where, k, v.dump(), "a SacConfig field" + did_you_mean(k, field_names()));
-      }
-    } catch (const nlohmann::json::exception& e) {
-      throw Error::invalid(where, key, j.at(key).dump(),
-                           "the type of its default, " + SacConfig{}.to_json().at(key).dump() + " (" + e.what() + ")");
-    }
-    try {
-      c.validate();
+      validate();
     } catch (const Error& e) {
       throw Error(where + ": " + e.what());
     }
-    return c;
+  }
+
+  nlohmann::json to_json() const { return settings_to_json(*this); }
+  /// Reads the fields present in `j` over the defaults, then validates. `where` names the source.
+  static SacConfig from_json(const nlohmann::json& j, const std::string& where) {
+    return settings_from_json<SacConfig>(j, where);
   }
 };
 

@@ -30,6 +30,7 @@
 
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/io/directory_lock.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/poet/run_directory.hpp"
@@ -42,25 +43,23 @@ struct LearnerRunConfig {
   int chunk = 40;    ///< steps per chunk: fresh episodes, own stream, a checkpoint (a POET iteration's 40)
   bool episodes_span_chunks = false;  ///< true: a chunk continues the episode under way instead of starting anew
 
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("seed", &LearnerRunConfig::seed, "master seed");
+    f("steps", &LearnerRunConfig::steps, "training steps in all");
+    f("chunk", &LearnerRunConfig::chunk, "training steps per chunk: fresh episodes, own stream, a metrics line");
+    // Runs made before it existed lack it: they read as false.
+    f("episodes_span_chunks", &LearnerRunConfig::episodes_span_chunks, "an episode goes on across chunk boundaries");
+  }
+  static constexpr const char* settings_name = "single-learner run";
+
   void validate(const std::string& where = "LearnerRunConfig") const {
     if (steps <= 0) throw Error::invalid(where, "steps", steps, "a positive number of training steps");
     if (chunk <= 0) throw Error::invalid(where, "chunk", chunk, "a positive number of training steps");
   }
-  nlohmann::json to_json() const {
-    return {{"seed", seed}, {"steps", steps}, {"chunk", chunk}, {"episodes_span_chunks", episodes_span_chunks}};
-  }
+  nlohmann::json to_json() const { return settings_to_json(*this); }
   static LearnerRunConfig from_json(const nlohmann::json& j, const std::string& where) {
-    LearnerRunConfig c;
-    try {
-      c.seed = j.at("seed").get<std::uint64_t>();
-      c.steps = j.at("steps").get<int>();
-      c.chunk = j.at("chunk").get<int>();
-      c.episodes_span_chunks = j.value("episodes_span_chunks", false);  // runs made before it existed: false
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": malformed 'run' settings (seed, steps, chunk): " + e.what());
-    }
-    c.validate(where);
-    return c;
+    return settings_from_json<LearnerRunConfig>(j, where, "run");
   }
 };
 
