@@ -38,8 +38,7 @@ struct Batch {
 Batch random_batch(roel::Rng& rng, const roel::Matrix& skills) {
   Batch b;
   b.observations.resize(observation_dim, transitions);
-  for (Eigen::Index i = 0; i < b.observations.size(); ++i)
-    b.observations(i) = static_cast<float>(rng.normal());
+  for (Eigen::Index i = 0; i < b.observations.size(); ++i) b.observations(i) = static_cast<float>(rng.normal());
   b.next_observations = b.observations;
   for (Eigen::Index i = 0; i < b.next_observations.size(); ++i)
     b.next_observations(i) += static_cast<float>(0.1 * rng.normal());
@@ -48,8 +47,8 @@ Batch random_batch(roel::Rng& rng, const roel::Matrix& skills) {
 }
 
 void set_flops(benchmark::State& state, double flops) {
-  state.counters["GFLOP/s"] = benchmark::Counter(flops * 1e-9 * static_cast<double>(state.iterations()),
-                                                 benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] =
+      benchmark::Counter(flops * 1e-9 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void one_hot_enumerated(benchmark::State& state, Eigen::Index chunk_columns, std::size_t lanes = 1,
@@ -89,17 +88,14 @@ void continuous_L100(benchmark::State& state, roel::nn::Precision precision) {
   roel::dads::DadsRewardWorkspace<float> ws;
   roel::Vector rewards(transitions);
   for (auto _ : state) {
-    roel::dads::dads_reward(dynamics, b.observations, b.next_observations, b.skills, alternatives,
-                            rewards, ws);
+    roel::dads::dads_reward(dynamics, b.observations, b.next_observations, b.skills, alternatives, rewards, ws);
     benchmark::DoNotOptimize(rewards.data());
     benchmark::ClobberMemory();
   }
   set_flops(state, roel::dads::dads_reward_flops(dynamics, transitions, 101, false));
 }
 void BM_dads_reward_continuous_L100(benchmark::State& state) { continuous_L100(state, roel::nn::Precision::fp32); }
-void BM_dads_reward_continuous_L100_bf16(benchmark::State& state) {
-  continuous_L100(state, roel::nn::Precision::bf16);
-}
+void BM_dads_reward_continuous_L100_bf16(benchmark::State& state) { continuous_L100(state, roel::nn::Precision::bf16); }
 
 void BM_dads_reward_naive_one_hot(benchmark::State& state) {
   roel::Rng rng(1);
@@ -108,8 +104,7 @@ void BM_dads_reward_naive_one_hot(benchmark::State& state) {
   const Batch b = random_batch(rng, prior.sample(rng, transitions));
   roel::Vector rewards(transitions);
   for (auto _ : state) {
-    roel::dads::naive::dads_reward(dynamics, b.observations, b.next_observations, b.skills,
-                                   nullptr, rewards);
+    roel::dads::naive::dads_reward(dynamics, b.observations, b.next_observations, b.skills, nullptr, rewards);
     benchmark::DoNotOptimize(rewards.data());
   }
   set_flops(state, roel::dads::dads_reward_flops(dynamics, transitions, skill_count, true));
@@ -125,8 +120,7 @@ void skill_dynamics_train_8_steps(benchmark::State& state, roel::nn::Precision p
   b.observations = roel::Matrix::Random(observation_dim, 2048);
   b.next_observations = b.observations + 0.1f * roel::Matrix::Random(observation_dim, 2048);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(
-        dynamics.train(b.observations, b.next_observations, skills, 8, data_rng));
+    benchmark::DoNotOptimize(dynamics.train(b.observations, b.next_observations, skills, 8, data_rng));
   }
 }
 void BM_skill_dynamics_train_8_steps(benchmark::State& state) {
@@ -182,13 +176,13 @@ void register_bf16() {
       ->Unit(benchmark::kMillisecond);
 }
 // Chunk-size sweep, argument = columns per GEMM chunk (not in the PyTorch comparison).
-BENCHMARK(BM_dads_reward_one_hot_chunk)
-    ->Arg(256)->Arg(1024)->Arg(2048)->Arg(5120)
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_dads_reward_one_hot_chunk)->Arg(256)->Arg(1024)->Arg(2048)->Arg(5120)->Unit(benchmark::kMillisecond);
 // Lanes × chunk size: 1024 columns make 5 chunks of the 256 × 20 table, 512 make 10.
 BENCHMARK(BM_dads_reward_one_hot_lanes)
-    ->ArgNames({"lanes", "chunk"})->ArgsProduct({{1, 2}, {512, 1024}})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->ArgNames({"lanes", "chunk"})
+    ->ArgsProduct({{1, 2}, {512, 1024}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 int main(int argc, char** argv) {
   register_bf16();

@@ -8,7 +8,6 @@
 
 #include <roel/nn/mlp.hpp>
 
-
 namespace {
 
 using roel_bench::set_gflops;
@@ -56,13 +55,21 @@ void mlp_forward_backward(benchmark::State& state) {
 }
 
 #ifdef ROEL_BENCH_BLAS
-BENCHMARK(sgemm_openblas)->Args({512, 512, 256})->Args({512, 512, 2560})->Args({512, 44, 256})->Unit(benchmark::kMicrosecond);
+BENCHMARK(sgemm_openblas)
+    ->Args({512, 512, 256})
+    ->Args({512, 512, 2560})
+    ->Args({512, 44, 256})
+    ->Unit(benchmark::kMicrosecond);
 #endif
 
 }  // namespace
 
 BENCHMARK(mlp_forward)->Arg(256)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(mlp_forward_backward)->Arg(256)->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(sgemm_eigen)->Args({512, 512, 256})->Args({512, 512, 2560})->Args({512, 44, 256})->Unit(benchmark::kMicrosecond);
+BENCHMARK(sgemm_eigen)
+    ->Args({512, 512, 256})
+    ->Args({512, 512, 2560})
+    ->Args({512, 44, 256})
+    ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

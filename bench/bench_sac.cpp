@@ -14,7 +14,6 @@
 #include <roel/rl/sac.hpp>
 #include <roel/rl/sac_learner.hpp>
 
-
 namespace {
 
 using roel_bench::set_gflops;
@@ -37,8 +36,7 @@ constexpr int observation_dim = 24, skill_dim = 20, action_dim = 4, batch = 256;
 /// FLOPs of one forward pass of a dense stack over `n` columns: 2·n·Σ in·out.
 double forward_flops(const roel::nn::Mlp<float>& net, int n) {
   double macs = 0.0;
-  for (int l = 0; l < net.layer_count(); ++l)
-    macs += double(net.weight(l).rows()) * double(net.weight(l).cols());
+  for (int l = 0; l < net.layer_count(); ++l) macs += double(net.weight(l).rows()) * double(net.weight(l).cols());
   return 2.0 * n * macs;
 }
 double first_layer_flops(const roel::nn::Mlp<float>& net, int n) {
@@ -52,7 +50,8 @@ double first_layer_flops(const roel::nn::Mlp<float>& net, int n) {
 ///                input gradient (2F − first layer's input product)        2F_c + 2(2F_c − F_c0)
 ///   actor step:  actor forward + 2 critic forwards + 2 critic backwards
 ///                for the action gradient only (F − F_c0 + the action
-///                columns of the first layer, F_c0·A/in) + actor backward  F_a + 2F_c + 2(F_c − F_c0 + F_c0·A/in) + (2F_a − F_a0)
+///                columns of the first layer, F_c0·A/in) + actor backward  F_a + 2F_c + 2(F_c − F_c0 + F_c0·A/in) +
+///                (2F_a − F_a0)
 /// = 4F_a − F_a0 + 12F_c − 4F_c0 + 2F_c0·A/in ≈ 2.30 GFLOP at this size.
 double update_flops(const roel::rl::Sac<>& sac, int n) {
   const double fa = forward_flops(sac.actor(), n), fa0 = first_layer_flops(sac.actor(), n);
@@ -132,8 +131,14 @@ void sac_pendulum_to_minus_200(benchmark::State& state) {
   }
 }
 BENCHMARK(sac_pendulum_to_minus_200)
-    ->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(5)
-    ->Iterations(1)->UseManualTime()->Unit(benchmark::kSecond);
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(5)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kSecond);
 
 BENCHMARK(sgemm_eigen)->Args({512, 512, 256})->Args({512, 512, 2560})->Unit(benchmark::kMicrosecond);
 

@@ -37,13 +37,16 @@ void training_step(benchmark::State& state, roel::nn::Precision precision) {
 }
 void dads_training_step_walker(benchmark::State& state) { training_step(state, roel::nn::Precision::fp32); }
 /// The same step with every network product in bf16 (SAC, skill dynamics, eq. 3).
-void dads_training_step_walker_bf16(benchmark::State& state) {
-  training_step(state, roel::nn::Precision::bf16);
-}
+void dads_training_step_walker_bf16(benchmark::State& state) { training_step(state, roel::nn::Precision::bf16); }
 const bool bf16_registered = [] {
   if (!roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16()))
     benchmark::RegisterBenchmark("dads_training_step_walker_bf16", dads_training_step_walker_bf16)
-        ->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+        ->ArgName("lanes")
+        ->Arg(1)
+        ->Arg(2)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(5)
+        ->UseRealTime();
   return true;
 }();
 
@@ -74,8 +77,20 @@ void agent_state_round_trip(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(dads_training_step_walker)->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
-BENCHMARK(dads_score_walker)->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(dads_training_step_walker)
+    ->ArgName("lanes")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5)
+    ->UseRealTime();
+BENCHMARK(dads_score_walker)
+    ->ArgName("lanes")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5)
+    ->UseRealTime();
 BENCHMARK(agent_state_round_trip)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 BENCHMARK_MAIN();

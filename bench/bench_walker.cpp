@@ -30,8 +30,7 @@ void random_action(Rng& rng, Eigen::Vector4f& action) {
 }
 
 void BM_WalkerStep(benchmark::State& state) {
-  const TerrainEncoding encoding =
-      state.range(0) == 0 ? TerrainEncoding::flat() : TerrainEncoding::hardcore();
+  const TerrainEncoding encoding = state.range(0) == 0 ? TerrainEncoding::flat() : TerrainEncoding::hardcore();
   BipedalWalker env(encoding, 7);
   Rng rng(11);
   env.reset(rng);
@@ -48,8 +47,7 @@ void BM_WalkerStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["resets"] = static_cast<double>(resets);
-  state.counters["steps_per_episode"] =
-      static_cast<double>(state.iterations()) / static_cast<double>(resets + 1);
+  state.counters["steps_per_episode"] = static_cast<double>(state.iterations()) / static_cast<double>(resets + 1);
   state.SetLabel(state.range(0) == 0 ? "flat" : "hardcore");
 }
 // Fixed iteration counts: the walker on flat ground and the raw world then run the very same
@@ -60,8 +58,7 @@ BENCHMARK(BM_WalkerStep)->Arg(0)->Arg(1)->Iterations(steps_per_run)->Unit(benchm
 /// One reset: a new b2World with the terrain (one static body per edge and polygon, as gym),
 /// hull, legs and joints, plus gym's zero-action step.
 void BM_WalkerReset(benchmark::State& state) {
-  const TerrainEncoding encoding =
-      state.range(0) == 0 ? TerrainEncoding::flat() : TerrainEncoding::hardcore();
+  const TerrainEncoding encoding = state.range(0) == 0 ? TerrainEncoding::flat() : TerrainEncoding::hardcore();
   BipedalWalker env(encoding, 7);
   Rng rng(11);
   for (auto _ : state) {
@@ -78,8 +75,7 @@ struct HullContact final : b2ContactListener {
   b2Body* hull = nullptr;
   bool touched = false;
   void BeginContact(b2Contact* contact) override {
-    if (contact->GetFixtureA()->GetBody() == hull || contact->GetFixtureB()->GetBody() == hull)
-      touched = true;
+    if (contact->GetFixtureA()->GetBody() == hull || contact->GetFixtureB()->GetBody() == hull) touched = true;
   }
 };
 
@@ -98,10 +94,8 @@ struct RawWorld {
       b2BodyDef def;
       b2Body* body = world.CreateBody(&def);
       b2EdgeShape edge;
-      edge.SetTwoSided(b2Vec2(static_cast<float>(i * w::terrain_step),
-                              static_cast<float>(w::terrain_height)),
-                       b2Vec2(static_cast<float>((i + 1) * w::terrain_step),
-                              static_cast<float>(w::terrain_height)));
+      edge.SetTwoSided(b2Vec2(static_cast<float>(i * w::terrain_step), static_cast<float>(w::terrain_height)),
+                       b2Vec2(static_cast<float>((i + 1) * w::terrain_step), static_cast<float>(w::terrain_height)));
       b2FixtureDef fixture;
       fixture.shape = &edge;
       fixture.friction = 2.5f;
@@ -209,8 +203,7 @@ void BM_RawBox2DStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["resets"] = static_cast<double>(resets);
-  state.counters["steps_per_episode"] =
-      static_cast<double>(state.iterations()) / static_cast<double>(resets + 1);
+  state.counters["steps_per_episode"] = static_cast<double>(state.iterations()) / static_cast<double>(resets + 1);
   state.SetLabel("flat");
 }
 BENCHMARK(BM_RawBox2DStep)->Iterations(steps_per_run)->Unit(benchmark::kMicrosecond);

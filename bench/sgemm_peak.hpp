@@ -39,8 +39,7 @@ inline void sgemm_openblas(benchmark::State& state) {
   const roel::Matrix a = roel::Matrix::Random(m, k), b = roel::Matrix::Random(k, n);
   roel::Matrix c(m, n);
   for (auto _ : state) {
-    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.0f, a.data(), m, b.data(), k, 0.0f,
-                c.data(), m);
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.0f, a.data(), m, b.data(), k, 0.0f, c.data(), m);
     benchmark::DoNotOptimize(c.data());
   }
   set_gflops(state, 2.0 * m * k * n);

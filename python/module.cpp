@@ -19,8 +19,8 @@
 #include <pybind11/stl.h>
 
 #include <roel/envs/bipedal_walker.hpp>
-#include <roel/render/walker.hpp>
 #include <roel/exec/lanes.hpp>
+#include <roel/render/walker.hpp>
 #include <roel/version.hpp>
 #ifdef ROEL_HAVE_CAIRO
 #include <roel/render/png.hpp>
@@ -80,8 +80,9 @@ inline TerrainEncoding to_encoding(const py::handle& spec) {
       throw Error(std::string("roel.Encoding: ") + e.what());
     }
   }
-  throw Error::invalid("roel.Encoding", "encoding", py::str(spec).cast<std::string>(),
-                       "flat, normal, hardcore, out_of_sample, a JSON text, a dict of encoding fields or a roel.Encoding");
+  throw Error::invalid(
+      "roel.Encoding", "encoding", py::str(spec).cast<std::string>(),
+      "flat, normal, hardcore, out_of_sample, a JSON text, a dict of encoding fields or a roel.Encoding");
 }
 
 inline py::array_t<float> observation_array(const BipedalWalker::Observation& o) {
@@ -111,7 +112,9 @@ inline py::array_t<std::uint8_t> render_rgb(const BipedalWalker& walker, int wid
 class Walker {
  public:
   Walker(const TerrainEncoding& encoding, std::uint64_t seed, int episode_steps)
-      : walker_(encoding, seed, BipedalWalkerOptions{episode_steps, std::nullopt}), rng_(reset_stream(seed)), seed_(seed) {}
+      : walker_(encoding, seed, BipedalWalkerOptions{episode_steps, std::nullopt}),
+        rng_(reset_stream(seed)),
+        seed_(seed) {}
 
   py::array_t<float> reset(std::optional<std::uint64_t> seed) {
     if (seed) rng_ = reset_stream(*seed);
@@ -123,11 +126,13 @@ class Walker {
   py::tuple step(const FloatInput& action) {
     if (!reset_done_) throw Error("roel.BipedalWalker.step: call reset() first (Gymnasium's order)");
     if (action.size() != act_dim)
-      throw Error::invalid("roel.BipedalWalker.step", "action", "an array of " + std::to_string(action.size()) + " numbers",
+      throw Error::invalid("roel.BipedalWalker.step", "action",
+                           "an array of " + std::to_string(action.size()) + " numbers",
                            "4 numbers in [-1, 1] (hip 1, knee 1, hip 2, knee 2)");
     const Eigen::Map<const Vector> a(action.data(), act_dim);
     const StepResult r = walker_.step(a);
-    return py::make_tuple(observation_array(walker_.observation()), static_cast<double>(r.reward), r.terminated, r.truncated);
+    return py::make_tuple(observation_array(walker_.observation()), static_cast<double>(r.reward), r.terminated,
+                          r.truncated);
   }
 
   py::array_t<std::uint8_t> render(int width_px, int height_px) const {
@@ -162,7 +167,8 @@ class VectorWalker {
     if (autoreset_ != "next_step" && autoreset_ != "same_step")
       throw Error::invalid("roel.VectorBipedalWalker", "autoreset_mode", autoreset_, "'next_step' or 'same_step'");
     for (int i = 0; i < count; ++i) {
-      walkers_.emplace_back(encoding, seed + static_cast<std::uint64_t>(i), BipedalWalkerOptions{episode_steps, std::nullopt});
+      walkers_.emplace_back(encoding, seed + static_cast<std::uint64_t>(i),
+                            BipedalWalkerOptions{episode_steps, std::nullopt});
       rngs_.push_back(reset_stream(seed + static_cast<std::uint64_t>(i)));
     }
     pending_reset_.assign(walkers_.size(), 0);
@@ -234,7 +240,8 @@ class VectorWalker {
         copy_observation(i, o);
       });
     }
-    return py::make_tuple(obs, rewards, terminated, truncated, final_obs ? py::object(*final_obs) : py::object(py::none()),
+    return py::make_tuple(obs, rewards, terminated, truncated,
+                          final_obs ? py::object(*final_obs) : py::object(py::none()),
                           final_mask ? py::object(*final_mask) : py::object(py::none()));
   }
 
@@ -277,20 +284,25 @@ class VectorWalker {
 class Agent {
  public:
   Agent(const std::string& dir, std::optional<std::uint64_t> pair, std::uint64_t seed)
-      : run_(cli::open_run(dir)), agent_(cli::load_agent(run_, pair, &pair_)), rng_(Rng::stream(seed, {}, Purpose::exploration)) {}
+      : run_(cli::open_run(dir)),
+        agent_(cli::load_agent(run_, pair, &pair_)),
+        rng_(Rng::stream(seed, {}, Purpose::exploration)) {}
 
   /// Actions (action_dim per row) for observations (N, 24) or (24,) under skills (one index,
   /// or N indices): tanh of the policy mean when deterministic, else a sample.
   py::array_t<float> action(const FloatInput& observations, const py::object& skill, bool deterministic) {
     const bool single = observations.ndim() == 1;
-    if (!((single && observations.shape(0) == obs_dim) || (observations.ndim() == 2 && observations.shape(1) == obs_dim)))
-      throw Error::invalid("roel.Agent.action", "observation", "an array of " + std::to_string(observations.size()) + " numbers",
-                           "shape (24,) or (N, 24)");
+    if (!((single && observations.shape(0) == obs_dim) ||
+          (observations.ndim() == 2 && observations.shape(1) == obs_dim)))
+      throw Error::invalid("roel.Agent.action", "observation",
+                           "an array of " + std::to_string(observations.size()) + " numbers", "shape (24,) or (N, 24)");
     const Eigen::Index n = single ? 1 : observations.shape(0);
     const Eigen::Map<const Matrix> o(observations.data(), obs_dim, n);  // row-major (N, 24) = column-major 24 × N
     std::vector<std::int64_t> ks;
-    if (py::isinstance<py::int_>(skill)) ks.assign(static_cast<std::size_t>(n), skill.cast<std::int64_t>());
-    else ks = skill.cast<std::vector<std::int64_t>>();
+    if (py::isinstance<py::int_>(skill))
+      ks.assign(static_cast<std::size_t>(n), skill.cast<std::int64_t>());
+    else
+      ks = skill.cast<std::vector<std::int64_t>>();
     if (static_cast<Eigen::Index>(ks.size()) != n)
       throw Error::invalid("roel.Agent.action", "skill", std::to_string(ks.size()) + " skills",
                            "one skill, or one per observation (" + std::to_string(n) + ")");
@@ -309,7 +321,8 @@ class Agent {
     } else {
       actions = agent_.agent().sac().act(o, z, rng_, false);
     }
-    py::array_t<float> out = single ? py::array_t<float>(act_dim) : py::array_t<float>({static_cast<py::ssize_t>(n), py::ssize_t{act_dim}});
+    py::array_t<float> out =
+        single ? py::array_t<float>(act_dim) : py::array_t<float>({static_cast<py::ssize_t>(n), py::ssize_t{act_dim}});
     std::memcpy(out.mutable_data(), actions.data(), sizeof(float) * static_cast<std::size_t>(actions.size()));
     return out;
   }
@@ -388,8 +401,10 @@ PYBIND11_MODULE(_roel, m) {
     }
   });
 
-  m.attr("observation_low") = std::vector<float>(BipedalWalker::observation_low.begin(), BipedalWalker::observation_low.end());
-  m.attr("observation_high") = std::vector<float>(BipedalWalker::observation_high.begin(), BipedalWalker::observation_high.end());
+  m.attr("observation_low") =
+      std::vector<float>(BipedalWalker::observation_low.begin(), BipedalWalker::observation_low.end());
+  m.attr("observation_high") =
+      std::vector<float>(BipedalWalker::observation_high.begin(), BipedalWalker::observation_high.end());
 
   py::class_<TerrainEncoding>(m, "Encoding", "POET's terrain encoding (TerrainEncoding)")
       .def(py::init([](const py::object& spec) { return to_encoding(spec); }), py::arg("spec") = "flat",
@@ -406,15 +421,18 @@ PYBIND11_MODULE(_roel, m) {
           "mutate",
           [](const TerrainEncoding& e, std::uint64_t seed, const py::object& mutation) {
             TerrainMutation bounds;
-            if (!mutation.is_none()) bounds = TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"), "roel.Encoding.mutate");
+            if (!mutation.is_none())
+              bounds =
+                  TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"), "roel.Encoding.mutate");
             Rng rng = Rng::stream(seed, {}, Purpose::mutation);
             return e.mutate(rng, bounds);
           },
           py::arg("seed"), py::arg("mutation") = py::none(),
           "A child encoding (always different), drawn from the stream of `seed`; `mutation` bounds it as "
           "--terrain.* does (max_ground_roughness, max_pit_gap, max_stump_height, stair, ...)")
-      .def("distance", [](const TerrainEncoding& a, const TerrainEncoding& b) { return distance(a, b); }, py::arg("other"),
-           "original POET's encoding distance")
+      .def(
+          "distance", [](const TerrainEncoding& a, const TerrainEncoding& b) { return distance(a, b); },
+          py::arg("other"), "original POET's encoding distance")
       .def(py::self == py::self)
       .def("__repr__", [](const TerrainEncoding& e) { return "roel.Encoding(" + e.to_json() + ")"; });
 
@@ -432,12 +450,13 @@ PYBIND11_MODULE(_roel, m) {
       .def_property_readonly("course_position", [](const Walker& w) { return w.walker().course_position(); });
 
   py::class_<VectorWalker>(m, "VectorWalker")
-      .def(py::init([](int count, const py::object& encoding, std::uint64_t seed, int episode_steps, std::string autoreset,
-                       std::size_t threads) {
-             return std::make_unique<VectorWalker>(count, to_encoding(encoding), seed, episode_steps, std::move(autoreset), threads);
+      .def(py::init([](int count, const py::object& encoding, std::uint64_t seed, int episode_steps,
+                       std::string autoreset, std::size_t threads) {
+             return std::make_unique<VectorWalker>(count, to_encoding(encoding), seed, episode_steps,
+                                                   std::move(autoreset), threads);
            }),
-           py::arg("num_envs"), py::arg("encoding"), py::arg("seed"), py::arg("episode_steps"), py::arg("autoreset_mode"),
-           py::arg("threads"))
+           py::arg("num_envs"), py::arg("encoding"), py::arg("seed"), py::arg("episode_steps"),
+           py::arg("autoreset_mode"), py::arg("threads"))
       .def("reset", &VectorWalker::reset, py::arg("seed") = py::none())
       .def("step", &VectorWalker::step, py::arg("actions"))
       .def("render", &VectorWalker::render, py::arg("index"), py::arg("width"), py::arg("height"))
@@ -461,5 +480,6 @@ PYBIND11_MODULE(_roel, m) {
         "`roel dads` with these arguments (the subcommand's name first)");
   m.def("sac", &run_training<cli::SacCommand>, py::arg("args"), py::arg("progress") = py::none(),
         "`roel sac` with these arguments (the subcommand's name first)");
-  m.def("run_command", &run_command, py::arg("args"), "any `roel` subcommand in-process, e.g. ['report', '--run-dir', DIR]");
+  m.def("run_command", &run_command, py::arg("args"),
+        "any `roel` subcommand in-process, e.g. ['report', '--run-dir', DIR]");
 }

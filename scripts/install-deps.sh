@@ -15,6 +15,7 @@ packages=(
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   chromium  # the report page's test in a real browser (tests/python/test_report.py)
   clang-14 libclang-rt-14-dev  # libFuzzer targets (scripts/fuzz.sh)
+  clang-format-14  # the layout of .clang-format (ctest 'format')
   ffmpeg  # GIFs (roel render --gif, roel report); the tests exercise that path
 )
 # Optional extra: the PyTorch reference for benchmarks.

@@ -92,3 +92,18 @@ if(TARGET roel_python)
   set_tests_properties(python PROPERTIES LABELS "python" TIMEOUT 600
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# Every C++ file is laid out as .clang-format says (clang-format 14, Debian 12's; `clang-format
+# -i FILE` fixes one). Without clang-format the test fails and says how to install it.
+find_program(ROEL_CLANG_FORMAT NAMES clang-format-14 clang-format)
+file(GLOB_RECURSE _roel_cxx_files CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/include/*.hpp ${PROJECT_SOURCE_DIR}/examples/*.hpp ${PROJECT_SOURCE_DIR}/examples/*.cpp
+  ${PROJECT_SOURCE_DIR}/tests/*.hpp ${PROJECT_SOURCE_DIR}/tests/*.cpp ${PROJECT_SOURCE_DIR}/bench/*.hpp
+  ${PROJECT_SOURCE_DIR}/bench/*.cpp ${PROJECT_SOURCE_DIR}/python/*.cpp)
+if(ROEL_CLANG_FORMAT)
+  add_test(NAME format COMMAND ${ROEL_CLANG_FORMAT} --dry-run --Werror ${_roel_cxx_files})
+else()
+  add_test(NAME format COMMAND ${CMAKE_COMMAND} -E echo "clang-format not found: apt-get install clang-format-14")
+  set_tests_properties(format PROPERTIES WILL_FAIL TRUE)
+endif()
+set_tests_properties(format PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -28,8 +28,8 @@ struct BadInput {
 
 void poet(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "run.json");
-  cases.push_back({"PoetConfig " + json, [json] { roel::PoetConfig::from_json(nlohmann::json::parse(json), "run.json"); },
-                   mentions});
+  cases.push_back({"PoetConfig " + json,
+                   [json] { roel::PoetConfig::from_json(nlohmann::json::parse(json), "run.json"); }, mentions});
 }
 void sac(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "agent.json");
@@ -47,8 +47,8 @@ void point_mass(std::vector<BadInput>& cases, const std::string& json, std::vect
 void tensors(std::vector<BadInput>& cases, const std::string& name, const std::string& bytes,
              std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "weights.safetensors");
-  cases.push_back({"safetensors " + name, [bytes] { roel::io::parse_safetensors(bytes, "weights.safetensors"); },
-                   mentions});
+  cases.push_back(
+      {"safetensors " + name, [bytes] { roel::io::parse_safetensors(bytes, "weights.safetensors"); }, mentions});
 }
 
 std::string safetensors_with_header(const std::string& header, const std::string& data = "") {
@@ -111,25 +111,33 @@ std::vector<BadInput> bad_inputs() {
   point_mass(c, R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 9}, "walls": []})",
              {"goal.radius"});
   point_mass(c, R"({"box_size": 1e400})", {"not valid JSON"});
-  point_mass(c, R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 0.1}, "walls": [], "color": 1})", {"color"});
+  point_mass(c, R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 0.1}, "walls": [], "color": 1})",
+             {"color"});
   point_mass(c, R"({"box_size": 3, "friction": 0, "walls": []})", {"goal"});
   point_mass(c, "{\"box_size\": \xff}", {"not valid JSON"});
   // Tensor files (more in test_io.cpp: every truncation, corrupted headers, wrong shapes).
   tensors(c, "empty", "", {"truncated"});
-  tensors(c, "huge header length", std::string("\xff\xff\xff\xff\xff\xff\xff\x7f", 8) + "{}", {"exceeds the file size"});
+  tensors(c, "huge header length", std::string("\xff\xff\xff\xff\xff\xff\xff\x7f", 8) + "{}",
+          {"exceeds the file size"});
   tensors(c, "header not JSON", safetensors_with_header("{\"a\": "), {"not JSON"});
   tensors(c, "header number overflow", safetensors_with_header(R"({"a": 1e999})"), {"not JSON"});
   tensors(c, "F16 tensor", safetensors_with_header(R"({"a":{"dtype":"F16","shape":[1],"data_offsets":[0,2]}})", "xx"),
           {"'a'", "F16", "F32"});
   tensors(c, "offsets past the end",
-          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"), {"'a'", "outside"});
+          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd"),
+          {"'a'", "outside"});
   tensors(c, "shape and bytes disagree",
-          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[3],"data_offsets":[0,8]}})", "abcdefgh"), {"'a'", "needs 12"});
+          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[3],"data_offsets":[0,8]}})", "abcdefgh"),
+          {"'a'", "needs 12"});
   tensors(c, "negative dimension",
-          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[-1],"data_offsets":[0,0]}})"), {"'a'", "non-integer dimension"});
-  tensors(c, "overlapping tensors",
-          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", "abcd"),
-          {"overlaps"});
+          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[-1],"data_offsets":[0,0]}})"),
+          {"'a'", "non-integer dimension"});
+  tensors(
+      c, "overlapping tensors",
+      safetensors_with_header(
+          R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+          "abcd"),
+      {"overlaps"});
   tensors(c, "metadata not strings", safetensors_with_header(R"({"__metadata__":{"k":1}})"), {"__metadata__", "'k'"});
   return c;
 }
@@ -160,10 +168,13 @@ TEST_CASE("every bad input in the table is refused with one clear roel::Error li
 }
 
 TEST_CASE("good inputs next to the bad ones load") {
-  CHECK(roel::PoetConfig::from_json(nlohmann::json::parse(R"({"capacity": 3, "seed": 18446744073709551615})")).capacity == 3);
+  CHECK(
+      roel::PoetConfig::from_json(nlohmann::json::parse(R"({"capacity": 3, "seed": 18446744073709551615})")).capacity ==
+      3);
   CHECK(roel::PoetConfig::from_json(nlohmann::json::parse(R"({"iterations": 2147483647})")).iterations == 2147483647);
-  CHECK(roel::rl::SacConfig::from_json(nlohmann::json::parse(R"({"actor_hidden": [8, 8]})"), "agent.json").actor_hidden ==
-        std::vector<int>{8, 8});
+  CHECK(
+      roel::rl::SacConfig::from_json(nlohmann::json::parse(R"({"actor_hidden": [8, 8]})"), "agent.json").actor_hidden ==
+      std::vector<int>{8, 8});
   CHECK(roel::TerrainEncoding::from_json(R"({"pit_gap": [0.5, 1]})").pit_gap.low == 0.5);
 }
 

@@ -51,8 +51,13 @@ Learner tiny_learner(int hidden = 8) {
 }
 
 roel::PoetConfig tiny_config(int iterations) {
-  return roel::testing::tiny_poet_config({.seed = 3, .iterations = iterations, .capacity = 2, .transfer_every = 2,
-                                          .reproduction_threshold = -10, .mc_lower = -10, .mc_upper = 10});
+  return roel::testing::tiny_poet_config({.seed = 3,
+                                          .iterations = iterations,
+                                          .capacity = 2,
+                                          .transfer_every = 2,
+                                          .reproduction_threshold = -10,
+                                          .mc_lower = -10,
+                                          .mc_upper = 10});
 }
 
 /// Every file under `dir` with its bytes: "nothing on disk changed" is equality of two of these.
@@ -315,7 +320,8 @@ TEST_CASE("the metrics reader skips a torn last line and a damaged line without 
   const fs::path dir = fresh_dir("metrics_reader");
   fs::create_directories(dir);
   roel::RunDirectory run(dir);
-  write_bytes(run.metrics_path(), "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n{\"iteration\": 3, \"x\"");
+  write_bytes(run.metrics_path(),
+              "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n{\"iteration\": 3, \"x\"");
   const auto lines = run.read_metrics();
   REQUIRE(lines.size() == 2);
   CHECK(lines[0]["iteration"] == 0);
@@ -469,7 +475,8 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
   fs::permissions(dir, fs::perms::owner_all);
 }
 
-TEST_CASE("the disk fills during a checkpoint, or during a metrics write: a clear error, the last checkpoint intact, and resume once space is back") {
+TEST_CASE(
+    "the disk fills during a checkpoint, or during a metrics write: a clear error, the last checkpoint intact, and resume once space is back") {
   const fs::path straight = finished_run("full_straight", 4);
   // The size of the metrics line iteration 2 appends (±the digits of its timings).
   std::ifstream lines(straight / "metrics.jsonl");
@@ -484,8 +491,9 @@ TEST_CASE("the disk fills during a checkpoint, or during a metrics write: a clea
     long long free_bytes;
     const char* message;
   };
-  for (const Case& c : {Case{"checkpoint", line_bytes + 200, "agents.safetensors: write failed: No space left on device"},
-                        Case{"metrics write", line_bytes / 2, "metrics.jsonl: write failed: No space left on device"}}) {
+  for (const Case& c :
+       {Case{"checkpoint", line_bytes + 200, "agents.safetensors: write failed: No space left on device"},
+        Case{"metrics write", line_bytes / 2, "metrics.jsonl: write failed: No space left on device"}}) {
     CAPTURE(c.fills_during);
     const fs::path run = finished_run(std::string("full_") + (c.free_bytes > line_bytes ? "checkpoint" : "metrics"), 2);
     const fs::path last_good = latest_checkpoint(run);

@@ -75,9 +75,11 @@ TEST_CASE("a TOML config with an unknown key names it and suggests the closest k
 TEST_CASE("a TOML config refuses wrong types and malformed text with file and line") {
   TomlFixture a;
   CHECK_THROWS_WITH_AS(a.parse("[poet]\niterations = \"six\"\n", {}),
-                       doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"), roel::Error);
+                       doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"),
+                       roel::Error);
   TomlFixture b;
-  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"), roel::Error);
+  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"),
+                       roel::Error);
   TomlFixture c;
   CHECK_THROWS_WITH_AS(c.parse("resume = 1\n", {}), doctest::Contains("expected true or false"), roel::Error);
   TomlFixture d;

@@ -27,8 +27,8 @@ using VecD = roel::VectorT<double>;
 namespace {
 
 template <class Scalar>
-roel::MatrixT<Scalar> uniform_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols,
-                                     double lo = -1.0, double hi = 1.0) {
+roel::MatrixT<Scalar> uniform_matrix(Rng& rng, Eigen::Index rows, Eigen::Index cols, double lo = -1.0,
+                                     double hi = 1.0) {
   roel::MatrixT<Scalar> m(rows, cols);
   for (Eigen::Index j = 0; j < cols; ++j)
     for (Eigen::Index i = 0; i < rows; ++i) m(i, j) = Scalar(rng.uniform(lo, hi));
@@ -117,8 +117,8 @@ TEST_CASE("ContinuousUniformPrior draws within [-1, 1] with the uniform's moment
   CHECK(z.maxCoeff() < 1.0f);
   const Eigen::VectorXf mean = z.rowwise().mean();
   const Eigen::VectorXf second = z.array().square().rowwise().mean();
-  CHECK(mean.cwiseAbs().maxCoeff() < 0.02f);                        // sd of the mean ≈ 0.0033
-  CHECK((second.array() - 1.0f / 3.0f).abs().maxCoeff() < 0.02f);   // E z² = 1/3
+  CHECK(mean.cwiseAbs().maxCoeff() < 0.02f);                       // sd of the mean ≈ 0.0033
+  CHECK((second.array() - 1.0f / 3.0f).abs().maxCoeff() < 0.02f);  // E z² = 1/3
 }
 
 TEST_CASE("Priors are deterministic given the stream") {
@@ -137,8 +137,7 @@ TEST_CASE("Skill resampling is off by default and consumes no random numbers") {
 TEST_CASE("Skill resampling follows its interval") {
   roel::dads::SkillResampling every(0.0, 10);
   Rng rng(4);
-  for (int step = 0; step < 50; ++step)
-    CHECK(every.resample_now(step, rng) == (step > 0 && step % 10 == 0));
+  for (int step = 0; step < 50; ++step) CHECK(every.resample_now(step, rng) == (step > 0 && step % 10 == 0));
 }
 
 TEST_CASE("Skill resampling with a probability redraws at about that rate") {
@@ -209,8 +208,7 @@ TEST_CASE("Normalizer training mode standardizes a batch with its own statistics
 // Mixture-of-Gaussians head
 
 namespace {
-double explicit_mixture_log_prob(const MixtureGaussianHead<double>& head, const VecD& out,
-                                 const VecD& t) {
+double explicit_mixture_log_prob(const MixtureGaussianHead<double>& head, const VecD& out, const VecD& t) {
   const int K = head.components(), d = head.target_dim();
   double lse_logits = 0;
   for (int k = 0; k < K; ++k) lse_logits += std::exp(out(k));
@@ -219,8 +217,7 @@ double explicit_mixture_log_prob(const MixtureGaussianHead<double>& head, const 
     double density = std::exp(out(k)) / lse_logits;
     for (int e = 0; e < d; ++e) {
       double sigma = 1.0;
-      if (head.learned())
-        sigma = std::clamp(std::log(1.0 + std::exp(out(head.std_row(k) + e))), 0.3, 10.0);
+      if (head.learned()) sigma = std::clamp(std::log(1.0 + std::exp(out(head.std_row(k) + e))), 0.3, 10.0);
       const double z = (t(e) - out(head.mean_row(k) + e)) / sigma;
       density *= std::exp(-0.5 * z * z) / (sigma * std::sqrt(2.0 * M_PI));
     }
@@ -256,8 +253,8 @@ void check_mixture_gradient(MixtureVariance variance) {
     MatD plus = out, minus = out;
     plus(i) += h;
     minus(i) -= h;
-    const double fd = (head.negative_log_likelihood(plus, t, g2, s2) -
-                       head.negative_log_likelihood(minus, t, g2, s2)) / (2 * h);
+    const double fd =
+        (head.negative_log_likelihood(plus, t, g2, s2) - head.negative_log_likelihood(minus, t, g2, s2)) / (2 * h);
     worst = std::max(worst, std::abs(fd - gradient(i)));
   }
   CHECK(worst < 1e-8);
@@ -403,8 +400,7 @@ TEST_CASE("Skill dynamics training moves the moving statistics; inference leaves
   CHECK(dynamics.input_normalizer().mean().isZero());
   dynamics.train(obs, next, z, 1, rng);
   CHECK(dynamics.input_normalizer().mean()(0) == doctest::Approx(0.01 * obs.row(0).mean()).epsilon(1e-4));
-  CHECK(dynamics.target_normalizer().mean()(1) ==
-        doctest::Approx(0.01 * (next - obs).row(1).mean()).epsilon(1e-4));
+  CHECK(dynamics.target_normalizer().mean()(1) == doctest::Approx(0.01 * (next - obs).row(1).mean()).epsilon(1e-4));
   CHECK(dynamics.optimizer().steps() == 1);
 }
 
@@ -414,7 +410,8 @@ TEST_CASE("Skill dynamics save and load round-trip weights, statistics and optim
   SkillDynamics<float> dynamics(config, rng);
   const Transitions t = random_transitions(rng, 3, 2, 32);
   dynamics.train(t.observations, t.next_observations, t.skills, 5, rng);
-  const auto path = std::filesystem::temp_directory_path() / ("roel_test_skill_dynamics_" + std::to_string(::getpid()) + ".safetensors");
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("roel_test_skill_dynamics_" + std::to_string(::getpid()) + ".safetensors");
   dynamics.save(path);
   Rng other(99);
   SkillDynamics<float> loaded(config, other);
@@ -442,8 +439,7 @@ TEST_CASE("Reward kernel equals the naive implementation for enumerated one-hot 
     roel::Vector fast(37), naive(37);
     roel::dads::DadsRewardWorkspace<float> ws;
     roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, fast, ws);
-    roel::dads::naive::dads_reward(dynamics, t.observations, t.next_observations, t.skills,
-                                   nullptr, naive);
+    roel::dads::naive::dads_reward(dynamics, t.observations, t.next_observations, t.skills, nullptr, naive);
     CHECK((fast - naive).cwiseAbs().maxCoeff() < 1e-5f);
     CHECK(naive.maxCoeff() - naive.minCoeff() > 0.1f);  // the rewards are not all alike
   }
@@ -614,14 +610,22 @@ TEST_CASE("Reward kernel reuses its workspace without reallocating at a fixed si
   roel::dads::DadsRewardWorkspace<float> ws;
   ws.chunk_columns = 128;
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
-  std::vector<const float*> before{ws.states.data(), ws.targets.data(), ws.state_part.data(),
-                                   ws.log_probs.data(), ws.true_log_probs.data(),
-                                   ws.lanes[0].mixture.terms.data(), ws.lanes[0].mixture.joint_max.data()};
+  std::vector<const float*> before{ws.states.data(),
+                                   ws.targets.data(),
+                                   ws.state_part.data(),
+                                   ws.log_probs.data(),
+                                   ws.true_log_probs.data(),
+                                   ws.lanes[0].mixture.terms.data(),
+                                   ws.lanes[0].mixture.joint_max.data()};
   for (const auto& m : ws.lanes[0].layers) before.push_back(m.data());
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
-  std::vector<const float*> after{ws.states.data(), ws.targets.data(), ws.state_part.data(),
-                                  ws.log_probs.data(), ws.true_log_probs.data(),
-                                  ws.lanes[0].mixture.terms.data(), ws.lanes[0].mixture.joint_max.data()};
+  std::vector<const float*> after{ws.states.data(),
+                                  ws.targets.data(),
+                                  ws.state_part.data(),
+                                  ws.log_probs.data(),
+                                  ws.true_log_probs.data(),
+                                  ws.lanes[0].mixture.terms.data(),
+                                  ws.lanes[0].mixture.joint_max.data()};
   for (const auto& m : ws.lanes[0].layers) after.push_back(m.data());
   CHECK(before == after);
 }
@@ -659,11 +663,10 @@ TEST_CASE("Reward kernel refuses to enumerate skills that are not one-hot") {
   const roel::Matrix z = ContinuousUniformPrior(3).sample(rng, 4);
   roel::Vector r(4);
   roel::dads::DadsRewardWorkspace<float> ws;
-  CHECK_THROWS_WITH_AS(roel::dads::dads_reward(dynamics, obs, obs, z, r, ws),
-                       doctest::Contains("one-hot"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::dads::dads_reward(dynamics, obs, obs, z, r, ws), doctest::Contains("one-hot"),
+                       roel::Error);
   roel::Vector short_rewards(3);
-  CHECK_THROWS_AS(roel::dads::dads_reward(dynamics, obs, obs, one_hot<float>({0, 1, 2, 0}, 3),
-                                          short_rewards, ws),
+  CHECK_THROWS_AS(roel::dads::dads_reward(dynamics, obs, obs, one_hot<float>({0, 1, 2, 0}, 3), short_rewards, ws),
                   roel::Error);
 }
 
@@ -674,8 +677,8 @@ TEST_CASE("Reward from a prior enumerates a discrete prior and samples a continu
   roel::dads::DadsRewardWorkspace<float> ws;
   roel::Vector enumerated(16), direct(16);
   Rng unused(0);
-  roel::dads::dads_reward(dynamics, DiscreteUniformPrior(4), t.observations, t.next_observations,
-                          t.skills, 0, unused, enumerated, ws);
+  roel::dads::dads_reward(dynamics, DiscreteUniformPrior(4), t.observations, t.next_observations, t.skills, 0, unused,
+                          enumerated, ws);
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, direct, ws);
   CHECK(enumerated == direct);
   const ContinuousUniformPrior continuous(4);
@@ -685,8 +688,7 @@ TEST_CASE("Reward from a prior enumerates a discrete prior and samples a continu
   roel::dads::dads_reward(dynamics, continuous, t.observations, t.next_observations, z, 50, s1, a, ws);
   roel::dads::dads_reward(dynamics, continuous, t.observations, t.next_observations, z, 50, s2, b, ws);
   CHECK(a == b);
-  CHECK_THROWS_AS(roel::dads::dads_reward(dynamics, continuous, t.observations,
-                                          t.next_observations, z, 0, s1, a, ws),
+  CHECK_THROWS_AS(roel::dads::dads_reward(dynamics, continuous, t.observations, t.next_observations, z, 0, s1, a, ws),
                   roel::Error);
 }
 
@@ -732,7 +734,8 @@ TEST_CASE("Skill dynamics log_prob standardizes input and target with the moving
   const MatD head = dynamics.network().forward(input, mlp_ws);
   const VecD lp = dynamics.log_prob(obs, next, z);
   for (int j = 0; j < 5; ++j)
-    CHECK(lp(j) == doctest::Approx(explicit_mixture_log_prob(dynamics.head(), head.col(j), target.col(j))).epsilon(1e-10));
+    CHECK(lp(j) ==
+          doctest::Approx(explicit_mixture_log_prob(dynamics.head(), head.col(j), target.col(j))).epsilon(1e-10));
 }
 
 TEST_CASE("DadsReward relabels a SAC batch with eq. 3 from the current skill dynamics") {
@@ -744,8 +747,8 @@ TEST_CASE("DadsReward relabels a SAC batch with eq. 3 from the current skill dyn
   batch.next_observations = t.next_observations;
   batch.skills = t.skills;
   batch.rewards.setConstant(7.0f);  // stored extrinsic rewards are ignored
-  roel::dads::DadsReward<SkillDynamics<float>, DiscreteUniformPrior> reward(
-      dynamics, DiscreteUniformPrior(4), 0, Rng(1));
+  roel::dads::DadsReward<SkillDynamics<float>, DiscreteUniformPrior> reward(dynamics, DiscreteUniformPrior(4), 0,
+                                                                            Rng(1));
   roel::Vector relabelled(12), expected(12);
   reward.relabel(batch, relabelled);
   roel::dads::DadsRewardWorkspace<float> ws;

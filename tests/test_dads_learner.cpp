@@ -14,8 +14,8 @@
 #include <filesystem>
 
 #include <roel/dads/learner.hpp>
-#include <roel/render.hpp>
 #include <roel/envs/point_mass.hpp>
+#include <roel/render.hpp>
 #include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
@@ -60,8 +60,8 @@ roel::PointMassEncoding wide_box() {
 }
 
 /// Each skill's deterministic trajectory from the centre (`rollouts` per skill).
-std::vector<std::vector<roel::render::Point>> skill_trajectories(const Learner& learner, int skills,
-                                                                 int rollouts, std::vector<int>& skill_of) {
+std::vector<std::vector<roel::render::Point>> skill_trajectories(const Learner& learner, int skills, int rollouts,
+                                                                 std::vector<int>& skill_of) {
   std::vector<std::vector<roel::render::Point>> paths;
   roel::PointMass env(wide_box(), 0);
   roel::nn::Mlp<float>::Workspace ws;
@@ -140,8 +140,8 @@ Discovery discover(const roel::dads::DadsLearnerConfig& config, std::uint64_t se
     if (std::all_of(apart.begin(), apart.end(), [&](const Eigen::Vector2f& o) { return (e - o).norm() >= 0.5f; }))
       apart.push_back(e);
   d.distinct = static_cast<int>(apart.size());
-  MESSAGE("seed " << seed << ": intrinsic reward per step " << d.before << " → " << d.after << " (log 8 = "
-                  << std::log(8.0) << "); closest pair of skill end points " << d.nearest
+  MESSAGE("seed " << seed << ": intrinsic reward per step " << d.before << " → " << d.after
+                  << " (log 8 = " << std::log(8.0) << "); closest pair of skill end points " << d.nearest
                   << ", distinct end points " << d.distinct);
   return d;
 }

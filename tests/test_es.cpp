@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include <roel/envs/point_mass.hpp>
-#include <roel/roel.hpp>
 #include <roel/rl/es.hpp>
+#include <roel/roel.hpp>
 
 #include "support/fixtures.hpp"
 

@@ -15,10 +15,10 @@
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/envs/point_mass.hpp>
 #include <roel/eval/dynamics_error.hpp>
-#include <roel/eval/skill_returns.hpp>
 #include <roel/eval/skill_choice.hpp>
-#include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_planning.hpp>
+#include <roel/eval/skill_returns.hpp>
+#include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_selection.hpp>
 #include <roel/exec/serial.hpp>
 #include <roel/exec/threads.hpp>
@@ -62,9 +62,7 @@ const Learner& trained_learner() {
   return learner;
 }
 
-std::filesystem::path temp_file(const std::string& name) {
-  return roel::testing::scratch_dir("test_eval", name);
-}
+std::filesystem::path temp_file(const std::string& name) { return roel::testing::scratch_dir("test_eval", name); }
 
 }  // namespace
 
@@ -72,8 +70,8 @@ TEST_CASE("lockstep rollouts of a skill equal episodes run one at a time") {
   const Learner& learner = trained_learner();
   const roel::Vector z = roel::eval::one_hot_skill(3, 8);
   roel::Rng rng(11);
-  const auto batch = roel::eval::rollout_skill(learner.agent().sac(), z, 5,
-                                               [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+  const auto batch = roel::eval::rollout_skill(
+      learner.agent().sac(), z, 5, [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
   roel::Rng again(11);
   for (int e = 0; e < 5; ++e) {
     roel::PointMass env(wide_box(), 0);
@@ -104,8 +102,9 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
   int recovered = 0;
   for (int k = 0; k < 8; ++k) {
     roel::Rng rng(200 + k);
-    const auto demo = roel::eval::rollout_skill(learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1,
-                                                [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+    const auto demo = roel::eval::rollout_skill(
+        learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1, [](int) { return roel::PointMass(wide_box(), 0); },
+        rng, true);
     const auto ll = roel::eval::demonstration_log_likelihoods(learner.skill_dynamics(), 8, demo.observations[0]);
     recovered += roel::eval::best_index(ll) == k;
   }
@@ -152,13 +151,14 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   CHECK(tuned.sac().actor().parameters() == source.actor().parameters());
 }
 
-TEST_CASE("the walker's skill choice takes the skill with the best return, and fine-tuning reports the same skill before") {
+TEST_CASE(
+    "the walker's skill choice takes the skill with the best return, and fine-tuning reports the same skill before") {
   // An untrained walker agent (tiny networks): its skills differ only by chance, which is all
   // the choice needs — the oracle is each skill's mean return computed on its own.
   const int skills = 4;
   roel::Rng made(3);
   const roel::dads::DadsLearner<roel::BipedalWalker> agent(roel::testing::tiny_dads_config(),
-                                                            roel::dads::DiscreteUniformPrior(skills), made);
+                                                           roel::dads::DiscreteUniformPrior(skills), made);
   const auto& sac = agent.agent().sac();
   const auto encoding = roel::TerrainEncoding::normal();
   std::vector<double> alone;
@@ -183,7 +183,8 @@ TEST_CASE("the walker's skill choice takes the skill with the best return, and f
   auto tuned = roel::eval::fine_tune_skill(sac, k, skills, config, encoding, 2, 1, 5);
   CHECK(tuned.learner.sac().actor().parameters() != sac.actor().parameters());
   roel::Rng init(1);
-  auto untouched = roel::eval::fine_tuning_learner<roel::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
+  auto untouched =
+      roel::eval::fine_tuning_learner<roel::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
   roel::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
   roel::Rng before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
   CHECK(tuned.return_before == untouched.evaluate(env, 1, before));
@@ -194,8 +195,8 @@ TEST_CASE("the skill dynamics predicts a skill's own episodes better than anothe
   const Learner& learner = trained_learner();
   roel::Rng rng(5);
   const roel::Vector z0 = roel::eval::one_hot_skill(0, 8), z4 = roel::eval::one_hot_skill(4, 8);
-  const auto episodes = roel::eval::rollout_skill(learner.agent().sac(), z0, 4,
-                                                  [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+  const auto episodes = roel::eval::rollout_skill(
+      learner.agent().sac(), z0, 4, [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
   std::vector<int> counts;
   const auto own = roel::eval::skill_prediction_error(learner.skill_dynamics(), z0, episodes, {0, 1}, &counts);
   const auto other = roel::eval::skill_prediction_error(learner.skill_dynamics(), z4, episodes, {0, 1});
@@ -206,7 +207,8 @@ TEST_CASE("the skill dynamics predicts a skill's own episodes better than anothe
     for (double x : v) s += x;
     return s / v.size();
   };
-  MESSAGE("mean |error| own skill " << mean(own[0]) + mean(own[1]) << ", other skill " << mean(other[0]) + mean(other[1]));
+  MESSAGE("mean |error| own skill " << mean(own[0]) + mean(own[1]) << ", other skill "
+                                    << mean(other[0]) + mean(other[1]));
   CHECK(mean(own[0]) + mean(own[1]) < 0.5 * (mean(other[0]) + mean(other[1])));
 }
 
@@ -245,7 +247,8 @@ TEST_CASE("a demonstration file of the wrong width or with a non-number is refus
     std::ofstream out(path);
     out << "0.1,0.2\n0.3,abc\n";
   }
-  CHECK_THROWS_WITH_AS(roel::eval::read_demonstration_csv(path.string(), 2), doctest::Contains("column 2"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::eval::read_demonstration_csv(path.string(), 2), doctest::Contains("column 2"),
+                       roel::Error);
   {
     std::ofstream out(path);
     out << roel::eval::demonstration_csv((roel::Matrix(2, 3) << 1, 2, 3, 4, 5, 6).finished());
@@ -356,18 +359,21 @@ TEST_CASE("skill rollouts measure how far each episode travels and whether it me
   roel::Rng rng(3);
   roel::Vector z(1);
   z << 1.0f;  // 8 steps of 0.5: 4 m, short of the obstacle at 5
-  auto slow = roel::eval::rollout_skill(SkillTimesHalf{}, z, 3, [](int) { return Line{}; }, rng);
+  auto slow = roel::eval::rollout_skill(
+      SkillTimesHalf{}, z, 3, [](int) { return Line{}; }, rng);
   REQUIRE(slow.displacements.size() == 3);
   for (std::size_t e = 0; e < 3; ++e) {
     CHECK(slow.displacements[e] == doctest::Approx(4.0));
     CHECK_FALSE(slow.reached_first_obstacle[e]);
   }
   z << 1.6f;  // 8 × 0.8 = 6.4 m: past it
-  auto fast = roel::eval::rollout_skill(SkillTimesHalf{}, z, 2, [](int) { return Line{}; }, rng);
+  auto fast = roel::eval::rollout_skill(
+      SkillTimesHalf{}, z, 2, [](int) { return Line{}; }, rng);
   CHECK(fast.displacements[0] == doctest::Approx(6.4));
   CHECK(fast.reached_first_obstacle[1]);
   z << -2.0f;  // backwards: −8 m, never reaches it
-  auto back = roel::eval::rollout_skill(SkillTimesHalf{}, z, 1, [](int) { return Line{}; }, rng);
+  auto back = roel::eval::rollout_skill(
+      SkillTimesHalf{}, z, 1, [](int) { return Line{}; }, rng);
   CHECK(back.displacements[0] == doctest::Approx(-8.0));
   CHECK_FALSE(back.reached_first_obstacle[0]);
 }
@@ -375,10 +381,9 @@ TEST_CASE("skill rollouts measure how far each episode travels and whether it me
 TEST_CASE("a skill schedule switches skills inside an episode") {
   roel::Rng rng(3);
   // Skill 1.0 for the first 3 steps (1.5 m), then −0.4 for the other 5 (−1 m).
-  auto switched = roel::eval::rollout_skills(SkillTimesHalf{}, 2, [](int) { return Line{}; }, rng,
-                                             [](int, int t, roel::ConstVectorRef, Eigen::Ref<roel::Vector> z) {
-                                               z[0] = t < 3 ? 1.0f : -0.4f;
-                                             });
+  auto switched = roel::eval::rollout_skills(
+      SkillTimesHalf{}, 2, [](int) { return Line{}; }, rng,
+      [](int, int t, roel::ConstVectorRef, Eigen::Ref<roel::Vector> z) { z[0] = t < 3 ? 1.0f : -0.4f; });
   CHECK(switched.displacements[0] == doctest::Approx(0.5));
   CHECK(switched.displacements[1] == doctest::Approx(0.5));
 }
@@ -469,10 +474,12 @@ TEST_CASE("the skill planner refuses settings out of range, naming them") {
   GearDynamics model;
   roel::eval::SkillPlannerConfig config;
   config.candidates = 0;
-  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("candidates"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("candidates"),
+                       roel::Error);
   config = {};
   config.exploration = 1.5;
-  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("exploration"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::eval::SkillPlanner<GearDynamics>(model, config), doctest::Contains("exploration"),
+                       roel::Error);
 }
 
 TEST_CASE("the walker's first obstacle: none on flat terrain, past the start pad on the out-of-sample terrain") {

@@ -25,8 +25,7 @@ namespace {
 
 /// bf16 runs on this machine (the CPU has AVX512_BF16 and roel was built with oneDNN).
 bool bf16_here() {
-  return !roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(),
-                                            roel::nn::cpu_has_avx512_bf16());
+  return !roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16());
 }
 
 /// The oracle's rounding, written independently of roel's bit manipulation: x to 8 significant
@@ -75,9 +74,8 @@ TEST_CASE("bf16 rounding is to nearest, ties to even, NaN kept and denormals flu
 
 TEST_CASE("bf16 gemm equals the exact product of the bf16-rounded factors, accumulated in fp32") {
   if (!bf16_here()) {
-    MESSAGE("bf16 is not available here: ", *roel::nn::bf16_unavailable_reason(
-                                                roel::nn::built_with_onednn(),
-                                                roel::nn::cpu_has_avx512_bf16()));
+    MESSAGE("bf16 is not available here: ",
+            *roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16()));
     return;
   }
   Rng rng(11);
@@ -98,14 +96,19 @@ TEST_CASE("bf16 gemm equals the exact product of the bf16-rounded factors, accum
         const Matrix c0 = c_wide.block(1, 1, M, N);
         auto c = c_wide.block(1, 1, M, N);
         auto run = [&](const auto& fa, const auto& fb) { roel::nn::gemm(Precision::bf16, fa, fb, c, accumulate); };
-        if (transpose_a && transpose_b) run(wide_at.block(1, 2, K, M).transpose(), wide_bt.block(3, 1, N, K).transpose());
-        else if (transpose_a) run(wide_at.block(1, 2, K, M).transpose(), wide_b.block(1, 4, K, N));
-        else if (transpose_b) run(wide_a.block(2, 1, M, K), wide_bt.block(3, 1, N, K).transpose());
-        else run(wide_a.block(2, 1, M, K), wide_b.block(1, 4, K, N));
+        if (transpose_a && transpose_b)
+          run(wide_at.block(1, 2, K, M).transpose(), wide_bt.block(3, 1, N, K).transpose());
+        else if (transpose_a)
+          run(wide_at.block(1, 2, K, M).transpose(), wide_b.block(1, 4, K, N));
+        else if (transpose_b)
+          run(wide_a.block(2, 1, M, K), wide_bt.block(3, 1, N, K).transpose());
+        else
+          run(wide_a.block(2, 1, M, K), wide_b.block(1, 4, K, N));
 
         const MatD oracle = rounded(a) * rounded(b) + (accumulate ? MatD(c0.cast<double>()) : MatD::Zero(M, N));
         const MatD magnitude = rounded(a).cwiseAbs() * rounded(b).cwiseAbs() + MatD(c0.cast<double>().cwiseAbs());
-        const MatD unrounded = a.cast<double>() * b.cast<double>() + (accumulate ? MatD(c0.cast<double>()) : MatD::Zero(M, N));
+        const MatD unrounded =
+            a.cast<double>() * b.cast<double>() + (accumulate ? MatD(c0.cast<double>()) : MatD::Zero(M, N));
         // fp32 accumulation of K products: each partial sum rounds once, ≤ K·2⁻²⁴ relative.
         const double bound = double(K + 1) * std::ldexp(1.0, -24);
         const MatD error = (c.cast<double>() - oracle).cwiseAbs();
@@ -228,8 +231,7 @@ TEST_CASE("A SAC update in bf16 gives the same networks on 1 and 2 lanes") {
     batch.rewards = uniform(data, 16, 1);
     batch.terminated.setZero();
     for (int k = 0; k < 3; ++k) sac.update(batch);
-    return std::vector<roel::Vector>{sac.actor().parameters(), sac.critic1().parameters(),
-                                     sac.critic2().parameters()};
+    return std::vector<roel::Vector>{sac.actor().parameters(), sac.critic1().parameters(), sac.critic2().parameters()};
   };
   const auto one = updated(1);
   CHECK(updated(2) == one);
@@ -263,8 +265,8 @@ TEST_CASE("Precision refuses unknown names and machines without bf16, naming key
     CHECK(roel::rl::SacConfig::from_json({{"precision", "bf16"}}, "sac.json").precision == Precision::bf16);
   } else {
     // Where bf16 cannot run, asking for it is refused with the reason.
-    CHECK_THROWS_WITH_AS(roel::rl::SacConfig::from_json({{"precision", "bf16"}}, "sac.json"),
-                         doctest::Contains("bf16"), roel::Error);
+    CHECK_THROWS_WITH_AS(roel::rl::SacConfig::from_json({{"precision", "bf16"}}, "sac.json"), doctest::Contains("bf16"),
+                         roel::Error);
     roel::nn::Mlp<float> net({2, {4}, 1});
     CHECK_THROWS_AS(net.set_precision(Precision::bf16), roel::Error);
   }

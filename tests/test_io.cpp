@@ -105,8 +105,8 @@ TEST_CASE("corrupted safetensors headers are refused naming the problem") {
   auto with_header = [](const std::string& json, std::size_t data_bytes) {
     return u64_le(json.size()) + json + std::string(data_bytes, '\0');
   };
-  CHECK_THROWS_WITH_AS(roel::io::parse_safetensors(with_header("{not json", 0), "f"),
-                       doctest::Contains("not JSON"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::io::parse_safetensors(with_header("{not json", 0), "f"), doctest::Contains("not JSON"),
+                       roel::Error);
   CHECK_THROWS_WITH_AS(
       roel::io::parse_safetensors(with_header(R"({"a":{"dtype":"F16","shape":[1],"data_offsets":[0,2]}})", 2), "f"),
       doctest::Contains("dtype"), roel::Error);
@@ -124,8 +124,7 @@ TEST_CASE("corrupted safetensors headers are refused naming the problem") {
   // A header length far beyond the file.
   std::string huge = good;
   huge.replace(0, 8, u64_le(1ull << 40));
-  CHECK_THROWS_WITH_AS(roel::io::parse_safetensors(huge, "f"), doctest::Contains("exceeds the file size"),
-                       roel::Error);
+  CHECK_THROWS_WITH_AS(roel::io::parse_safetensors(huge, "f"), doctest::Contains("exceeds the file size"), roel::Error);
 }
 
 TEST_CASE("an MLP saved as safetensors loads back bit for bit, in PyTorch's Linear layout") {
@@ -158,8 +157,8 @@ TEST_CASE("loading weights into a network of another shape is refused and names 
   roel::nn::Mlp<float> deeper({3, {4, 4}, 2});
   CHECK_THROWS_WITH_AS(roel::nn::load_tensors(deeper, f, "critic", "c.safetensors"),
                        doctest::Contains("critic.1.weight"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::nn::load_tensors(mlp, f, "actor", "c.safetensors"),
-                       doctest::Contains("missing"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::nn::load_tensors(mlp, f, "actor", "c.safetensors"), doctest::Contains("missing"),
+                       roel::Error);
 }
 
 TEST_CASE("an atomic write that fails leaves the previous file intact") {

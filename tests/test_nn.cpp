@@ -32,9 +32,7 @@ double projected_output(const MlpD& mlp, const MatD& x, const MatD& c) {
   return (mlp.forward(x, ws).array() * c.array()).sum();
 }
 
-double relative_error(double a, double b) {
-  return std::abs(a - b) / std::max({1e-8, std::abs(a), std::abs(b)});
-}
+double relative_error(double a, double b) { return std::abs(a - b) / std::max({1e-8, std::abs(a), std::abs(b)}); }
 
 void check_mlp_gradients(Activation hidden, Activation output) {
   roel::Rng rng(42);
@@ -133,8 +131,7 @@ TEST_CASE("MLP refuses an input of the wrong width with a clear error") {
   roel::Rng rng(5);
   roel::nn::Mlp<float> mlp({3, {4}, 2}, Init::glorot_uniform, rng);
   roel::nn::Mlp<float>::Workspace ws;
-  CHECK_THROWS_WITH_AS(mlp.forward(roel::Matrix::Zero(4, 2), ws),
-                       doctest::Contains("input rows"), roel::Error);
+  CHECK_THROWS_WITH_AS(mlp.forward(roel::Matrix::Zero(4, 2), ws), doctest::Contains("input rows"), roel::Error);
   CHECK_THROWS_AS(roel::nn::Mlp<float>({0, {4}, 2}), roel::Error);
 }
 
@@ -149,8 +146,9 @@ TEST_CASE("half squared error gradient matches finite differences") {
     MatD pp = p, pm = p, unused;
     pp(k) += h;
     pm(k) -= h;
-    const double numeric = (roel::nn::half_squared_error<double>(pp, t, unused) -
-                            roel::nn::half_squared_error<double>(pm, t, unused)) / (2 * h);
+    const double numeric =
+        (roel::nn::half_squared_error<double>(pp, t, unused) - roel::nn::half_squared_error<double>(pm, t, unused)) /
+        (2 * h);
     CHECK(relative_error(numeric, g(k)) < 1e-6);
   }
 }
@@ -228,8 +226,7 @@ TEST_CASE("initialization is seeded, bounded by its scheme and leaves biases at 
 }
 
 TEST_CASE("Rng streams are reproducible and independent per id tuple") {
-  roel::Rng a = roel::Rng::stream(1, {2, 3}), b = roel::Rng::stream(1, {2, 3}),
-            c = roel::Rng::stream(1, {3, 2});
+  roel::Rng a = roel::Rng::stream(1, {2, 3}), b = roel::Rng::stream(1, {2, 3}), c = roel::Rng::stream(1, {3, 2});
   CHECK(a.next() == b.next());
   CHECK(a.next() != c.next());
   roel::Rng n(9);

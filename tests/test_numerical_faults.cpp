@@ -112,7 +112,7 @@ TEST_CASE("a NaN reward stops the SAC update; the learner rolls back, records it
   const auto updates = learner.sac().updates();
   learner.sac().reward().poison_at = learner.sac().reward().calls + 3;  // the 3rd update of the next round
 
-  CHECK(learner.update(8, rng) == 2);  // two updates made, the third refused
+  CHECK(learner.update(8, rng) == 2);                  // two updates made, the third refused
   CHECK(learner.sac().actor().parameters() == actor);  // back to the last good round, exactly
   CHECK(learner.sac().critic1().parameters() == critic);
   CHECK(learner.sac().updates() == updates);
@@ -252,7 +252,7 @@ TEST_CASE("scoring ends an episode at a non-finite observation instead of acting
   CHECK(sac_score == sac.score(b_twin, r4));
   CHECK(sac_score != 0.0);
   CHECK(r1.state().words == r2.state().words);  // the same draws: resets, skills and alternatives
-  CHECK(a.steps > 3);  // the later episodes were played
+  CHECK(a.steps > 3);                           // the later episodes were played
 }
 
 TEST_CASE("a POET run whose environments emit NaN observations goes on and logs each fault") {

@@ -62,7 +62,8 @@ struct HillClimber {
     return 0.5 * (episode_return(theta, env, rng) + episode_return(theta, env, rng));
   }
   void save(roel::io::TensorFile& file, const std::string& prefix) const {
-    file.tensors.push_back({prefix + ".theta", {theta.size()}, std::vector<float>(theta.data(), theta.data() + theta.size())});
+    file.tensors.push_back(
+        {prefix + ".theta", {theta.size()}, std::vector<float>(theta.data(), theta.data() + theta.size())});
   }
   void load(const roel::io::TensorFile& file, const std::string& prefix) {
     const auto* t = file.find(prefix + ".theta");
@@ -127,16 +128,23 @@ struct QualityAgent {
 using PointMassPoet = roel::POET<roel::PointMass, HillClimber<roel::PointMass>, roel::PataEc, roel::SerialExecutor>;
 
 roel::PoetConfig small_config() {
-  return roel::testing::tiny_poet_config({.seed = 5, .iterations = 6, .training_steps_per_iteration = 2,
-                                          .children_per_parent = 2, .max_admitted = 2, .reproduction_threshold = -1.0,
-                                          .mc_lower = -0.45, .mc_upper = 0.9});
+  return roel::testing::tiny_poet_config({.seed = 5,
+                                          .iterations = 6,
+                                          .training_steps_per_iteration = 2,
+                                          .children_per_parent = 2,
+                                          .max_admitted = 2,
+                                          .reproduction_threshold = -1.0,
+                                          .mc_lower = -0.45,
+                                          .mc_upper = 0.9});
 }
 
 template <class Poet>
 std::vector<float> all_parameters(const Poet& poet) {
   std::vector<float> out;
-  for (const auto& p : poet.active()) out.insert(out.end(), p.agent.theta.data(), p.agent.theta.data() + p.agent.theta.size());
-  for (const auto& p : poet.archive()) out.insert(out.end(), p.agent.theta.data(), p.agent.theta.data() + p.agent.theta.size());
+  for (const auto& p : poet.active())
+    out.insert(out.end(), p.agent.theta.data(), p.agent.theta.data() + p.agent.theta.size());
+  for (const auto& p : poet.archive())
+    out.insert(out.end(), p.agent.theta.data(), p.agent.theta.data() + p.agent.theta.size());
   return out;
 }
 
@@ -215,7 +223,7 @@ TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, re
   for (int i = 0; i < config.iterations; ++i) lines.push_back(poet.step());
   CHECK(static_cast<int>(poet.active().size()) <= config.capacity);
   CHECK(poet.active().size() + poet.archive().size() > 1);  // children were admitted
-  CHECK(poet.archive().size() >= 1);                         // and the oldest retired
+  CHECK(poet.archive().size() >= 1);                        // and the oldest retired
   std::set<std::string> names;
   for (const auto& p : poet.active()) names.insert(p.encoding.name());
   for (const auto& p : poet.archive()) names.insert(p.encoding.name());
@@ -273,8 +281,8 @@ roel::PoetConfig two_pair_config() {
 TEST_CASE("a child starts from the best agent, direct or fine-tuned in its environment") {
   roel::SerialExecutor serial;
   CorridorPoet poet(two_pair_config(), CorridorEncoding{1.0}, QualityAgent{0}, serial);
-  poet.step();  // iteration 0: pair 0 trains to 1
-  poet.step();  // iteration 1: 2
+  poet.step();                    // iteration 0: pair 0 trains to 1
+  poet.step();                    // iteration 1: 2
   const auto line = poet.step();  // iteration 2: child from fine-tuned (3) rather than direct (2); both train
   REQUIRE(poet.active().size() == 2);
   CHECK(line["reproduction"]["admitted"][0]["initial_agent"]["fine_tuned"].get<bool>());
@@ -409,7 +417,8 @@ TEST_CASE("LanePool runs every task once, on lanes below its size; errors come b
   }
   CHECK_THROWS_WITH_AS(roel::exec::for_each_task(20,
                                                  [](std::size_t i, std::size_t) {
-                                                   if (i == 5 || i == 13) throw roel::Error("task " + std::to_string(i));
+                                                   if (i == 5 || i == 13)
+                                                     throw roel::Error("task " + std::to_string(i));
                                                  }),
                        "task 5", roel::Error);
   // Hot paths run several of these per SAC update: after the first, they allocate nothing.
@@ -507,8 +516,8 @@ TEST_CASE("a user-defined environment and learner run through POET<Env, Learner>
   config.mc_lower = -1;
   config.mc_upper = 1;
   config.training_steps_per_iteration = 3;
-  roel::POET<Corridor, HillClimber<Corridor>, roel::PataEc, roel::SerialExecutor> poet(
-      config, CorridorEncoding{0.5}, {}, serial);
+  roel::POET<Corridor, HillClimber<Corridor>, roel::PataEc, roel::SerialExecutor> poet(config, CorridorEncoding{0.5},
+                                                                                       {}, serial);
   for (int i = 0; i < config.iterations; ++i) poet.step();
   CHECK(poet.iteration() == 4);
   REQUIRE(poet.active().size() > 1);

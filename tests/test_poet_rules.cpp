@@ -67,16 +67,18 @@ TEST_CASE("a reproduction step from hand-built scores: minimal criterion, novelt
   std::vector<roel::McBound> refusals;
   for (std::size_t c = 0; c < parent_scores.size(); ++c) {
     const auto bound = roel::refused_by(parent_scores[c], mc_lower, mc_upper);
-    if (bound) refusals.push_back(*bound);
-    else passing.push_back(c);
+    if (bound)
+      refusals.push_back(*bound);
+    else
+      passing.push_back(c);
   }
   CHECK(passing == std::vector<std::size_t>{0, 3, 4});
   CHECK(refusals == std::vector<roel::McBound>{roel::McBound::lower, roel::McBound::upper});
 
-  const std::vector<double> novelty{0.4, 0.9, 0.4};  // of candidates 0, 3, 4
-  const std::vector<std::vector<double>> proposals{{2.0, 12.0, 1.0, 11.0},   // candidate 0: best 12 → refused (upper)
-                                                   {1.0, 3.0, 4.0, 2.0},     // candidate 3: source 1 as is, 4
-                                                   {-2.0, -1.0, -3.0, 0.5}}; // candidate 4: source 1 tuned, 0.5
+  const std::vector<double> novelty{0.4, 0.9, 0.4};                         // of candidates 0, 3, 4
+  const std::vector<std::vector<double>> proposals{{2.0, 12.0, 1.0, 11.0},  // candidate 0: best 12 → refused (upper)
+                                                   {1.0, 3.0, 4.0, 2.0},    // candidate 3: source 1 as is, 4
+                                                   {-2.0, -1.0, -3.0, 0.5}};  // candidate 4: source 1 tuned, 0.5
   // By hand, max_admitted 2: candidate 3 (most novel) admitted from source 1 as is; candidate 0
   // (0.4, earlier than 4) refused by the upper bound; candidate 4 admitted from source 1
   // fine-tuned. Three active pairs plus two children at capacity 4: the oldest one retires.
@@ -179,7 +181,8 @@ TEST_CASE("transfer rule 'direct_or_proposals' adopts the better of direct and f
   CHECK(same(d[2], 3, 0, false, 6.0, 5.0));
   // A fine-tuned proposal equal to the best direct score wins.
   const std::vector<double> tied{5.0, 0.5, 3.0, 3.5};
-  const auto t = roel::transfer_decisions(s.direct, s.thresholds, screened, tied, roel::TransferRule::direct_or_proposals);
+  const auto t =
+      roel::transfer_decisions(s.direct, s.thresholds, screened, tied, roel::TransferRule::direct_or_proposals);
   REQUIRE_FALSE(t.empty());
   CHECK(same(t[0], 0, 1, true, 5.0, 4.0));
 }
@@ -222,13 +225,14 @@ TEST_CASE("a reproduction record is written as metrics.jsonl has it") {
   r.admitted = {{std::uint64_t{7}, "a", 0, 0.25, 2, true, 0.75, std::nullopt}};
   r.refused = {{std::nullopt, "c", 2, 0.125, 0, false, 200.0, roel::McBound::upper}};
   r.retired = {0};
-  CHECK(roel::to_json(r).dump() ==
-        R"({"admitted":[{"id":7,"initial_agent":{"fine_tuned":true,"source":2},"name":"a","novelty":0.25,"parent":0,"score":0.75}],)"
-        R"("candidates":[{"name":"a","parent":0,"parent_score":0.5,"passed_minimal_criterion":true,"refused_by":null},)"
-        R"({"name":"b","parent":2,"parent_score":-3.0,"passed_minimal_criterion":false,"refused_by":"mc_lower"}],)"
-        R"("eligible":[0,2],)"
-        R"("refused":[{"initial_agent":{"fine_tuned":false,"source":0},"name":"c","novelty":0.125,"parent":2,"refused_by":"mc_upper","score":200.0}],)"
-        R"("retired":[0]})");
+  CHECK(
+      roel::to_json(r).dump() ==
+      R"({"admitted":[{"id":7,"initial_agent":{"fine_tuned":true,"source":2},"name":"a","novelty":0.25,"parent":0,"score":0.75}],)"
+      R"("candidates":[{"name":"a","parent":0,"parent_score":0.5,"passed_minimal_criterion":true,"refused_by":null},)"
+      R"({"name":"b","parent":2,"parent_score":-3.0,"passed_minimal_criterion":false,"refused_by":"mc_lower"}],)"
+      R"("eligible":[0,2],)"
+      R"("refused":[{"initial_agent":{"fine_tuned":false,"source":0},"name":"c","novelty":0.125,"parent":2,"refused_by":"mc_upper","score":200.0}],)"
+      R"("retired":[0]})");
   r.pata_ec_scores = roel::ScoreMatrixRecord{{0, 2}, Eigen::MatrixXd::Constant(2, 2, 1.5), Eigen::MatrixXd::Zero(1, 2)};
   CHECK(roel::to_json(r).at("pata_ec_scores").dump() == R"({"agents":[0,2],"rows":[[1.5,1.5],[1.5,1.5],[0.0,0.0]]})");
   CHECK(roel::to_json(std::vector<roel::TransferRecord>{{3, 1, false, 2.5, 2.0}}).dump() ==
@@ -241,7 +245,9 @@ struct LengthEncoding {
   double length = 1.0;
   bool operator==(const LengthEncoding&) const = default;
   std::string to_json() const { return nlohmann::json{{"length", length}}.dump(); }
-  static LengthEncoding from_json(const std::string& text) { return {nlohmann::json::parse(text).at("length").get<double>()}; }
+  static LengthEncoding from_json(const std::string& text) {
+    return {nlohmann::json::parse(text).at("length").get<double>()};
+  }
 };
 
 struct ScalarAgent {

@@ -40,9 +40,7 @@ std::string error_message(auto&& call) {
   return "(no roel::Error thrown)";
 }
 
-PointMassWall vertical(double x, double from, double to) {
-  return {PointMassWall::Orientation::vertical, x, from, to};
-}
+PointMassWall vertical(double x, double from, double to) { return {PointMassWall::Orientation::vertical, x, from, to}; }
 PointMassWall horizontal(double y, double from, double to) {
   return {PointMassWall::Orientation::horizontal, y, from, to};
 }
@@ -275,8 +273,7 @@ TEST_CASE("mutation steps are bounded") {
     CHECK(std::abs(child.box_size - enc.box_size) <= PointMassEncoding::box_size_step + 0.005);
     CHECK(std::abs(child.friction - enc.friction) <= PointMassEncoding::friction_step + 0.005);
     CHECK(std::abs(child.goal.x - enc.goal.x) <= PointMassEncoding::goal_centre_step + 0.005);
-    CHECK(std::abs(child.goal.radius - enc.goal.radius) <=
-          PointMassEncoding::goal_radius_step + 0.005);
+    CHECK(std::abs(child.goal.radius - enc.goal.radius) <= PointMassEncoding::goal_radius_step + 0.005);
     CHECK(std::abs(static_cast<long>(child.walls.size()) - static_cast<long>(enc.walls.size())) <= 1);
     for (const auto& wall : child.walls) CHECK(wall.to - wall.from <= 2.0);
     enc = child;
@@ -330,26 +327,22 @@ TEST_CASE("from_json refuses a wall whose end is not above its start") {
   enc.walls = {vertical(0.0, -0.2, 0.4)};
   auto json = nlohmann::json::parse(enc.to_json());
   json["walls"][0]["to"] = -0.5;
-  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("walls[0].to") !=
-        std::string::npos);
+  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("walls[0].to") != std::string::npos);
 }
 
 TEST_CASE("from_json refuses unknown keys") {
   auto json = nlohmann::json::parse(PointMassEncoding{}.to_json());
   json["goal"]["radious"] = 0.2;
-  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("goal.radious") !=
-        std::string::npos);
+  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("goal.radious") != std::string::npos);
 }
 
 TEST_CASE("from_json refuses missing keys, wrong types and malformed text") {
   auto json = nlohmann::json::parse(PointMassEncoding{}.to_json());
   json.erase("box_size");
-  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("box_size") !=
-        std::string::npos);
+  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("box_size") != std::string::npos);
   json = nlohmann::json::parse(PointMassEncoding{}.to_json());
   json["walls"] = nlohmann::json::array({{{"orientation", "diagonal"}, {"position", 0}, {"from", 0}, {"to", 1}}});
-  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("orientation") !=
-        std::string::npos);
+  CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("orientation") != std::string::npos);
   CHECK_THROWS_AS(PointMassEncoding::from_json("{\"box_size\": \"big\"}"), roel::Error);
   CHECK_THROWS_AS(PointMassEncoding::from_json("{not json"), roel::Error);
 }

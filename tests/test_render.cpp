@@ -17,8 +17,8 @@
 #include <box2d/box2d.h>
 
 #include <roel/envs/bipedal_walker.hpp>
-#include <roel/render.hpp>
 #include <roel/io/atomic_file.hpp>
+#include <roel/render.hpp>
 
 namespace {
 
@@ -138,8 +138,8 @@ struct Image {
     const unsigned char* data = cairo_image_surface_get_data(surface);
     const int stride = cairo_image_surface_get_stride(surface);
     const auto p = *reinterpret_cast<const std::uint32_t*>(data + y * stride + 4 * x);
-    return {static_cast<int>((p >> 16) & 255), static_cast<int>((p >> 8) & 255),
-            static_cast<int>(p & 255), static_cast<int>(p >> 24)};
+    return {static_cast<int>((p >> 16) & 255), static_cast<int>((p >> 8) & 255), static_cast<int>(p & 255),
+            static_cast<int>(p >> 24)};
   }
 };
 #endif
@@ -237,21 +237,19 @@ TEST_CASE("skill_color gives 40 mutually distinct colors") {
   double closest = 1e9;
   for (std::size_t i = 0; i < colors.size(); ++i)
     for (std::size_t j = i + 1; j < colors.size(); ++j) {
-      const double d = std::hypot(colors[i].r - colors[j].r, colors[i].g - colors[j].g,
-                                  colors[i].b - colors[j].b);
+      const double d = std::hypot(colors[i].r - colors[j].r, colors[i].g - colors[j].g, colors[i].b - colors[j].b);
       closest = std::min(closest, d);
     }
   CHECK(closest > 0.04);
   double closest_neighbours = 1e9;  // consecutive skills must be far apart, not merely different
   for (std::size_t i = 0; i + 1 < colors.size(); ++i)
-    closest_neighbours = std::min<double>(closest_neighbours,
+    closest_neighbours = std::min<double>(
+        closest_neighbours,
         std::hypot(colors[i].r - colors[i + 1].r, colors[i].g - colors[i + 1].g, colors[i].b - colors[i + 1].b));
   CHECK(closest_neighbours > 0.25);
 }
 
-TEST_CASE("skill_color refuses a negative skill index") {
-  CHECK_THROWS_AS(render::skill_color(-1), roel::Error);
-}
+TEST_CASE("skill_color refuses a negative skill index") { CHECK_THROWS_AS(render::skill_color(-1), roel::Error); }
 
 TEST_CASE("direction_color separates opposite directions and greys out the zero skill") {
   const Color east = render::direction_color(1, 0), west = render::direction_color(-1, 0);
@@ -262,8 +260,7 @@ TEST_CASE("direction_color separates opposite directions and greys out the zero 
 }
 
 TEST_CASE("bounds covers every shape's geometry, circles by their radius") {
-  std::vector<render::Shape> shapes{render::Segment{{-1.0, 2.0}, {3.0, 2.5}},
-                                    render::Circle{{0.0, 0.0}, 0.5}};
+  std::vector<render::Shape> shapes{render::Segment{{-1.0, 2.0}, {3.0, 2.5}}, render::Circle{{0.0, 0.0}, 0.5}};
   const auto box = render::bounds(shapes);
   REQUIRE(box.has_value());
   CHECK(*box == render::Rect{-1.0, -0.5, 3.0, 2.5});
@@ -309,9 +306,7 @@ TEST_CASE("tile clips every panel to its own area") {
   CHECK_FALSE(clips[2].rect.has_value());
 }
 
-TEST_CASE("tile refuses an empty frame list") {
-  CHECK_THROWS_AS(render::tile(std::vector<Frame>{}), roel::Error);
-}
+TEST_CASE("tile refuses an empty frame list") { CHECK_THROWS_AS(render::tile(std::vector<Frame>{}), roel::Error); }
 
 TEST_CASE("overlay draws the background once and fades older frames") {
   Frame background = unit_frame();
@@ -515,8 +510,8 @@ TEST_CASE("PNG pixels show a filled polygon where the viewport puts it") {
   Frame frame = unit_frame(100, 100);
   frame.background = render::white;
   // Lower-left quarter of the world in red: pixels x < 50, y > 50.
-  frame.shapes.push_back(render::Polygon{{{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}},
-                                         Color::rgb(0xff, 0x00, 0x00)});
+  frame.shapes.push_back(
+      render::Polygon{{{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}}, Color::rgb(0xff, 0x00, 0x00)});
   const auto path = scratch() / "quarter.png";
   render::write_png(frame, path);
   const Image image(path);
@@ -529,8 +524,8 @@ TEST_CASE("PNG pixels show a filled polygon where the viewport puts it") {
 TEST_CASE("rasterized RGB pixels are the PNG's, row by row from the top") {
   Frame frame = unit_frame(100, 60);
   frame.background = render::white;
-  frame.shapes.push_back(render::Polygon{{{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}},
-                                         Color::rgb(0x20, 0x80, 0xe0)});
+  frame.shapes.push_back(
+      render::Polygon{{{0.0, 0.0}, {0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}}, Color::rgb(0x20, 0x80, 0xe0)});
   const render::RgbImage rgb = render::rasterize(frame);
   REQUIRE(rgb.pixels.size() == 100u * 60u * 3u);
   const auto path = scratch() / "rgb.png";
@@ -618,8 +613,7 @@ TEST_CASE("write_gif makes an animated GIF when ffmpeg is on PATH, and says so w
     CHECK((static_cast<unsigned char>(bytes[6]) | static_cast<unsigned char>(bytes[7]) << 8) == 64);
     CHECK((static_cast<unsigned char>(bytes[8]) | static_cast<unsigned char>(bytes[9]) << 8) == 48);
   } else {
-    CHECK_THROWS_WITH_AS(render::write_gif(frames, path), doctest::Contains("ffmpeg is not on PATH"),
-                         roel::Error);
+    CHECK_THROWS_WITH_AS(render::write_gif(frames, path), doctest::Contains("ffmpeg is not on PATH"), roel::Error);
   }
 }
 
@@ -647,8 +641,8 @@ TEST_CASE("write_gif reports a failing ffmpeg as roel::Error with its output") {
 
 TEST_CASE("write_gif refuses frames of different sizes") {
   const std::vector<Frame> frames{unit_frame(16, 16), unit_frame(16, 17)};
-  CHECK_THROWS_WITH_AS(render::write_gif(frames, scratch() / "mixed.gif"),
-                       doctest::Contains("frame size"), roel::Error);
+  CHECK_THROWS_WITH_AS(render::write_gif(frames, scratch() / "mixed.gif"), doctest::Contains("frame size"),
+                       roel::Error);
 }
 
 #endif  // ROEL_HAVE_CAIRO
@@ -763,7 +757,9 @@ TEST_CASE("the documentation pictures render: PointMass skills and a Box2D scene
     if (step % 5 == 0) {
       Frame f = render::walker_frame(walker, skill, 300, 200, 9.0);
       f.shapes.push_back(render::Text{{f.viewport.world.x_min + 0.2, f.viewport.world.y_max - 0.6},
-                                      "step " + std::to_string(step), render::black, 13.0f});
+                                      "step " + std::to_string(step),
+                                      render::black,
+                                      13.0f});
       panels.push_back(std::move(f));
     }
     if (step % 10 == 0) {

@@ -14,11 +14,11 @@
 #include <vector>
 
 #include <roel/envs/pendulum.hpp>
+#include <roel/envs/point_mass.hpp>
 #include <roel/nn/tanh_gaussian.hpp>
 #include <roel/rl/replay_buffer.hpp>
 #include <roel/rl/reward.hpp>
 #include <roel/rl/sac.hpp>
-#include <roel/envs/point_mass.hpp>
 #include <roel/rl/sac_learner.hpp>
 
 namespace {
@@ -178,10 +178,10 @@ TEST_CASE("Tanh-Gaussian log-density integrates to 1 over (-1, 1) and matches th
 TEST_CASE("Tanh-Gaussian forward samples a = tanh(mu + sigma*eps), clips log-std, stays finite") {
   roel::nn::TanhGaussian<float> head(2);
   Matrix out(4, 3);
-  out << 0.5f, -1.0f, 30.0f,   // mean of action 0
-      0.0f, 2.0f, -30.0f,       // mean of action 1
-      -1.0f, 5.0f, -25.0f,      // raw log-std 0 (5 → 2, −25 → −20)
-      0.5f, 0.0f, 1.0f;         // raw log-std 1
+  out << 0.5f, -1.0f, 30.0f,  // mean of action 0
+      0.0f, 2.0f, -30.0f,     // mean of action 1
+      -1.0f, 5.0f, -25.0f,    // raw log-std 0 (5 → 2, −25 → −20)
+      0.5f, 0.0f, 1.0f;       // raw log-std 1
   Matrix eps(2, 3);
   eps << 1.0f, -0.5f, 0.2f, 0.3f, 0.0f, -1.0f;
   head.forward(out, eps);
@@ -239,8 +239,8 @@ TEST_CASE("Tanh-Gaussian backward matches finite differences, with zero gradient
 TEST_CASE("Replay buffer is a ring: it fills, wraps over the oldest, and keeps its capacity") {
   ReplayBuffer buffer(4, 2, 1, 1);
   for (int t = 0; t < 6; ++t) {
-    Vector s = Vector::Constant(2, float(t)), z = Vector::Constant(1, 10.0f + t),
-           a = Vector::Constant(1, -float(t)), s2 = Vector::Constant(2, t + 0.5f);
+    Vector s = Vector::Constant(2, float(t)), z = Vector::Constant(1, 10.0f + t), a = Vector::Constant(1, -float(t)),
+           s2 = Vector::Constant(2, t + 0.5f);
     buffer.add(s, z, a, 100.0f + t, s2, t % 2 == 1);
     CHECK(buffer.size() == std::min(t + 1, 4));
   }
@@ -346,7 +346,8 @@ TEST_CASE("Alpha loss gradient matches central finite differences in log alpha")
     SacLosses<double>::alpha_loss(log_alpha, log_p, -2.0, gradient);
     const double h = 1e-6;
     const double numeric = (SacLosses<double>::alpha_loss(log_alpha + h, log_p, -2.0, unused) -
-                            SacLosses<double>::alpha_loss(log_alpha - h, log_p, -2.0, unused)) / (2 * h);
+                            SacLosses<double>::alpha_loss(log_alpha - h, log_p, -2.0, unused)) /
+                           (2 * h);
     CHECK(gradient == doctest::Approx(numeric).epsilon(1e-8));
     // Entropy below target (log π > −H̄ on average) must raise α: the gradient is negative.
     CHECK(gradient == doctest::Approx(-(log_p.mean() - 2.0)));
@@ -362,8 +363,8 @@ TEST_CASE("TD target bootstraps through truncation but not through termination")
   terminated[2] = 1.0;
   terminated[5] = 1.0;
   const double gamma = 0.9, alpha = 0.3, scale = 10.0;
-  const RowD y = losses.td_targets(s.actor, s.q1, s.q2, s.policy_input, s.noise, rewards,
-                                   terminated, gamma, alpha, scale);
+  const RowD y =
+      losses.td_targets(s.actor, s.q1, s.q2, s.policy_input, s.noise, rewards, terminated, gamma, alpha, scale);
   // By hand: a' and log π from the head, then min of the twin (target) critics.
   roel::nn::TanhGaussian<double> head(SmallSac::action_dim);
   NetD::Workspace ws;
@@ -639,9 +640,13 @@ TEST_CASE("SacLearner gives the same bits on 1, 2 and 3 lanes: twin critics, cop
     Pendulum env;
     for (int s = 0; s < 3; ++s) learner.train_step(env, rng);
     const auto& sac = learner.sac();
-    return std::vector<roel::Vector>{sac.actor().parameters(), sac.critic1().parameters(), sac.critic2().parameters(),
-                                     sac.target_critic1().parameters(), sac.target_critic2().parameters(),
-                                     learner.replay().storage().observations.leftCols(learner.replay().size()).reshaped()};
+    return std::vector<roel::Vector>{
+        sac.actor().parameters(),
+        sac.critic1().parameters(),
+        sac.critic2().parameters(),
+        sac.target_critic1().parameters(),
+        sac.target_critic2().parameters(),
+        learner.replay().storage().observations.leftCols(learner.replay().size()).reshaped()};
   };
   const auto one = train(1);
   CHECK(train(2) == one);
@@ -714,8 +719,7 @@ TEST_CASE("SAC learns Pendulum swing-up: mean return above -200 over 10 evaluati
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  MESSAGE("Pendulum: best mean return ", best, " after ", learner.environment_steps(), " steps in ",
-          seconds, " s");
+  MESSAGE("Pendulum: best mean return ", best, " after ", learner.environment_steps(), " steps in ", seconds, " s");
   CHECK(steps_at_success > 0);
   CHECK(best > -200.0);
 }

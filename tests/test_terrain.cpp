@@ -33,16 +33,14 @@ std::string error_message(F&& f) {
   return "";
 }
 
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 /// True when x is a multiple of 0.1 up to rounding (POET rounds every mutated value to 0.1).
 bool on_tenth_grid(double x) { return std::abs(x * 10.0 - std::round(x * 10.0)) < 1e-9; }
 
 int count_kind(const Terrain& t, ObstacleKind kind) {
-  return static_cast<int>(std::count_if(t.placements.begin(), t.placements.end(),
-                                        [kind](const auto& p) { return p.kind == kind; }));
+  return static_cast<int>(
+      std::count_if(t.placements.begin(), t.placements.end(), [kind](const auto& p) { return p.kind == kind; }));
 }
 
 TerrainEncoding pits_only(double low, double high) {
@@ -56,9 +54,7 @@ TerrainEncoding pits_only(double low, double high) {
 // ---------------------------------------------------------------------------------------------
 // Encoding
 
-TEST_CASE("TerrainEncoding models the Encoding concept") {
-  CHECK(roel::Encoding<TerrainEncoding>);
-}
+TEST_CASE("TerrainEncoding models the Encoding concept") { CHECK(roel::Encoding<TerrainEncoding>); }
 
 TEST_CASE("the all-zero encoding is flat and configures no obstacle type") {
   const TerrainEncoding flat = TerrainEncoding::flat();
@@ -170,15 +166,10 @@ TEST_CASE("JSON uses POET's key names and accepts POET's empty lists as absent")
 }
 
 TEST_CASE("from_json refuses unknown keys, malformed ranges and invalid values") {
-  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gaps": [0, 1]})"); }),
-                 "pit_gaps"));
-  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gap": [0, 1, 2]})"); }),
-                 "[low, high]"));
-  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gap": ["a", 1]})"); }),
-                 "a number"));
-  CHECK(contains(
-      error_message([] { TerrainEncoding::from_json(R"({"ground_roughness": -1})"); }),
-      "ground_roughness"));
+  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gaps": [0, 1]})"); }), "pit_gaps"));
+  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gap": [0, 1, 2]})"); }), "[low, high]"));
+  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"pit_gap": ["a", 1]})"); }), "a number"));
+  CHECK(contains(error_message([] { TerrainEncoding::from_json(R"({"ground_roughness": -1})"); }), "ground_roughness"));
   CHECK(contains(error_message([] { TerrainEncoding::from_json("{not json"); }), "invalid JSON"));
 }
 
@@ -306,8 +297,7 @@ TEST_CASE("roughness mutation adds U(-0.6, 0.6) rounded to 0.1 and clips at 0") 
   CHECK(lowest == doctest::Approx(2.4));
   CHECK(highest == doctest::Approx(3.6));
   for (int i = 0; i < 100; ++i)
-    CHECK(TerrainEncoding::flat().mutate(rng, {true, false, false, false}).ground_roughness >=
-          0.0);
+    CHECK(TerrainEncoding::flat().mutate(rng, {true, false, false, false}).ground_roughness >= 0.0);
 }
 
 TEST_CASE("mutation is deterministic in the rng stream") {
@@ -322,8 +312,7 @@ TEST_CASE("mutation is deterministic in the rng stream") {
 
 TEST_CASE("mutation with no category enabled is refused") {
   Rng rng(0);
-  CHECK_THROWS_AS(TerrainEncoding::flat().mutate(rng, {false, false, false, false}),
-                  roel::Error);
+  CHECK_THROWS_AS(TerrainEncoding::flat().mutate(rng, {false, false, false, false}), roel::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -356,11 +345,9 @@ TEST_CASE("higher roughness makes the ground rise and fall more") {
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
     TerrainEncoding e;
     e.ground_roughness = 1.0;
-    for (const auto& p : roel::generate_terrain(e, seed).ground)
-      spread1 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::generate_terrain(e, seed).ground) spread1 += std::abs(p.y - walker::terrain_height);
     e.ground_roughness = 5.0;
-    for (const auto& p : roel::generate_terrain(e, seed).ground)
-      spread5 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::generate_terrain(e, seed).ground) spread5 += std::abs(p.y - walker::terrain_height);
   }
   CHECK(spread5 > 2.0 * spread1);
 }

@@ -58,8 +58,7 @@ struct GymLidarCallback : b2RayCastCallback {
 };
 
 /// One full trajectory (observations and rewards) of `steps` random actions after a reset.
-std::vector<float> rollout(BipedalWalker& env, std::uint64_t reset_seed, std::uint64_t action_seed,
-                           int steps) {
+std::vector<float> rollout(BipedalWalker& env, std::uint64_t reset_seed, std::uint64_t action_seed, int steps) {
   Rng reset_rng(reset_seed), action_rng(action_seed);
   env.reset(reset_rng);
   std::vector<float> trace(env.observation().data(), env.observation().data() + 24);
@@ -93,14 +92,14 @@ TEST_CASE("BipedalWalker models EvolvableEnvironment with gym's sizes") {
 TEST_CASE("the reset observation matches gym's on flat ground") {
   // Gym's BipedalWalker-v3 reset observation (lidar, contacts, hull angle and vertical speed do
   // not depend on the random push); the lidar values are gym's to 7 digits.
-  const std::array<float, 10> gym_lidar{0.440814018f, 0.445820123f, 0.461422771f, 0.489550203f,
-                                        0.534102798f, 0.602461040f, 0.709148884f, 0.885931849f,
-                                        1.0f, 1.0f};
+  const std::array<float, 10> gym_lidar{0.440814018f, 0.445820123f, 0.461422771f, 0.489550203f, 0.534102798f,
+                                        0.602461040f, 0.709148884f, 0.885931849f, 1.0f,         1.0f};
   BipedalWalker env(TerrainEncoding::normal(), 0);
   Rng rng(3);
   env.reset(rng);
   const auto& o = env.observation();
-  for (int i = 0; i < 10; ++i) CHECK(o[14 + i] == doctest::Approx(gym_lidar[static_cast<std::size_t>(i)]).epsilon(1e-5));
+  for (int i = 0; i < 10; ++i)
+    CHECK(o[14 + i] == doctest::Approx(gym_lidar[static_cast<std::size_t>(i)]).epsilon(1e-5));
   CHECK(o[8] == 1.0f);  // both lower legs start in contact (the legs are pulled into the ground)
   CHECK(o[13] == 1.0f);
   CHECK(o[0] == doctest::Approx(2.7475e-3).epsilon(1e-3));
@@ -196,9 +195,9 @@ TEST_CASE("lidar measures the distance to a stump placed at a known position") {
   const double start_x = walker::terrain_step * walker::terrain_startpad / 2;
   const double face_x = start_x + 3.0;
   const double ground = walker::terrain_height;
-  terrain.polygons.push_back({roel::ObstacleKind::stump,
-                              {{{face_x, ground}, {face_x + 1.0, ground}, {face_x + 1.0, ground + 2.2},
-                                {face_x, ground + 2.2}}}});
+  terrain.polygons.push_back(
+      {roel::ObstacleKind::stump,
+       {{{face_x, ground}, {face_x + 1.0, ground}, {face_x + 1.0, ground + 2.2}, {face_x, ground + 2.2}}}});
   BipedalWalker env(std::move(terrain));
   Rng rng(1);
   env.reset(rng);
@@ -365,9 +364,7 @@ TEST_CASE("a step allocates no memory") {
   CHECK(during == 0);
 }
 
-TEST_CASE("the default time limit is POET's 2000 steps") {
-  CHECK(BipedalWalker::Options{}.episode_steps == 2000);
-}
+TEST_CASE("the default time limit is POET's 2000 steps") { CHECK(BipedalWalker::Options{}.episode_steps == 2000); }
 
 TEST_CASE("the walker never falls asleep under a repeated action") {
   BipedalWalker env(TerrainEncoding::flat(), 0);
@@ -432,8 +429,7 @@ TEST_CASE("non-finite actions are refused with roel::Error") {
   env.reset(rng);
   Eigen::Vector4f action = Eigen::Vector4f::Zero();
   action[2] = std::nanf("");
-  CHECK(std::string(error_message([&] { env.step(action); })).find("action[2]") !=
-        std::string::npos);
+  CHECK(std::string(error_message([&] { env.step(action); })).find("action[2]") != std::string::npos);
   action[2] = INFINITY;
   CHECK_THROWS_AS(env.step(action), roel::Error);
 }
@@ -454,8 +450,8 @@ TEST_CASE("stepping before the first reset is refused") {
 TEST_CASE("bad options and encodings are refused with roel::Error") {
   BipedalWalker::Options zero_steps;
   zero_steps.episode_steps = 0;
-  CHECK(error_message([&] { BipedalWalker(TerrainEncoding::flat(), 0, zero_steps); })
-            .find("episode_steps") != std::string::npos);
+  CHECK(error_message([&] { BipedalWalker(TerrainEncoding::flat(), 0, zero_steps); }).find("episode_steps") !=
+        std::string::npos);
   BipedalWalker::Options off_course;
   off_course.start_x_meters = 500.0;
   CHECK_THROWS_AS(BipedalWalker(TerrainEncoding::flat(), 0, off_course), roel::Error);

@@ -24,9 +24,11 @@ struct HillEncoding {
   bool operator==(const HillEncoding&) const = default;
 
   void validate() const {
-    if (!(steepness >= 0.0 && steepness <= 2.0)) throw roel::Error::invalid("HillEncoding", "steepness", steepness, "[0, 2]");
+    if (!(steepness >= 0.0 && steepness <= 2.0))
+      throw roel::Error::invalid("HillEncoding", "steepness", steepness, "[0, 2]");
     if (hills < 1 || hills > 6) throw roel::Error::invalid("HillEncoding", "hills", hills, "an integer in [1, 6]");
-    if (!(friction >= 0.0 && friction <= 1.0)) throw roel::Error::invalid("HillEncoding", "friction", friction, "[0, 1]");
+    if (!(friction >= 0.0 && friction <= 1.0))
+      throw roel::Error::invalid("HillEncoding", "friction", friction, "[0, 1]");
   }
   /// A child: every field moves a little; the child always differs from its parent.
   HillEncoding mutate(roel::Rng& rng) const {

@@ -47,7 +47,8 @@ class DadsCommand {
     app_->add_option("--checkpoint-every", checkpoint_every_, "DADS steps per chunk: one metrics line and checkpoint")
         ->capture_default_str();
     app_->add_option("--seed", seed_, "master seed")->capture_default_str();
-    app_->add_option("--threads", threads_, "lanes of the one learner's job (0: all cores); results do not depend on it")
+    app_->add_option("--threads", threads_,
+                     "lanes of the one learner's job (0: all cores); results do not depend on it")
         ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir (its own settings; --steps may extend it)");
     app_->add_option("--encoding", encoding_, "training encoding: normal, flat, hardcore, out_of_sample or JSON")
@@ -92,7 +93,8 @@ class DadsCommand {
         throw Error::invalid("roel dads", "from-run", "(none)", "the ROEL run directory DADS-DR randomizes over");
       const auto visited = visited_encodings(from_run_);
       region = EncodingRegion::spanned_by(visited);
-      config["domain_randomization"] = {{"from_run", from_run_}, {"visited", visited.size()}, {"region", region.to_json()}};
+      config["domain_randomization"] = {
+          {"from_run", from_run_}, {"visited", visited.size()}, {"region", region.to_json()}};
     } else {
       const TerrainEncoding e = parse_encoding(encoding_, "roel dads --encoding");
       region = EncodingRegion::spanned_by(std::span<const TerrainEncoding>(&e, 1));
@@ -123,8 +125,10 @@ class DadsCommand {
     run.run(
         env,
         [&](const nlohmann::json& line) {
-          if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
-          else progress.update(run.steps_done(), chunk_status(line));
+          if (on_chunk)
+            on_chunk(line, run.steps_done(), run.config().steps);
+          else
+            progress.update(run.steps_done(), chunk_status(line));
         },
         checkpoint_steps_);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -30,21 +30,25 @@ namespace roel::cli {
 class EvalCommand {
  public:
   void add(CLI::App& root) {
-    app_ = root.add_subcommand("eval", "paper §5.2 on trained runs: skill-return dispersion (fig. 3), dynamics error (fig. 4)");
-    app_->footer("Writes summary.json, per-run CSV files and PNG figures (gnuplot) into --out. With --add, runs\n"
-                 "join an earlier evaluation in --out made with the same settings (same terrains and episodes).");
+    app_ = root.add_subcommand("eval",
+                               "paper §5.2 on trained runs: skill-return dispersion (fig. 3), dynamics error (fig. 4)");
+    app_->footer(
+        "Writes summary.json, per-run CSV files and PNG figures (gnuplot) into --out. With --add, runs\n"
+        "join an earlier evaluation in --out made with the same settings (same terrains and episodes).");
     add_toml_config(*app_);
     app_->add_option("--run-dir", run_dirs_, "trained runs (roel train / roel dads); several are compared")->required();
     app_->add_option("--out", out_, "output directory (default: <first run>/eval)");
     app_->add_option("--pair", pair_, "ROEL: the active pair whose agent is evaluated (default: the oldest)");
     app_->add_option("--episodes", options_.episodes, "episodes per skill (paper: 100)")->capture_default_str();
-    app_->add_option("--dynamics-skills", options_.dynamics_skills, "skills of figure 4 (paper: 5)")->capture_default_str();
+    app_->add_option("--dynamics-skills", options_.dynamics_skills, "skills of figure 4 (paper: 5)")
+        ->capture_default_str();
     app_->add_option("--max-steps", options_.max_steps, "cut episodes at this many steps (0: the walker's 2000)")
         ->capture_default_str();
     app_->add_option("--in-sample", in_sample_, "in-sample encoding: normal (gym's walker), flat, ... or JSON")
         ->capture_default_str();
     app_->add_option("--out-of-sample", out_of_sample_,
-                     "out-of-sample encoding (paper: roughness 5, pits [0.5, 0.5], no stumps)")->capture_default_str();
+                     "out-of-sample encoding (paper: roughness 5, pits [0.5, 0.5], no stumps)")
+        ->capture_default_str();
     app_->add_option("--seed", options_.seed, "seed of the evaluation terrains and resets")->capture_default_str();
     app_->add_option("--threads", threads_, "worker threads (0: all cores)")->capture_default_str();
     app_->add_flag("--add", add_, "add these runs to the evaluation already in --out (figures show all)");
@@ -66,11 +70,14 @@ class EvalCommand {
       for (const auto& l : labels) same += l.rfind(label, 0) == 0;
       labels.push_back(same ? label + "-" + std::to_string(same + 1) : label);
     }
-    const std::filesystem::path out = out_.empty() ? std::filesystem::path(run_dirs_.front()) / "eval" : std::filesystem::path(out_);
+    const std::filesystem::path out =
+        out_.empty() ? std::filesystem::path(run_dirs_.front()) / "eval" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
     ThreadExecutor executor(threads_);
-    const nlohmann::json settings{{"episodes", options_.episodes},       {"dynamics_skills", options_.dynamics_skills},
-                                  {"max_steps", options_.max_steps},     {"seed", options_.seed},
+    const nlohmann::json settings{{"episodes", options_.episodes},
+                                  {"dynamics_skills", options_.dynamics_skills},
+                                  {"max_steps", options_.max_steps},
+                                  {"seed", options_.seed},
                                   {"in_sample", encodings[0].second.to_json_object()},
                                   {"out_of_sample", encodings[1].second.to_json_object()}};
     nlohmann::json summary{{"settings", settings}, {"runs", nlohmann::json::array()}};
@@ -80,8 +87,9 @@ class EvalCommand {
       try {
         nlohmann::json earlier = nlohmann::json::parse(io::read_file(out / "summary.json"));
         if (earlier.at("settings") != settings)
-          throw Error::invalid(where, "settings", earlier.at("settings").dump(),
-                               "the settings of this evaluation (episodes, skills, steps, seed, encodings) to --add to it");
+          throw Error::invalid(
+              where, "settings", earlier.at("settings").dump(),
+              "the settings of this evaluation (episodes, skills, steps, seed, encodings) to --add to it");
         for (const auto& label : earlier.at("runs"))
           if (std::find(labels.begin(), labels.end(), label.get<std::string>()) == labels.end()) {
             shown.push_back(label.get<std::string>());
@@ -120,7 +128,8 @@ class EvalCommand {
         const auto& curve = result.dynamics_error;
         for (std::size_t t = 0; t < curve.skills_at_step.size(); ++t)
           for (std::size_t d = 0; d < curve.dimensions.size(); ++d)
-            error_csv << labels[r] << ',' << enc << ',' << t << ',' << eval::PaperEvaluation::entry_name(curve.dimensions[d]) << ',' << curve.mean[d][t] << ','
+            error_csv << labels[r] << ',' << enc << ',' << t << ','
+                      << eval::PaperEvaluation::entry_name(curve.dimensions[d]) << ',' << curve.mean[d][t] << ','
                       << curve.sd[d][t] << ',' << curve.skills_at_step[t] << '\n';
         run_summary[enc] = result.summary();
         write_figure3_data(out, labels[r], enc, result);
@@ -140,8 +149,9 @@ class EvalCommand {
     const bool f3 = draw_with_gnuplot(out / "figure3.gp", figure3_script(shown, encodings));
     const bool f4 = draw_with_gnuplot(out / "figure4.gp", figure4_script(shown, encodings));
     print_summary(summary, shown);
-    std::printf("outputs: %s/{summary.json, <run>_returns.csv, <run>_skill_returns.csv, <run>_dynamics_error.csv%s%s}\n",
-                out.c_str(), f3 ? ", figure3.png" : "", f4 ? ", figure4.png" : "");
+    std::printf(
+        "outputs: %s/{summary.json, <run>_returns.csv, <run>_skill_returns.csv, <run>_dynamics_error.csv%s%s}\n",
+        out.c_str(), f3 ? ", figure3.png" : "", f4 ? ", figure4.png" : "");
     return 0;
   }
 
@@ -199,7 +209,8 @@ class EvalCommand {
        << "set palette model HSV defined (0 0 0.85 0.85, 1 0.9 0.85 0.85)\n";
     for (const auto& label : labels)
       for (const auto& [enc, e] : encodings) {
-        gp << "set title " << gp_quoted(label + ", " + (enc == "in_sample" ? "in-sample: " : "out-of-sample: ") + e.name())
+        gp << "set title "
+           << gp_quoted(label + ", " + (enc == "in_sample" ? "in-sample: " : "out-of-sample: ") + e.name())
            << " noenhanced\nplot for [k=2:*] " << gp_quoted(data_name("fig3", label, enc))
            << " using 1:k with lines lw 1.5 lc palette frac (k-2)/20.0\n";
       }
@@ -219,14 +230,16 @@ class EvalCommand {
     const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
     for (int d = 0; d < 3; ++d)
       for (const auto& [enc, e] : encodings) {
-        gp << "set title " << gp_quoted(std::string(names[d]) + ", " + (enc == "in_sample" ? "in-sample" : "out-of-sample"))
+        gp << "set title "
+           << gp_quoted(std::string(names[d]) + ", " + (enc == "in_sample" ? "in-sample" : "out-of-sample"))
            << " noenhanced\nset ylabel 'error'\nplot ";
         for (std::size_t r = 0; r < labels.size(); ++r) {
           const std::string file = gp_quoted(data_name("fig4", labels[r], enc));
           const int m = 2 + 2 * d, s = 3 + 2 * d;
           gp << (r ? ", " : "") << file << " using 1:(column(" << m << ")-column(" << s << ")):(column(" << m
              << ")+column(" << s << ")) with filledcurves lc rgb '" << colors[r % 4] << "' notitle, " << file
-             << " using 1:" << m << " with lines lw 1.5 lc rgb '" << colors[r % 4] << "' title " << gp_quoted(labels[r]);
+             << " using 1:" << m << " with lines lw 1.5 lc rgb '" << colors[r % 4] << "' title "
+             << gp_quoted(labels[r]);
         }
         gp << '\n';
       }
@@ -243,7 +256,9 @@ class EvalCommand {
         const auto& e = s.at(enc);
         std::printf("%-9s %-14s %12.3f %12s %10.4f %10.4f %10.4f %9.1f %6d %9d\n", label.c_str(), enc,
                     e.at("dispersion_of_skill_means").get<double>(),
-                    std::string(enc) == "in_sample" ? "" : std::to_string(s.at("mean_shift_of_skill_means").get<double>()).c_str(),
+                    std::string(enc) == "in_sample"
+                        ? ""
+                        : std::to_string(s.at("mean_shift_of_skill_means").get<double>()).c_str(),
                     e.at("dynamics_error_x_velocity").get<double>(), e.at("dynamics_error_y_velocity").get<double>(),
                     e.at("dynamics_error_angle").get<double>(), e.at("mean_episode_length").get<double>(),
                     e.value("skills_travelling_over_5m", 0), e.value("skills_reaching_first_obstacle", 0));

@@ -34,10 +34,12 @@ namespace roel::cli {
 class ExperimentCommand {
  public:
   void add(CLI::App& root) {
-    app_ = root.add_subcommand("experiment", "the paper's comparison, ROEL vs DADS vs DADS-DR, as one resumable pipeline");
+    app_ =
+        root.add_subcommand("experiment", "the paper's comparison, ROEL vs DADS vs DADS-DR, as one resumable pipeline");
     app_->footer("Run the same command again to continue. Stage outputs: DIR/<stage>/final/ (docs/results.md).");
     add_toml_config(*app_);
-    app_->add_option("--run-dir", run_dir_, "experiment directory (keep it outside the repository checkout)")->required();
+    app_->add_option("--run-dir", run_dir_, "experiment directory (keep it outside the repository checkout)")
+        ->required();
     app_->add_option("--threads", threads_, "cores to use in every stage (0: all); results do not depend on it")
         ->capture_default_str();
     app_->add_option("--seed", poet_.seed, "master seed of every stage")->capture_default_str();
@@ -49,10 +51,14 @@ class ExperimentCommand {
         ->capture_default_str();
     app_->add_option("--experiment.chunk", chunk_, "baseline steps per chunk: fresh episodes and a checkpoint")
         ->capture_default_str();
-    app_->add_option("--experiment.episodes", episodes_, "evaluation episodes per skill (paper: 100)")->capture_default_str();
-    app_->add_option("--experiment.dynamics_skills", dynamics_skills_, "skills of figure 4 (paper: 5)")->capture_default_str();
-    app_->add_option("--experiment.render_steps", render_steps_, "steps drawn in figures 1 and 2")->capture_default_str();
-    app_->add_option("--experiment.render_skills", render_skills_, "ROEL skills drawn in figure 1")->capture_default_str();
+    app_->add_option("--experiment.episodes", episodes_, "evaluation episodes per skill (paper: 100)")
+        ->capture_default_str();
+    app_->add_option("--experiment.dynamics_skills", dynamics_skills_, "skills of figure 4 (paper: 5)")
+        ->capture_default_str();
+    app_->add_option("--experiment.render_steps", render_steps_, "steps drawn in figures 1 and 2")
+        ->capture_default_str();
+    app_->add_option("--experiment.render_skills", render_skills_, "ROEL skills drawn in figure 1")
+        ->capture_default_str();
     add_poet_options(*app_, poet_);
     add_terrain_options(*app_, terrain_);
     add_dads_options(*app_, dads_);
@@ -64,7 +70,8 @@ class ExperimentCommand {
     poet_.validate("roel experiment settings");
     terrain_.validate("roel experiment settings");
     dads_.learner_config("roel experiment settings");
-    if (baseline_steps_ <= 0) throw Error::invalid("roel experiment", "experiment.baseline_steps", baseline_steps_, "a positive count");
+    if (baseline_steps_ <= 0)
+      throw Error::invalid("roel experiment", "experiment.baseline_steps", baseline_steps_, "a positive count");
     if (chunk_ <= 0) throw Error::invalid("roel experiment", "experiment.chunk", chunk_, "a positive count");
     if (episodes_ <= 0) throw Error::invalid("roel experiment", "experiment.episodes", episodes_, "a positive count");
     if (render_skills_ <= 0 || render_skills_ > dads_.skills)
@@ -87,12 +94,14 @@ class ExperimentCommand {
     // Units: DADS training steps. ROEL's budget is the paper's formula over its iterations;
     // the evaluation of three agents costs about as much as 150 DADS steps here, the renders 10.
     const double roel_units = roel_budget();
-    pipeline.add({"roel", roel_units, "DADS steps", [&](const run::StageContext& ctx) { return roel_stage(ctx, cores); }});
+    pipeline.add(
+        {"roel", roel_units, "DADS steps", [&](const run::StageContext& ctx) { return roel_stage(ctx, cores); }});
     pipeline.add({"dads", double(baseline_steps_), "DADS steps",
                   [&](const run::StageContext& ctx) { return dads_stage(ctx, cores, false); }});
     pipeline.add({"dads_dr", double(baseline_steps_), "DADS steps",
                   [&](const run::StageContext& ctx) { return dads_stage(ctx, cores, true); }});
-    pipeline.add({"eval", 150.0 * episodes_ / 100.0, "DADS steps", [&](const run::StageContext& ctx) { return eval_stage(ctx, cores); }});
+    pipeline.add({"eval", 150.0 * episodes_ / 100.0, "DADS steps",
+                  [&](const run::StageContext& ctx) { return eval_stage(ctx, cores); }});
     pipeline.add({"render", 10.0, "DADS steps", [&](const run::StageContext& ctx) { return render_stage(ctx); }});
     pipeline.add({"summary", 1.0, "DADS steps", [&](const run::StageContext& ctx) {
                     const nlohmann::json summary = SummaryCommand::summarize(root, static_cast<int>(cores));
@@ -130,7 +139,8 @@ class ExperimentCommand {
     const double budget = roel_budget();
     double steps_done = 0.0;
     for (const auto& line : RunDirectory(dir).read_metrics()) steps_done += trained_steps(line);
-    ctx.progress(steps_done, budget, "iteration " + std::to_string(poet.iteration()) + " of " + std::to_string(poet_.iterations));
+    ctx.progress(steps_done, budget,
+                 "iteration " + std::to_string(poet.iteration()) + " of " + std::to_string(poet_.iterations));
     poet.run(dir,
              {{"command", "train"}, {"learner", "dads"}, {"dads", dads_.to_json()}, {"terrain", terrain.to_json()}},
              [&](const nlohmann::json& line) {
@@ -171,7 +181,8 @@ class ExperimentCommand {
 
   /// DADS steps a POET metrics line's optimize phase trained (pairs × steps per iteration).
   double trained_steps(const nlohmann::json& line) const {
-    return static_cast<double>(line.value("pairs", nlohmann::json::array()).size()) * poet_.training_steps_per_iteration;
+    return static_cast<double>(line.value("pairs", nlohmann::json::array()).size()) *
+           poet_.training_steps_per_iteration;
   }
 
   nlohmann::json dads_stage(const run::StageContext& ctx, std::size_t cores, bool domain_randomization) const {
@@ -186,9 +197,10 @@ class ExperimentCommand {
     if (domain_randomization) dads.from_run_ = ctx.final_of("roel").string();
     exec::LanePool lanes(cores);
     const bool resume = std::filesystem::exists(RunDirectory(dads.run_dir_).config_path());
-    dads.train(lanes, resume ? std::optional<int>(0) : std::nullopt, [&](const nlohmann::json& line, int done, int steps) {
-      ctx.progress(done, steps, DadsCommand::chunk_status(line));
-    });
+    dads.train(lanes, resume ? std::optional<int>(0) : std::nullopt,
+               [&](const nlohmann::json& line, int done, int steps) {
+                 ctx.progress(done, steps, DadsCommand::chunk_status(line));
+               });
     const auto run = open_run(dads.run_dir_);
     const WalkerAgent agent = load_agent(run);
     export_final(ctx, dads.run_dir_, agent, run.config);
@@ -210,10 +222,21 @@ class ExperimentCommand {
 
   nlohmann::json eval_stage(const run::StageContext& ctx, std::size_t cores) const {
     const auto out = ctx.final_directory();
-    std::vector<std::string> args{"eval", "--run-dir", ctx.final_of("roel").string(), ctx.final_of("dads").string(),
-                                  ctx.final_of("dads_dr").string(), "--out", out.string(),
-                                  "--episodes", std::to_string(episodes_), "--dynamics-skills", std::to_string(dynamics_skills_),
-                                  "--seed", std::to_string(poet_.seed), "--threads", std::to_string(cores)};
+    std::vector<std::string> args{"eval",
+                                  "--run-dir",
+                                  ctx.final_of("roel").string(),
+                                  ctx.final_of("dads").string(),
+                                  ctx.final_of("dads_dr").string(),
+                                  "--out",
+                                  out.string(),
+                                  "--episodes",
+                                  std::to_string(episodes_),
+                                  "--dynamics-skills",
+                                  std::to_string(dynamics_skills_),
+                                  "--seed",
+                                  std::to_string(poet_.seed),
+                                  "--threads",
+                                  std::to_string(cores)};
     ctx.progress(0, 1, "figures 3 and 4: " + std::to_string(episodes_) + " episodes per skill, 3 agents, 2 terrains");
     run_subcommand<EvalCommand>(args);
     return nlohmann::json::parse(io::read_file(out / "summary.json"));
@@ -222,15 +245,29 @@ class ExperimentCommand {
   nlohmann::json render_stage(const run::StageContext& ctx) const {
     const auto out = ctx.final_directory();
     std::filesystem::create_directories(out);
-    std::vector<std::string> fig1{"render", "--run-dir", ctx.final_of("roel").string(), "--encoding", "normal",
-                                  "--steps", std::to_string(render_steps_), "--frames", "6",
-                                  "--out", (out / "figure1.png").string(), "--skill"};
+    std::vector<std::string> fig1{"render", "--run-dir", ctx.final_of("roel").string(),  "--encoding",
+                                  "normal", "--steps",   std::to_string(render_steps_),  "--frames",
+                                  "6",      "--out",     (out / "figure1.png").string(), "--skill"};
     for (int k = 0; k < render_skills_; ++k) fig1.push_back(std::to_string(k));
     ctx.progress(0, 2, "figure 1: ROEL's skills on gym's normal terrain");
     run_subcommand<RenderCommand>(fig1);
-    std::vector<std::string> fig2{"render", "--run-dir", ctx.final_of("roel").string(), ctx.final_of("dads").string(),
-                                  "--encoding", "out_of_sample", "--steps", std::to_string(render_steps_), "--frames", "6",
-                                  "--out", (out / "figure2.png").string(), "--skill", "0", "1", "2", "3"};
+    std::vector<std::string> fig2{"render",
+                                  "--run-dir",
+                                  ctx.final_of("roel").string(),
+                                  ctx.final_of("dads").string(),
+                                  "--encoding",
+                                  "out_of_sample",
+                                  "--steps",
+                                  std::to_string(render_steps_),
+                                  "--frames",
+                                  "6",
+                                  "--out",
+                                  (out / "figure2.png").string(),
+                                  "--skill",
+                                  "0",
+                                  "1",
+                                  "2",
+                                  "3"};
     ctx.progress(1, 2, "figure 2: ROEL and DADS on the out-of-sample terrain");
     run_subcommand<RenderCommand>(fig2);
     ctx.progress(2, 2, "done");

@@ -31,16 +31,17 @@ int main(int argc, char** argv) {
   CLI::App app{"roel — rewardless open-ended learning (POET + DADS + SAC) on BipedalWalker"};
   app.set_version_flag("--version", std::string("roel ") + roel::version);
   app.require_subcommand(1);
-  app.footer("Examples:\n"
-             "  roel train --config configs/quick.toml --run-dir runs/quick\n"
-             "  roel dads --steps 200 --run-dir runs/dads\n"
-             "  roel sac --run-dir runs/sac   # SAC from scratch on gym's walker (SB3 zoo's settings)\n"
-             "  roel eval --run-dir runs/quick\n"
-             "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
-             "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
-             "  roel plan --run-dir models/roel --task forward   # MPC over skills with the skill dynamics\n"
-             "  roel report --run-dir runs/quick   # a page: tree of environments, ANNECS, skills\n"
-             "  roel experiment --config configs/paper.toml --run-dir ~/roel-paper");
+  app.footer(
+      "Examples:\n"
+      "  roel train --config configs/quick.toml --run-dir runs/quick\n"
+      "  roel dads --steps 200 --run-dir runs/dads\n"
+      "  roel sac --run-dir runs/sac   # SAC from scratch on gym's walker (SB3 zoo's settings)\n"
+      "  roel eval --run-dir runs/quick\n"
+      "  roel render --run-dir runs/quick --skill 3 --encoding out_of_sample\n"
+      "  roel select --run-dir runs/quick --task extrinsic --encoding normal\n"
+      "  roel plan --run-dir models/roel --task forward   # MPC over skills with the skill dynamics\n"
+      "  roel report --run-dir runs/quick   # a page: tree of environments, ANNECS, skills\n"
+      "  roel experiment --config configs/paper.toml --run-dir ~/roel-paper");
 #ifdef EIGEN_USE_BLAS
   openblas_set_num_threads(1);  // parallelism lives in the executors; BLAS runs single-threaded
 #endif
@@ -74,7 +75,8 @@ int main(int argc, char** argv) {
       found = found || sub->check_name(argv[1]);
     }
     if (!found) {
-      std::fprintf(stderr, "error: unknown subcommand '%s': expected one of %s (see roel --help)\n", argv[1], known.c_str());
+      std::fprintf(stderr, "error: unknown subcommand '%s': expected one of %s (see roel --help)\n", argv[1],
+                   known.c_str());
       return 2;
     }
   }

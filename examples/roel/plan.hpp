@@ -32,16 +32,19 @@ class PlanCommand {
  public:
   void add(CLI::App& root) {
     app_ = root.add_subcommand("plan", "plan over skills with the learned skill dynamics (MPC) for a task");
-    app_->footer("Task 'forward': the predicted forward distance, from the predicted hull velocity "
-                 "(observation 2 = 0.12 vx, so a step covers obs[2] / 6 m).");
+    app_->footer(
+        "Task 'forward': the predicted forward distance, from the predicted hull velocity "
+        "(observation 2 = 0.12 vx, so a step covers obs[2] / 6 m).");
     add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "a trained run (roel train / roel dads) or models/ entry")->required();
     app_->add_option("--pair", pair_, "ROEL: the active pair whose skills plan (default: the oldest)");
     app_->add_option("--task", task_, "'forward': move forward as far as possible")->capture_default_str();
-    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON")->capture_default_str();
+    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON")
+        ->capture_default_str();
     app_->add_option("--episodes", episodes_, "episodes (terrains) for the planner and for each single skill")
         ->capture_default_str();
-    app_->add_option("--max-steps", max_steps_, "cut episodes at this many steps (0: the walker's 2000)")->capture_default_str();
+    app_->add_option("--max-steps", max_steps_, "cut episodes at this many steps (0: the walker's 2000)")
+        ->capture_default_str();
     app_->add_option("--seed", seed_, "seed of terrains, resets and the planner's draws")->capture_default_str();
     app_->add_option("--threads", threads_, "worker threads for the single-skill episodes (0: all cores)")
         ->capture_default_str();
@@ -63,7 +66,9 @@ class PlanCommand {
     const auto& sac = agent.agent().sac();
     const auto& dynamics = agent.skill_dynamics();
     const int skills = run.dads.skills;
-    auto make_env = [&](int e) { return BipedalWalker(encoding, Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next()); };
+    auto make_env = [&](int e) {
+      return BipedalWalker(encoding, Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next());
+    };
     const Rng resets = Rng::stream(seed_, {1}, Purpose::evaluation);  // every method: the same resets
 
     // The best single skill: every skill held for whole episodes on the same terrains.
@@ -72,7 +77,8 @@ class PlanCommand {
     int done = 0;
     const auto single = executor.map(static_cast<std::size_t>(skills), [&](std::size_t k) {
       Rng rng = resets;
-      return eval::rollout_skill(sac, eval::one_hot_skill(static_cast<int>(k), skills), episodes_, make_env, rng, false, max_steps_);
+      return eval::rollout_skill(sac, eval::one_hot_skill(static_cast<int>(k), skills), episodes_, make_env, rng, false,
+                                 max_steps_);
     });
     std::vector<double> single_mean;
     for (const auto& s : single) single_mean.push_back(mean(s.displacements));
@@ -81,7 +87,9 @@ class PlanCommand {
     progress.update(done, "single skills");
 
     // MPC: one planner per episode, replanning every primitive_horizon steps.
-    const auto forward = [](const Matrix&, const Matrix& next, Vector& reward) { reward = next.row(2).transpose() / 6.0f; };
+    const auto forward = [](const Matrix&, const Matrix& next, Vector& reward) {
+      reward = next.row(2).transpose() / 6.0f;
+    };
     std::vector<eval::SkillPlanner<std::decay_t<decltype(dynamics)>>> planners;
     std::vector<Rng> planner_rngs;
     std::vector<int> current(static_cast<std::size_t>(episodes_), 0);
@@ -125,28 +133,36 @@ class PlanCommand {
     progress.update(done, "planned");
 
     const double mpc_mean = mean(mpc.displacements);
-    nlohmann::json report{
-        {"run_dir", run_dir_},
-        {"kind", run.label},
-        {"task", task_},
-        {"encoding", encoding.to_json_object()},
-        {"episodes", episodes_},
-        {"max_steps", max_steps_},
-        {"seed", seed_},
-        {"planner", planner_.to_json()},
-        {"mpc",
-         {{"displacements", mpc.displacements}, {"returns", mpc.returns}, {"lengths", mpc.lengths},
-          {"mean_displacement", mpc_mean}, {"skills_chosen", chosen}, {"predicted_distance_of_plan", predicted}}},
-        {"single_skill",
-         {{"mean_displacement_per_skill", single_mean}, {"best_skill", best},
-          {"best", {{"displacements", single[best].displacements}, {"returns", single[best].returns},
-                    {"lengths", single[best].lengths}, {"mean_displacement", single_mean[best]}}}}}};
+    nlohmann::json report{{"run_dir", run_dir_},
+                          {"kind", run.label},
+                          {"task", task_},
+                          {"encoding", encoding.to_json_object()},
+                          {"episodes", episodes_},
+                          {"max_steps", max_steps_},
+                          {"seed", seed_},
+                          {"planner", planner_.to_json()},
+                          {"mpc",
+                           {{"displacements", mpc.displacements},
+                            {"returns", mpc.returns},
+                            {"lengths", mpc.lengths},
+                            {"mean_displacement", mpc_mean},
+                            {"skills_chosen", chosen},
+                            {"predicted_distance_of_plan", predicted}}},
+                          {"single_skill",
+                           {{"mean_displacement_per_skill", single_mean},
+                            {"best_skill", best},
+                            {"best",
+                             {{"displacements", single[best].displacements},
+                              {"returns", single[best].returns},
+                              {"lengths", single[best].lengths},
+                              {"mean_displacement", single_mean[best]}}}}}};
     if (run.label == "ROEL") report["pair"] = pair_used;
-    const std::filesystem::path out = out_.empty() ? std::filesystem::path(run_dir_) / "plan" : std::filesystem::path(out_);
+    const std::filesystem::path out =
+        out_.empty() ? std::filesystem::path(run_dir_) / "plan" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
     io::write_file_atomically(out / "plan.json", report.dump(2) + "\n");
-    std::printf("\n%s on %s, task forward, %d episodes (the same terrains and resets for each row):\n", run.label.c_str(),
-                encoding.name().c_str(), episodes_);
+    std::printf("\n%s on %s, task forward, %d episodes (the same terrains and resets for each row):\n",
+                run.label.c_str(), encoding.name().c_str(), episodes_);
     std::printf("  %-34s %10s %10s\n", "", "distance m", "return");
     std::printf("  %-34s %10.2f %10.2f\n", "MPC over skills (skill dynamics)", mpc_mean, mean(mpc.returns));
     std::printf("  %-34s %10.2f %10.2f\n", ("best single skill (" + std::to_string(best) + ") held").c_str(),

@@ -19,9 +19,7 @@ inline std::string shell_quoted(const std::string& text) {
   return out + "'";
 }
 
-inline bool gnuplot_available() {
-  return std::system("command -v gnuplot >/dev/null 2>&1") == 0;
-}
+inline bool gnuplot_available() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 /// Writes `script` to `path` (.gp) and runs gnuplot on it in the script's directory. Returns
 /// whether a PNG was drawn; otherwise says how to draw it later.

@@ -21,7 +21,8 @@ inline nlohmann::json poet_history(const std::vector<nlohmann::json>& lines) {
     for (const auto& p : lines.front().value("pairs", nlohmann::json::array()))
       nodes.push_back({{"id", p.at("id")}, {"name", p.at("name")}, {"parent", nullptr}, {"created", 0}});
   for (const auto& line : lines) {
-    nlohmann::json it{{"iteration", line.at("iteration")}, {"annecs", line.value("annecs", 0)},
+    nlohmann::json it{{"iteration", line.at("iteration")},
+                      {"annecs", line.value("annecs", 0)},
                       {"active", line.value("pairs", nlohmann::json::array()).size()},
                       {"archived", line.value("archive", nlohmann::json::array()).size()}};
     const auto repro = line.value("reproduction", nlohmann::json());
@@ -40,14 +41,18 @@ inline nlohmann::json poet_history(const std::vector<nlohmann::json>& lines) {
       it["refused_mc_upper"] = upper;
       it["retired"] = repro.value("retired", nlohmann::json::array());
       for (const auto& a : repro.value("admitted", nlohmann::json::array()))
-        nodes.push_back({{"id", a.at("id")}, {"name", a.at("name")}, {"parent", a.at("parent")},
-                         {"created", line.at("iteration")}, {"initial_agent", a.value("initial_agent", nlohmann::json())}});
+        nodes.push_back({{"id", a.at("id")},
+                         {"name", a.at("name")},
+                         {"parent", a.at("parent")},
+                         {"created", line.at("iteration")},
+                         {"initial_agent", a.value("initial_agent", nlohmann::json())}});
     }
     if (line.contains("transfers")) it["transfers"] = line.at("transfers").size();
     iterations.push_back(it);
   }
   if (!lines.empty())
-    for (const auto& id : lines.back().value("archive", nlohmann::json::array())) archived[id.get<std::uint64_t>()] = true;
+    for (const auto& id : lines.back().value("archive", nlohmann::json::array()))
+      archived[id.get<std::uint64_t>()] = true;
   for (auto& n : nodes) n["archived"] = archived.count(n.at("id").get<std::uint64_t>()) > 0;
   return {{"iterations", iterations}, {"tree", nodes}};
 }

@@ -9,11 +9,11 @@
 
 #include <CLI/CLI.hpp>
 
-#include <roel/render/walker.hpp>
-#include <roel/render/svg.hpp>
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_selection.hpp>
 #include <roel/io/atomic_file.hpp>
+#include <roel/render/svg.hpp>
+#include <roel/render/walker.hpp>
 #ifdef ROEL_HAVE_CAIRO
 #include <roel/render/png.hpp>
 #endif
@@ -48,7 +48,8 @@ struct SkillRollout {
 /// (terrain_seed, k): every run's skill k meets the same start on the same terrain, so rows of
 /// different runs compare.
 inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, const TerrainEncoding& encoding,
-                                   std::uint64_t terrain_seed, const RolloutDrawing& drawing, const std::string& label) {
+                                   std::uint64_t terrain_seed, const RolloutDrawing& drawing,
+                                   const std::string& label) {
   const Vector z = eval::one_hot_skill(k, skills);
   BipedalWalker walker(encoding, terrain_seed);
   Rng rng = Rng::stream(terrain_seed, {static_cast<std::uint64_t>(k)}, Purpose::evaluation);
@@ -99,8 +100,10 @@ class RenderCommand {
     app_->add_option("--run-dir", run_dirs_, "trained runs (one row per run and skill)")->required();
     app_->add_option("--pair", pair_, "ROEL: the active pair whose agent acts (default: the oldest)");
     app_->add_option("--skill", skills_, "skills to draw (default: 0)");
-    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON")->capture_default_str();
-    app_->add_option("--terrain-seed", terrain_seed_, "terrain seed (the same terrain for every row)")->capture_default_str();
+    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON")
+        ->capture_default_str();
+    app_->add_option("--terrain-seed", terrain_seed_, "terrain seed (the same terrain for every row)")
+        ->capture_default_str();
     app_->add_option("--steps", steps_, "steps to roll out at most")->capture_default_str();
     app_->add_option("--frames", frames_, "filmstrip panels per row")->capture_default_str();
     app_->add_option("--out", out_, "filmstrip image (.png with Cairo, else .svg)")->capture_default_str();
@@ -134,8 +137,9 @@ class RenderCommand {
         std::printf("  %-28s %4d steps, return %8.2f%s\n", label.c_str(), r.steps, r.episode_return,
                     r.ended ? " (episode ended)" : "");
         if (row == 0 && !observations_.empty()) {
-          const Eigen::Map<const Matrix> o(r.observations.data(), BipedalWalker::observation_dim,
-                                           static_cast<Eigen::Index>(r.observations.size() / BipedalWalker::observation_dim));
+          const Eigen::Map<const Matrix> o(
+              r.observations.data(), BipedalWalker::observation_dim,
+              static_cast<Eigen::Index>(r.observations.size() / BipedalWalker::observation_dim));
           io::write_file_atomically(observations_, eval::demonstration_csv(o));
         }
         ++row;
@@ -144,8 +148,10 @@ class RenderCommand {
     const render::Frame strip = render::tile(panels, frames_);
     std::filesystem::path out = out_;
 #ifdef ROEL_HAVE_CAIRO
-    if (out.extension() == ".svg") render::write_svg(strip, out);
-    else render::write_png(strip, out);
+    if (out.extension() == ".svg")
+      render::write_svg(strip, out);
+    else
+      render::write_png(strip, out);
     if (!gif_.empty()) render::write_gif(animation, gif_, 25.0);
 #else
     if (out.extension() != ".svg") out.replace_extension(".svg");

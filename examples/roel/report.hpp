@@ -23,11 +23,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <roel/render/svg.hpp>
-#include <roel/render/walker.hpp>
 #include <roel/envs/terrain_generation.hpp>
 #include <roel/io/atomic_file.hpp>
 #include <roel/poet/run_directory.hpp>
+#include <roel/render/svg.hpp>
+#include <roel/render/walker.hpp>
 #ifdef ROEL_HAVE_CAIRO
 #include <roel/render/png.hpp>
 #endif
@@ -42,8 +42,9 @@ class ReportCommand {
  public:
   void add(CLI::App& root) {
     app_ = root.add_subcommand("report", "a static HTML page of a run (tree of environments, ANNECS, skills, figures)");
-    app_->footer("The page opens from disk (no server). On a run still going it shows what is on disk so far;\n"
-                 "run it again to refresh. An experiment directory (roel experiment) reports its ROEL stage.");
+    app_->footer(
+        "The page opens from disk (no server). On a run still going it shows what is on disk so far;\n"
+        "run it again to refresh. An experiment directory (roel experiment) reports its ROEL stage.");
     app_->add_option("--run-dir", run_dir_, "a run (roel train / roel dads) or an experiment directory")->required();
     app_->add_option("--out", out_, "output directory (default: <run-dir>/report)");
     app_->add_option("--steps", drawing_.steps, "steps of each skill's rollout")->capture_default_str();
@@ -55,7 +56,8 @@ class ReportCommand {
 
   int run() {
     if (drawing_.steps <= 0) throw Error::invalid("roel report", "steps", drawing_.steps, "a positive number of steps");
-    if (drawing_.frames <= 0) throw Error::invalid("roel report", "frames", drawing_.frames, "a positive number of panels");
+    if (drawing_.frames <= 0)
+      throw Error::invalid("roel report", "frames", drawing_.frames, "a positive number of panels");
     if (max_skills_ < 0) throw Error::invalid("roel report", "skills", max_skills_, "0 (all) or a positive count");
     std::filesystem::path dir(run_dir_);
     const std::filesystem::path out = out_.empty() ? dir / "report" : std::filesystem::path(out_);
@@ -63,7 +65,8 @@ class ReportCommand {
     // An experiment directory: its ROEL stage's run (or its final copy) and the eval stage's figures.
     if (std::filesystem::exists(dir / "pipeline.json") && !std::filesystem::exists(dir / "config.json")) {
       figure_dirs = {dir / "eval" / "final"};
-      dir = std::filesystem::exists(dir / "roel" / "run" / "config.json") ? dir / "roel" / "run" : dir / "roel" / "final";
+      dir =
+          std::filesystem::exists(dir / "roel" / "run" / "config.json") ? dir / "roel" / "run" : dir / "roel" / "final";
     }
     if (!std::filesystem::exists(RunDirectory(dir).config_path()))
       throw Error(dir.string() + ": not a run directory (no config.json); train one with `roel train` or `roel dads`");
@@ -98,7 +101,8 @@ class ReportCommand {
     try {
       if (!std::filesystem::exists(dir / evaluation_weights_file)) checkpoint = run.read_latest_checkpoint();
     } catch (const Error& e) {
-      checkpoint_note = std::string("the latest checkpoint could not be read (") + e.what() + "); run roel report again";
+      checkpoint_note =
+          std::string("the latest checkpoint could not be read (") + e.what() + "); run roel report again";
     }
 
     if (poet) body << tree_section(out, lines, checkpoint);
@@ -108,7 +112,8 @@ class ReportCommand {
 
     std::ostringstream html;
     html << "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>roel report: "
-         << escaped(label) << " " << escaped(dir.filename().string()) << "</title>\n<style>\n" << style() << "</style>\n</head>\n<body>\n"
+         << escaped(label) << " " << escaped(dir.filename().string()) << "</title>\n<style>\n"
+         << style() << "</style>\n</head>\n<body>\n"
          << body.str() << "<footer>Written by <code>roel report --run-dir " << escaped(dir.string())
          << "</code> from the files on disk; run it again to refresh.</footer>\n</body>\n</html>\n";
     return html.str();
@@ -116,7 +121,9 @@ class ReportCommand {
 
   static std::string progress_text(const nlohmann::json& config, const std::vector<nlohmann::json>& lines, bool poet) {
     // A POET line's iteration counts from 0; a single-learner line's is its steps done.
-    const int done = lines.empty() ? 0 : poet ? lines.back().value("iteration", 0) + 1 : lines.back().value("steps_done", 0);
+    const int done = lines.empty() ? 0
+                     : poet        ? lines.back().value("iteration", 0) + 1
+                                   : lines.back().value("steps_done", 0);
     const int total = poet ? config.at("poet").value("iterations", 0)
                            : config.value("run", nlohmann::json::object()).value("steps", 0);
     const char* unit = poet ? "iteration" : "DADS step";
@@ -166,14 +173,15 @@ class ReportCommand {
     std::function<void(const nlohmann::json&)> node = [&](const nlohmann::json& n) {
       const auto id = n.at("id").get<std::uint64_t>();
       const bool is_archived = n.at("archived").get<bool>();
-      s << "<li><div class=\"env-node " << (is_archived ? "archived" : "active") << "\" id=\"env-" << id << "\" data-id=\""
-        << id << "\">\n<div class=\"node-head\"><b>pair " << id << "</b> <span class=\"badge\">"
+      s << "<li><div class=\"env-node " << (is_archived ? "archived" : "active") << "\" id=\"env-" << id
+        << "\" data-id=\"" << id << "\">\n<div class=\"node-head\"><b>pair " << id << "</b> <span class=\"badge\">"
         << (is_archived ? "archived" : "active") << "</span> admitted at iteration " << n.at("created").dump();
       if (score.count(id) && score[id].is_number()) s << ", latest score " << number(score[id].get<double>());
       s << "</div>\n<div class=\"env-name\"><code>" << escaped(n.at("name").get<std::string>()) << "</code></div>\n";
       if (encoding.count(id)) {
         const std::string picture = "img/env_" + std::to_string(id) + ".svg";
-        write_terrain_thumbnail(TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0, out / picture);
+        write_terrain_thumbnail(TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0,
+                                out / picture);
         s << "<img class=\"terrain\" src=\"" << picture << "\" alt=\"terrain of pair " << id << "\">\n"
           << "<details><summary>encoding</summary><pre>" << escaped(encoding[id].dump(1)) << "</pre></details>\n";
       }
@@ -191,7 +199,8 @@ class ReportCommand {
   }
 
   /// The whole course of (encoding, seed), start to finish, as a small SVG.
-  static void write_terrain_thumbnail(const TerrainEncoding& encoding, std::uint64_t seed, const std::filesystem::path& path) {
+  static void write_terrain_thumbnail(const TerrainEncoding& encoding, std::uint64_t seed,
+                                      const std::filesystem::path& path) {
     const Terrain terrain = generate_terrain(encoding, seed);
     render::Frame frame;
     frame.viewport = render::walker_course_viewport(terrain, 480, 60);
@@ -204,7 +213,8 @@ class ReportCommand {
 
   std::string curves_section(const std::vector<nlohmann::json>& lines, bool poet) const {
     std::ostringstream s;
-    s << "<section id=\"curves\">\n<h2>" << (poet ? "ANNECS and scores per iteration" : "Training per chunk") << "</h2>\n";
+    s << "<section id=\"curves\">\n<h2>" << (poet ? "ANNECS and scores per iteration" : "Training per chunk")
+      << "</h2>\n";
     if (lines.empty()) return s.str() + "<p>No metrics line yet.</p>\n</section>\n";
     if (poet) {
       Series annecs{"ANNECS", {}};
@@ -221,7 +231,8 @@ class ReportCommand {
       }
       std::vector<Series> score_series;
       for (auto& [id, series] : scores) score_series.push_back(series);
-      s << "<div class=\"charts\">\n" << line_chart("ANNECS", "iteration", {annecs})
+      s << "<div class=\"charts\">\n"
+        << line_chart("ANNECS", "iteration", {annecs})
         << line_chart("score of each active pair (own agent)", "iteration", score_series) << "</div>\n";
       s << iteration_table(poet_history(lines).at("iterations"));
     } else {
@@ -231,7 +242,8 @@ class ReportCommand {
         for (auto it = line.begin(); it != line.end(); ++it)
           if (it.value().is_number() && it.key() != "iteration" && it.key() != "steps_done") {
             series[it.key()].label = it.key();
-            series[it.key()].points.push_back({line.value("steps_done", line.value("iteration", 0.0)), it.value().get<double>()});
+            series[it.key()].points.push_back(
+                {line.value("steps_done", line.value("iteration", 0.0)), it.value().get<double>()});
           }
       s << "<div class=\"charts\">\n";
       for (const auto& [key, one] : series) s << line_chart(key, "DADS steps", {one});
@@ -248,10 +260,10 @@ class ReportCommand {
       return it.contains(key) ? it.at(key).dump() : std::string();
     };
     for (const auto& it : iterations)
-      s << "<tr><td>" << cell(it, "iteration") << "</td><td>" << cell(it, "active") << "</td><td>" << cell(it, "archived")
-        << "</td><td>" << cell(it, "annecs") << "</td><td>" << cell(it, "candidates") << "</td><td>" << cell(it, "admitted")
-        << "</td><td>" << cell(it, "refused_mc_lower") << "</td><td>" << cell(it, "refused_mc_upper") << "</td><td>"
-        << cell(it, "transfers") << "</td></tr>\n";
+      s << "<tr><td>" << cell(it, "iteration") << "</td><td>" << cell(it, "active") << "</td><td>"
+        << cell(it, "archived") << "</td><td>" << cell(it, "annecs") << "</td><td>" << cell(it, "candidates")
+        << "</td><td>" << cell(it, "admitted") << "</td><td>" << cell(it, "refused_mc_lower") << "</td><td>"
+        << cell(it, "refused_mc_upper") << "</td><td>" << cell(it, "transfers") << "</td></tr>\n";
     return s.str() + "</table>\n";
   }
 
@@ -261,8 +273,10 @@ class ReportCommand {
   };
 
   /// A line chart as inline SVG: axes with their ranges, one colored line per series, a legend.
-  static std::string line_chart(const std::string& title, const std::string& x_label, const std::vector<Series>& series) {
-    constexpr double width = 440, height = 240, left = 72, right = 12, top = 24, bottom = 36;  // left: room for "-0.005378"
+  static std::string line_chart(const std::string& title, const std::string& x_label,
+                                const std::vector<Series>& series) {
+    constexpr double width = 440, height = 240, left = 72, right = 12, top = 24,
+                     bottom = 36;  // left: room for "-0.005378"
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (const auto& one : series)
       for (const auto& [x, y] : one.points) {
@@ -274,13 +288,14 @@ class ReportCommand {
     const auto px = [&](double x) { return left + (x - x0) / (x1 - x0) * (width - left - right); };
     const auto py = [&](double y) { return height - bottom - (y - y0) / (y1 - y0) * (height - top - bottom); };
     std::ostringstream s;
-    s << "<figure class=\"chart\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-      << "\" viewBox=\"0 0 " << width << " " << height << "\">\n<text x=\"" << left << "\" y=\"16\" font-size=\"13\">"
-      << escaped(title) << "</text>\n<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << width - left - right
-      << "\" height=\"" << height - top - bottom << "\" fill=\"none\" stroke=\"#999\"/>\n";
+    s << "<figure class=\"chart\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\""
+      << height << "\" viewBox=\"0 0 " << width << " " << height << "\">\n<text x=\"" << left
+      << "\" y=\"16\" font-size=\"13\">" << escaped(title) << "</text>\n<rect x=\"" << left << "\" y=\"" << top
+      << "\" width=\"" << width - left - right << "\" height=\"" << height - top - bottom
+      << "\" fill=\"none\" stroke=\"#999\"/>\n";
     const auto tick = [&](double x, double y, const std::string& text, const char* anchor) {
-      s << "<text x=\"" << number(x) << "\" y=\"" << number(y) << "\" font-size=\"10\" text-anchor=\"" << anchor << "\">"
-        << escaped(text) << "</text>\n";
+      s << "<text x=\"" << number(x) << "\" y=\"" << number(y) << "\" font-size=\"10\" text-anchor=\"" << anchor
+        << "\">" << escaped(text) << "</text>\n";
     };
     tick(left - 4, py(y1) + 4, number(y1), "end");
     tick(left - 4, py(y0), number(y0), "end");
@@ -307,15 +322,16 @@ class ReportCommand {
 
   // ---- Skills ---------------------------------------------------------------------------
 
-  std::string skills_section(const std::filesystem::path& dir, const std::filesystem::path& out, const nlohmann::json& config,
-                             const std::optional<RunDirectory::Checkpoint>& checkpoint, const std::string& note,
-                             bool no_skills) const {
+  std::string skills_section(const std::filesystem::path& dir, const std::filesystem::path& out,
+                             const nlohmann::json& config, const std::optional<RunDirectory::Checkpoint>& checkpoint,
+                             const std::string& note, bool no_skills) const {
     std::ostringstream s;
     s << "<section id=\"skills\">\n<h2>Skills</h2>\n";
     if (no_skills) return s.str() + "<p>Original POET's ES agents have no skills.</p>\n</section>\n";
     if (!note.empty()) return s.str() + "<p>" + escaped(note) + "</p>\n</section>\n";
     const bool exported = std::filesystem::exists(dir / evaluation_weights_file);
-    if (!checkpoint && !exported) return s.str() + "<p>No checkpoint yet: the skills appear after the first one.</p>\n</section>\n";
+    if (!checkpoint && !exported)
+      return s.str() + "<p>No checkpoint yet: the skills appear after the first one.</p>\n</section>\n";
     const TrainedRun run = open_run(dir);
     // Which agents, and where each acts: a POET pair on its own environment; a single learner
     // on its training encoding (DADS-DR and exported agents: gym's normal walker).
@@ -331,11 +347,13 @@ class ReportCommand {
       WalkerAgent agent = load_agent(run, std::nullopt, &pair);
       TerrainEncoding encoding = config.contains("encoding") ? TerrainEncoding::from_json_object(config.at("encoding"))
                                                              : TerrainEncoding::normal();
-      shown.push_back({run.label == "ROEL" ? "pair " + std::to_string(pair) : run.label, std::move(agent), encoding, 1});
+      shown.push_back(
+          {run.label == "ROEL" ? "pair " + std::to_string(pair) : run.label, std::move(agent), encoding, 1});
     } else {
       for (const auto& p : checkpoint->state.at("active")) {
         const auto id = p.at("id").get<std::uint64_t>();
-        shown.push_back({"pair " + std::to_string(id), load_pair_agent(run, *checkpoint, id), TerrainEncoding::from_json_object(p.at("encoding")),
+        shown.push_back({"pair " + std::to_string(id), load_pair_agent(run, *checkpoint, id),
+                         TerrainEncoding::from_json_object(p.at("encoding")),
                          p.value("terrain_seed", std::uint64_t{0})});
       }
     }
@@ -349,7 +367,8 @@ class ReportCommand {
     const char* format = ".svg";
 #endif
     s << "<p>Each row is one skill's deterministic policy for " << drawing_.steps << " steps on the agent's environment"
-      << (checkpoint ? " (checkpoint " + escaped(checkpoint->directory.filename().string()) + ")" : std::string()) << ".</p>\n";
+      << (checkpoint ? " (checkpoint " + escaped(checkpoint->directory.filename().string()) + ")" : std::string())
+      << ".</p>\n";
     for (const auto& agent : shown) {
       std::vector<render::Frame> panels;
       std::vector<std::vector<render::Frame>> animations;
@@ -405,8 +424,8 @@ class ReportCommand {
           if (!any) s << "<section id=\"evaluation\">\n<h2>Evaluation (paper §5.2)</h2>\n";
           any = true;
           std::filesystem::copy_file(d / name, out / "img" / name, std::filesystem::copy_options::overwrite_existing);
-          s << "<figure><img src=\"img/" << name << "\" alt=\"" << name << "\"><figcaption>" << escaped((d / name).string())
-            << "</figcaption></figure>\n";
+          s << "<figure><img src=\"img/" << name << "\" alt=\"" << name << "\"><figcaption>"
+            << escaped((d / name).string()) << "</figcaption></figure>\n";
         }
     if (any) s << "</section>\n";
     return s.str();

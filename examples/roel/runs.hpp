@@ -51,7 +51,8 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
   if (r.run.kind == run::RunKind::poet) {
     // Skills come from a DADS learner: original POET's ES agents have none.
     if (const auto learner = r.config.value("learner", std::string("dads")); learner != "dads")
-      throw Error::invalid(where, "learner", learner, "'dads' (skills come from a ROEL run, not from original POET's ES agents)");
+      throw Error::invalid(where, "learner", learner,
+                           "'dads' (skills come from a ROEL run, not from original POET's ES agents)");
     r.label = "ROEL";
   } else {
     r.label = r.config.value("domain_randomization", nlohmann::json()).is_null() ? "DADS" : "DADS-DR";
@@ -68,7 +69,8 @@ inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t
 }
 
 /// The agent of pair `id` in a ROEL run's checkpoint.
-inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Checkpoint& checkpoint, std::uint64_t id) {
+inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Checkpoint& checkpoint,
+                                   std::uint64_t id) {
   WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed, run.run.where());
   agent.load(checkpoint.agents, "pair" + std::to_string(id));
   return agent;

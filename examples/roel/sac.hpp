@@ -57,10 +57,10 @@ struct SacSettings {
   int batch_size = 256;
   double gamma = 0.98;
   double tau = 0.02;
-  int train_freq = 64;        ///< environment steps per training step
-  int gradient_steps = 64;    ///< SAC updates per training step
+  int train_freq = 64;          ///< environment steps per training step
+  int gradient_steps = 64;      ///< SAC updates per training step
   int learning_starts = 10000;  ///< environment steps before the first update (random actions from scratch)
-  double alpha = 1.0;         ///< entropy temperature, its initial value when learned (SB3 'auto': 1)
+  double alpha = 1.0;           ///< entropy temperature, its initial value when learned (SB3 'auto': 1)
   bool learn_alpha = true;
   double target_entropy = -4.0;  ///< −|A|
   double reward_scale = 1.0;
@@ -68,7 +68,8 @@ struct SacSettings {
 
   template <class F>
   static void for_each_setting(F&& f) {
-    f("hidden", &SacSettings::hidden, "hidden widths of actor and critics (SB3 zoo: 400 300; fine-tuning: the skill's)");
+    f("hidden", &SacSettings::hidden,
+      "hidden widths of actor and critics (SB3 zoo: 400 300; fine-tuning: the skill's)");
     f("learning_rate", &SacSettings::learning_rate, "Adam learning rate of actor, critics and alpha (SB3 zoo: 7.3e-4)");
     f("buffer_size", &SacSettings::buffer_size, "replay buffer transitions (SB3 zoo: 300000)");
     f("batch_size", &SacSettings::batch_size, "minibatch size (SB3 zoo: 256)");
@@ -124,22 +125,27 @@ class SacCommand {
 
   void add(CLI::App& root) {
     app_ = root.add_subcommand("sac", "SAC on the extrinsic reward: from scratch, or fine-tuning a skill (--from-run)");
-    app_->footer("Defaults: Stable-Baselines3 zoo's SAC for BipedalWalker-v3 on gym's normal walker "
-                 "(500k steps; goal: mean return >= 300).");
+    app_->footer(
+        "Defaults: Stable-Baselines3 zoo's SAC for BipedalWalker-v3 on gym's normal walker "
+        "(500k steps; goal: mean return >= 300).");
     add_toml_config(*app_);
-    app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/, curve, evaluation")
+    app_->add_option("--run-dir", run_dir_,
+                     "run directory: config.json, metrics.jsonl, checkpoints/, curve, evaluation")
         ->capture_default_str();
     app_->add_option("--steps", steps_, "environment steps in all")->capture_default_str();
-    app_->add_option("--eval-every", eval_every_, "environment steps between learning-curve evaluations (and checkpoints)")
+    app_->add_option("--eval-every", eval_every_,
+                     "environment steps between learning-curve evaluations (and checkpoints)")
         ->capture_default_str();
     app_->add_option("--eval-episodes", eval_episodes_, "episodes per learning-curve point")->capture_default_str();
     app_->add_option("--final-episodes", final_episodes_, "episodes of the final evaluation")->capture_default_str();
-    app_->add_option("--encoding", encoding_, "terrain: normal, flat, hardcore, out_of_sample or JSON (new terrain each episode)")
+    app_->add_option("--encoding", encoding_,
+                     "terrain: normal, flat, hardcore, out_of_sample or JSON (new terrain each episode)")
         ->capture_default_str();
     app_->add_option("--episode-steps", episode_steps_, "time limit (0: gym's, 2000 on hardcore, else 1600)")
         ->capture_default_str();
     app_->add_option("--seed", seed_, "master seed")->capture_default_str();
-    app_->add_option("--threads", threads_, "lanes (critics, evaluation episodes; 0: all cores); results do not depend on it")
+    app_->add_option("--threads", threads_,
+                     "lanes (critics, evaluation episodes; 0: all cores); results do not depend on it")
         ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir (its own settings; --steps may extend it)");
     app_->add_option("--from-run", from_run_, "fine-tune a skill of this ROEL or DADS run (or models/ entry)");
@@ -173,17 +179,18 @@ class SacCommand {
     run.run(
         env,
         [&](const nlohmann::json& line) {
-          if (on_chunk) on_chunk(line, run.steps_done(), run.config().steps);
-          else progress.update(run.steps_done(), chunk_status(line));
+          if (on_chunk)
+            on_chunk(line, run.steps_done(), run.config().steps);
+          else
+            progress.update(run.steps_done(), chunk_status(line));
         },
         /*checkpoint_every=*/0);  // a replay buffer of 300k transitions: checkpoints at chunk ends only
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     // The run's outputs, remade from its files whenever it ends (so also by a --resume of a finished run).
     const std::vector<nlohmann::json> lines = run.directory().read_metrics();
-    const nlohmann::json final_eval = evaluation.evaluate(run.agent(), run.config().seed,
-                                                          {static_cast<std::uint64_t>(run.steps_done()), 1},
-                                                          evaluation.final_episodes);
+    const nlohmann::json final_eval = evaluation.evaluate(
+        run.agent(), run.config().seed, {static_cast<std::uint64_t>(run.steps_done()), 1}, evaluation.final_episodes);
     nlohmann::json result{{"label", label},
                           {"environment_steps", run.agent().environment_steps()},
                           {"encoding", evaluation.encoding.to_json_object()},
@@ -197,8 +204,9 @@ class SacCommand {
                 label.c_str(), static_cast<long long>(run.agent().environment_steps()), seconds,
                 final_eval.at("mean_return").get<double>(), final_eval.at("sd_return").get<double>(),
                 evaluation.final_episodes);
-    std::printf("outputs: %s/{evaluation.json, curve.csv, curve.png, policy/sac.safetensors, metrics.jsonl, checkpoints/}\n",
-                dir.c_str());
+    std::printf(
+        "outputs: %s/{evaluation.json, curve.csv, curve.png, policy/sac.safetensors, metrics.jsonl, checkpoints/}\n",
+        dir.c_str());
     return 0;
   }
 
@@ -269,7 +277,8 @@ class SacCommand {
     }
     /// `count` episodes of the deterministic policy, episode i on a fresh walker from stream
     /// (seed, {ids..., i}): the same terrains for every run of one seed, whatever the lanes.
-    nlohmann::json evaluate(const Learner& agent, std::uint64_t seed, std::array<std::uint64_t, 2> ids, int count) const {
+    nlohmann::json evaluate(const Learner& agent, std::uint64_t seed, std::array<std::uint64_t, 2> ids,
+                            int count) const {
       std::vector<double> returns(static_cast<std::size_t>(count));
       exec::for_each_task(returns.size(), [&](std::size_t i, std::size_t) {
         DomainRandomizedWalker env = walker();
@@ -287,10 +296,12 @@ class SacCommand {
 
   void check_new_run() const {
     if (steps_ <= 0) throw Error::invalid("roel sac", "steps", steps_, "a positive number of environment steps");
-    if (eval_every_ <= 0) throw Error::invalid("roel sac", "eval-every", eval_every_, "a positive number of environment steps");
+    if (eval_every_ <= 0)
+      throw Error::invalid("roel sac", "eval-every", eval_every_, "a positive number of environment steps");
     if (eval_episodes_ <= 0) throw Error::invalid("roel sac", "eval-episodes", eval_episodes_, "a positive count");
     if (final_episodes_ <= 0) throw Error::invalid("roel sac", "final-episodes", final_episodes_, "a positive count");
-    if (episode_steps_ < 0) throw Error::invalid("roel sac", "episode-steps", episode_steps_, "0 (gym's) or a positive limit");
+    if (episode_steps_ < 0)
+      throw Error::invalid("roel sac", "episode-steps", episode_steps_, "0 (gym's) or a positive limit");
     if ((skill_ || pair_) && from_run_.empty())
       throw Error::invalid("roel sac", "from-run", "(none)", "the trained run whose --skill is fine-tuned");
     if (!from_run_.empty() && !skill_)
@@ -311,8 +322,9 @@ class SacCommand {
       std::uint64_t pair_used = 0;
       source_agent = load_agent(*source, pair_, &pair_used);
       eval::one_hot_skill(*skill_, source->dads.skills);  // range check
-      settings.hidden = source->dads.hidden;  // the skill's networks
-      fine_tune = {{"from_run", from_run_}, {"kind", source->label}, {"skill", *skill_}, {"skills", source->dads.skills}};
+      settings.hidden = source->dads.hidden;              // the skill's networks
+      fine_tune = {
+          {"from_run", from_run_}, {"kind", source->label}, {"skill", *skill_}, {"skills", source->dads.skills}};
       if (source->label == "ROEL") fine_tune["pair"] = pair_used;
     }
     const rl::SacLearnerConfig learner_config = settings.learner_config("roel sac settings", fine_tuning);
@@ -343,17 +355,18 @@ class SacCommand {
     const nlohmann::json config = existing.read_config();
     const std::string where = existing.config_path().string();
     if (config.value("command", std::string()) != "sac")
-      throw Error::invalid(where, "command", config.value("command", std::string()), "'sac' (a run made by `roel sac`)");
+      throw Error::invalid(where, "command", config.value("command", std::string()),
+                           "'sac' (a run made by `roel sac`)");
     const auto settings = settings_from_json<SacSettings>(config.at("sac"), where, "sac");
     const nlohmann::json& fine_tune = config.at("fine_tune");
     Vector skill;
-    if (!fine_tune.is_null()) skill = eval::one_hot_skill(fine_tune.at("skill").get<int>(), fine_tune.at("skills").get<int>());
+    if (!fine_tune.is_null())
+      skill = eval::one_hot_skill(fine_tune.at("skill").get<int>(), fine_tune.at("skills").get<int>());
     Rng init = Rng::stream(0, {0}, Purpose::initialization);  // overwritten by the checkpoint
     Learner learner(settings.learner_config(where, !fine_tune.is_null()), init, rl::ExtrinsicReward{},
                     eval::FixedSkill{skill});
-    const int steps = app_->count("--steps") > 0
-                          ? static_cast<int>((steps_ + settings.train_freq - 1) / settings.train_freq)
-                          : 0;
+    const int steps =
+        app_->count("--steps") > 0 ? static_cast<int>((steps_ + settings.train_freq - 1) / settings.train_freq) : 0;
     return Run::resume(dir, std::move(learner), steps);
   }
 

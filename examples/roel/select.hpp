@@ -27,7 +27,8 @@ namespace roel::cli {
 class SelectCommand {
  public:
   void add(CLI::App& root) {
-    app_ = root.add_subcommand("select", "choose a skill (by index, demonstration or task) and optionally fine-tune it");
+    app_ =
+        root.add_subcommand("select", "choose a skill (by index, demonstration or task) and optionally fine-tune it");
     app_->footer("Exactly one of --skill, --demo, --task.");
     add_toml_config(*app_);
     app_->add_option("--run-dir", run_dir_, "a trained run (roel train / roel dads)")->required();
@@ -50,7 +51,8 @@ class SelectCommand {
     apply_toml_config(*app_);
     const int ways = (skill_ ? 1 : 0) + (demo_.empty() ? 0 : 1) + (task_.empty() ? 0 : 1);
     if (ways != 1)
-      throw Error::invalid("roel select", "--skill/--demo/--task", std::to_string(ways) + " given", "exactly one of them");
+      throw Error::invalid("roel select", "--skill/--demo/--task", std::to_string(ways) + " given",
+                           "exactly one of them");
     if (!task_.empty() && task_ != "extrinsic") throw Error::invalid("roel select", "task", task_, "'extrinsic'");
     if (episodes_ <= 0) throw Error::invalid("roel select", "episodes", episodes_, "a positive count");
     if (fine_tune_steps_ < 0) throw Error::invalid("roel select", "fine-tune", fine_tune_steps_, "0 or more steps");
@@ -73,7 +75,8 @@ class SelectCommand {
       const eval::SkillChoice choice = eval::skill_explaining(agent.skill_dynamics(), skills, demo);
       chosen = choice.skill;
       report["how"] = "demonstration";
-      report["demonstration"] = {{"file", demo_}, {"steps", demo.cols() - 1}, {"log_likelihood_per_skill", choice.scores}};
+      report["demonstration"] = {
+          {"file", demo_}, {"steps", demo.cols() - 1}, {"log_likelihood_per_skill", choice.scores}};
       std::printf("log q(demonstration | z) per skill (%lld transitions):\n", static_cast<long long>(demo.cols() - 1));
       for (int k = 0; k < skills; ++k)
         std::printf("  skill %2d  %12.2f%s\n", k, choice.scores[k], k == chosen ? "  <- chosen" : "");
@@ -88,12 +91,13 @@ class SelectCommand {
         std::printf("  skill %2d  %9.2f%s\n", k, choice.scores[k], k == chosen ? "  <- chosen" : "");
     }
     report["skill"] = chosen;
-    const std::filesystem::path out = out_.empty() ? std::filesystem::path(run_dir_) / "selected" : std::filesystem::path(out_);
+    const std::filesystem::path out =
+        out_.empty() ? std::filesystem::path(run_dir_) / "selected" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
     const double before = eval::mean_skill_return(agent.agent().sac(), chosen, skills, encoding, episodes_, seed_, 1);
     report["mean_return"] = before;
-    std::printf("skill %d: mean extrinsic return %.2f on %s over %d episodes\n", chosen, before, encoding.name().c_str(),
-                episodes_);
+    std::printf("skill %d: mean extrinsic return %.2f on %s over %d episodes\n", chosen, before,
+                encoding.name().c_str(), episodes_);
     io::TensorFile policy;
     nn::append_tensors(policy, agent.agent().sac().actor(), "actor");
     policy.metadata["format"] = "roel.skill_policy";
@@ -104,14 +108,17 @@ class SelectCommand {
     if (fine_tune_steps_ > 0) {
       const rl::SacLearnerConfig config = eval::fine_tuning_config(agent.config().agent, episodes_);
       Progress progress(fine_tune_steps_);
-      auto tuned = eval::fine_tune_skill(agent.agent().sac(), chosen, skills, config, encoding, fine_tune_steps_, episodes_,
-                                         seed_, [&](int step, const rl::TrainStepReport& r) {
-                                           char status[96];
-                                           std::snprintf(status, sizeof status, "episode return %.1f", r.mean_episode_return);
-                                           progress.update(step, status);
-                                         });
+      auto tuned =
+          eval::fine_tune_skill(agent.agent().sac(), chosen, skills, config, encoding, fine_tune_steps_, episodes_,
+                                seed_, [&](int step, const rl::TrainStepReport& r) {
+                                  char status[96];
+                                  std::snprintf(status, sizeof status, "episode return %.1f", r.mean_episode_return);
+                                  progress.update(step, status);
+                                });
       const double start = tuned.return_before, after = tuned.return_after;
-      report["fine_tuning"] = {{"steps", fine_tune_steps_}, {"return_before", start}, {"return_after", after},
+      report["fine_tuning"] = {{"steps", fine_tune_steps_},
+                               {"return_before", start},
+                               {"return_after", after},
                                {"terrain", "one terrain of the encoding, seed from --seed"}};
       std::printf("fine-tuned %d SAC steps on the extrinsic reward: return %.2f -> %.2f (same terrain, %d episodes)\n",
                   fine_tune_steps_, start, after, episodes_);

@@ -24,7 +24,8 @@ namespace roel::cli {
 class SummaryCommand {
  public:
   void add(CLI::App& root) {
-    app_ = root.add_subcommand("summary", "the experiment's results (tables, claims, compute) from its stages' final outputs");
+    app_ = root.add_subcommand("summary",
+                               "the experiment's results (tables, claims, compute) from its stages' final outputs");
     app_->add_option("--run-dir", run_dir_, "experiment directory (roel experiment --run-dir)")->required();
     app_->add_option("--out", out_, "output directory (default: <run-dir>/summary/final)");
     app_->add_option("--cores", cores_, "cores the stages ran on, for core-hours")->capture_default_str();
@@ -89,11 +90,16 @@ class SummaryCommand {
       const auto j = read_json(p);
       const double w = j.value("wall_seconds", 0.0);
       wall += w;
-      compute.push_back({{"stage", stage}, {"wall_hours", w / 3600.0}, {"core_hours", w * cores / 3600.0},
+      compute.push_back({{"stage", stage},
+                         {"wall_hours", w / 3600.0},
+                         {"core_hours", w * cores / 3600.0},
                          {"sessions", j.value("sessions", 1)}});
     }
-    s["compute"] = {{"stages", compute}, {"cores", cores}, {"wall_hours", wall / 3600.0},
-                    {"core_hours", wall * cores / 3600.0}, {"paper_core_hours", 224 * 12}};
+    s["compute"] = {{"stages", compute},
+                    {"cores", cores},
+                    {"wall_hours", wall / 3600.0},
+                    {"core_hours", wall * cores / 3600.0},
+                    {"paper_core_hours", 224 * 12}};
     return s;
   }
 
@@ -134,9 +140,10 @@ class SummaryCommand {
                      {"verdict", dr_err < r_err ? "agree" : "disagree"}});
       const double r_ratio = num(roel.at("out_of_sample"), "dynamics_error_x_velocity") / std::max(r_err, 1e-12);
       const double dr_ratio = num(dr.at("out_of_sample"), "dynamics_error_x_velocity") / std::max(dr_err, 1e-12);
-      out.push_back({{"claim", "out of sample, DADS-DR's dynamics error grows (up to 3x) while ROEL's stays flat"},
-                     {"measured", {{"ROEL_out_over_in", r_ratio}, {"DADS-DR_out_over_in", dr_ratio}}},
-                     {"verdict", !(reaches(roel) && reaches(dr)) ? "untested" : (dr_ratio > r_ratio ? "agree" : "disagree")}});
+      out.push_back(
+          {{"claim", "out of sample, DADS-DR's dynamics error grows (up to 3x) while ROEL's stays flat"},
+           {"measured", {{"ROEL_out_over_in", r_ratio}, {"DADS-DR_out_over_in", dr_ratio}}},
+           {"verdict", !(reaches(roel) && reaches(dr)) ? "untested" : (dr_ratio > r_ratio ? "agree" : "disagree")}});
     }
     return out;
   }
@@ -151,24 +158,29 @@ class SummaryCommand {
       for (const char* enc : {"in_sample", "out_of_sample"}) {
         const auto& e = it.value().at(enc);
         md << "| " << it.key() << " | " << enc << " | " << e.at("dispersion_of_skill_means").get<double>() << " | "
-           << e.at("skills_travelling_over_5m").dump() << " | " << e.at("skills_reaching_first_obstacle").dump() << " | "
-           << e.at("mean_episode_length").get<double>() << " | " << e.at("dynamics_error_x_velocity").get<double>() << " | "
-           << e.at("dynamics_error_y_velocity").get<double>() << " | " << e.at("dynamics_error_angle").get<double>() << " |\n";
+           << e.at("skills_travelling_over_5m").dump() << " | " << e.at("skills_reaching_first_obstacle").dump()
+           << " | " << e.at("mean_episode_length").get<double>() << " | "
+           << e.at("dynamics_error_x_velocity").get<double>() << " | "
+           << e.at("dynamics_error_y_velocity").get<double>() << " | " << e.at("dynamics_error_angle").get<double>()
+           << " |\n";
       }
     md << "\n## The POET run per iteration\n\n| iteration | active | archived | ANNECS | candidates | admitted | refused "
           "(MC lower) | refused (MC upper) | transfers |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& it : s.at("poet").at("iterations"))
-      md << "| " << it.at("iteration").dump() << " | " << it.at("active").dump() << " | " << it.at("archived").dump() << " | "
-         << it.at("annecs").dump() << " | " << it.value("candidates", nlohmann::json("")).dump() << " | "
-         << it.value("admitted", nlohmann::json("")).dump() << " | " << it.value("refused_mc_lower", nlohmann::json("")).dump()
-         << " | " << it.value("refused_mc_upper", nlohmann::json("")).dump() << " | "
+      md << "| " << it.at("iteration").dump() << " | " << it.at("active").dump() << " | " << it.at("archived").dump()
+         << " | " << it.at("annecs").dump() << " | " << it.value("candidates", nlohmann::json("")).dump() << " | "
+         << it.value("admitted", nlohmann::json("")).dump() << " | "
+         << it.value("refused_mc_lower", nlohmann::json("")).dump() << " | "
+         << it.value("refused_mc_upper", nlohmann::json("")).dump() << " | "
          << it.value("transfers", nlohmann::json("")).dump() << " |\n";
     md << "\n## The tree of environments\n\n| id | environment | parent | created at iteration | archived |\n|---|---|---|---|---|\n";
     for (const auto& n : s.at("poet").at("tree"))
-      md << "| " << n.at("id").dump() << " | `" << n.at("name").get<std::string>() << "` | " << n.at("parent").dump() << " | "
-         << n.at("created").dump() << " | " << (n.at("archived").get<bool>() ? "yes" : "no") << " |\n";
-    md << "\nVisited region: `" << s.at("visited").at("region").dump() << "`; the out-of-sample encoding's distance to the "
-       << "nearest visited one: " << s.at("visited").at("out_of_sample_distance_to_nearest_visited").get<double>() << ".\n";
+      md << "| " << n.at("id").dump() << " | `" << n.at("name").get<std::string>() << "` | " << n.at("parent").dump()
+         << " | " << n.at("created").dump() << " | " << (n.at("archived").get<bool>() ? "yes" : "no") << " |\n";
+    md << "\nVisited region: `" << s.at("visited").at("region").dump()
+       << "`; the out-of-sample encoding's distance to the "
+       << "nearest visited one: " << s.at("visited").at("out_of_sample_distance_to_nearest_visited").get<double>()
+       << ".\n";
     md << "\n## The paper's claims beside ours\n\n| paper | measured | verdict |\n|---|---|---|\n";
     for (const auto& c : s.at("claims"))
       md << "| " << c.at("claim").get<std::string>() << " | `" << c.at("measured").dump() << "` | "
@@ -177,8 +189,9 @@ class SummaryCommand {
     for (const auto& c : s.at("compute").at("stages"))
       md << "| " << c.at("stage").get<std::string>() << " | " << c.at("wall_hours").get<double>() << " | "
          << c.at("core_hours").get<double>() << " | " << c.at("sessions").dump() << " |\n";
-    md << "| all | " << s.at("compute").at("wall_hours").get<double>() << " | " << s.at("compute").at("core_hours").get<double>()
-       << " | |\n\nThe paper: 224 cores × 12 h ≈ " << s.at("compute").at("paper_core_hours").dump() << " core-hours.\n";
+    md << "| all | " << s.at("compute").at("wall_hours").get<double>() << " | "
+       << s.at("compute").at("core_hours").get<double>() << " | |\n\nThe paper: 224 cores × 12 h ≈ "
+       << s.at("compute").at("paper_core_hours").dump() << " core-hours.\n";
     return md.str();
   }
 

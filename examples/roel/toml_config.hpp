@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <toml++/toml.h>
+#include <CLI/CLI.hpp>
 
 #include "roel/core/error.hpp"
 #include "roel/core/suggest.hpp"
@@ -75,8 +75,10 @@ class TomlConfig : public CLI::ConfigTOML {
   static std::string shown(const toml::node& node) {
     std::ostringstream out;
     if (node.is_table()) return "a table";
-    if (node.is_array()) out << *node.as_array();
-    else node.visit([&](const auto& v) { out << v; });
+    if (node.is_array())
+      out << *node.as_array();
+    else
+      node.visit([&](const auto& v) { out << v; });
     return out.str();
   }
 
@@ -152,7 +154,8 @@ class TomlConfig : public CLI::ConfigTOML {
 };
 
 /// Gives `app` a `--config FILE` option; `apply_toml_config(app)` reads it after parsing.
-inline CLI::Option* add_toml_config(CLI::App& app, const std::string& help = "TOML file of settings (flags override it)") {
+inline CLI::Option* add_toml_config(CLI::App& app,
+                                    const std::string& help = "TOML file of settings (flags override it)") {
   return app.add_option("--config", help)->type_name("FILE")->configurable(false);
 }
 
@@ -166,7 +169,8 @@ inline void apply_config_items(CLI::App& app, const std::vector<CLI::ConfigItem>
     try {
       op->run_callback();
     } catch (const CLI::Error& e) {
-      throw Error::invalid(source, item.name, CLI::detail::join(item.inputs, " "), std::string("a valid value: ") + e.what());
+      throw Error::invalid(source, item.name, CLI::detail::join(item.inputs, " "),
+                           std::string("a valid value: ") + e.what());
     }
   }
 }

@@ -31,7 +31,8 @@ class TrainCommand {
     app_->add_option("--run-dir", run_dir_, "run directory: config.json, metrics.jsonl, checkpoints/")
         ->capture_default_str();
     app_->add_flag("--resume", resume_, "continue the run in --run-dir from its latest checkpoint");
-    app_->add_option("--threads", threads_, "worker threads (0: all cores) of --executor threads")->capture_default_str();
+    app_->add_option("--threads", threads_, "worker threads (0: all cores) of --executor threads")
+        ->capture_default_str();
     app_->add_option("--executor", executor_,
                      "threads (this machine) or mpi (run under mpiexec/srun: rank 0 runs the loop, the others jobs)")
         ->capture_default_str();
@@ -115,7 +116,10 @@ class TrainCommand {
       poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
       poet.run(dir,
-               {{"command", "train"}, {"learner", "dads"}, {"dads", settings.dads.to_json()}, {"terrain", terrain.to_json()}},
+               {{"command", "train"},
+                {"learner", "dads"},
+                {"dads", settings.dads.to_json()},
+                {"terrain", terrain.to_json()}},
                iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     } else {
@@ -132,9 +136,11 @@ class TrainCommand {
 
   /// POET's per-iteration hook from a ProgressCallback (none: POET prints its progress line).
   template <class Poet>
-  static std::function<void(const nlohmann::json&)> iteration_callback(const Poet& poet, const ProgressCallback& callback) {
+  static std::function<void(const nlohmann::json&)> iteration_callback(const Poet& poet,
+                                                                       const ProgressCallback& callback) {
     if (!callback) return {};
-    return [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
+    return
+        [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
   }
 
   static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {
@@ -167,20 +173,24 @@ class TrainCommand {
     if (message.contains("error")) return 2;  // rank 0 reports it
     const Resolved settings = Resolved::from_json(message);
     if (!executor.is_coordinator()) {
-      if (settings.learner == "dads") executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
-      else executor.serve<BipedalWalker>(es_learner(settings.seed));
+      if (settings.learner == "dads")
+        executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
+      else
+        executor.serve<BipedalWalker>(es_learner(settings.seed));
       return 0;
     }
     train(executor, settings);
     const auto& st = executor.statistics();
-    std::printf("MPI: %d ranks; jobs %zu on workers, %zu on rank 0; agent states sent %zu, reused from worker caches %zu; "
-                "%.1f MB sent, %.1f MB received\n",
-                executor.ranks(), st.jobs_on_workers, st.jobs_on_coordinator, st.agent_states_sent, st.agent_states_reused,
-                st.bytes_sent / 1e6, st.bytes_received / 1e6);
+    std::printf(
+        "MPI: %d ranks; jobs %zu on workers, %zu on rank 0; agent states sent %zu, reused from worker caches %zu; "
+        "%.1f MB sent, %.1f MB received\n",
+        executor.ranks(), st.jobs_on_workers, st.jobs_on_coordinator, st.agent_states_sent, st.agent_states_reused,
+        st.bytes_sent / 1e6, st.bytes_received / 1e6);
     return 0;
 #else
-    throw Error::invalid("roel train", "executor", executor_,
-                         "'threads': this roel was built without MPI (Debian: libopenmpi-dev openmpi-bin, then rebuild)");
+    throw Error::invalid(
+        "roel train", "executor", executor_,
+        "'threads': this roel was built without MPI (Debian: libopenmpi-dev openmpi-bin, then rebuild)");
 #endif
   }
 

@@ -13,6 +13,9 @@
 #include "roel/core/types.hpp"
 #include "roel/io/safetensors.hpp"
 
+// clang-format 14 misreads requires-expressions (e.g. `same_as<T, int>` as a comparison): this
+// file is laid out by hand.
+// clang-format off
 namespace roel {
 
 /// An environment a learner can run several copies of (environment copies of a collection, one
@@ -231,3 +234,4 @@ concept Novelty = requires(const N novelty, const NoveltyInput<Enc>& in) {
 };
 
 }  // namespace roel
+// clang-format on

@@ -26,7 +26,9 @@ struct RoomEncoding {
   static RoomEncoding from_json(const std::string& text) { return {nlohmann::json::parse(text).at("size").get<int>()}; }
 };
 #ifdef ROEL_WITH_DISTANCE
-double distance(const RoomEncoding& a, const RoomEncoding& b) { return a.size > b.size ? a.size - b.size : b.size - a.size; }
+double distance(const RoomEncoding& a, const RoomEncoding& b) {
+  return a.size > b.size ? a.size - b.size : b.size - a.size;
+}
 #endif
 
 struct Room {

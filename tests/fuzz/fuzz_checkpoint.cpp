@@ -35,8 +35,12 @@ constexpr std::string_view separator = "\n#roel-fuzz-section#\n";
 /// The agent the seed corpus was written with (tests/fuzz/make_checkpoint_seed in CMake).
 Learner fuzz_agent() {
   roel::Rng init(1);
-  return Learner(roel::testing::tiny_dads_config({.hidden = {4}, .batch_size = 4, .collect_steps = 8, .gradient_steps = 1,
-                                                  .replay_capacity = 8, .dynamics_steps = 1}),
+  return Learner(roel::testing::tiny_dads_config({.hidden = {4},
+                                                  .batch_size = 4,
+                                                  .collect_steps = 8,
+                                                  .gradient_steps = 1,
+                                                  .replay_capacity = 8,
+                                                  .dynamics_steps = 1}),
                  roel::dads::DiscreteUniformPrior(2), init);
 }
 
@@ -58,8 +62,8 @@ void write(const std::filesystem::path& path, const std::string& bytes) {
 }
 
 const std::filesystem::path& run_dir() {
-  static const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                           ("roel_fuzz_checkpoint_" + std::to_string(::getpid()));
+  static const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("roel_fuzz_checkpoint_" + std::to_string(::getpid()));
   return dir;
 }
 

@@ -108,7 +108,8 @@ void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std:
   const RunRecord r = record(dir);
   fs::remove_all(dir);
   expect(r.metrics == reference.metrics, label + ": metrics lines equal the serial run's");
-  expect(r.latest == reference.latest && r.state == reference.state, label + ": checkpoint state equals the serial run's");
+  expect(r.latest == reference.latest && r.state == reference.state,
+         label + ": checkpoint state equals the serial run's");
   expect(r.agents == reference.agents, label + ": checkpoint agent tensors equal the serial run's, byte for byte");
 }
 
@@ -143,9 +144,12 @@ int main(int argc, char** argv) {
   bool coordinator_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string key = argv[i];
-    if (key == "--coordinator-only") coordinator_only = true;
-    else if (key == "--mode" && i + 1 < argc) mode = argv[++i];
-    else if (key == "--run-dir" && i + 1 < argc) run_dir = argv[++i];
+    if (key == "--coordinator-only")
+      coordinator_only = true;
+    else if (key == "--mode" && i + 1 < argc)
+      mode = argv[++i];
+    else if (key == "--run-dir" && i + 1 < argc)
+      run_dir = argv[++i];
   }
   try {
     if (mode == "compare") {
@@ -173,13 +177,15 @@ int main(int argc, char** argv) {
           // 5 workers: batches of 1 or 2 jobs get 5 or 2 lanes each (exec/lanes.hpp).
           roel::ThreadExecutor wide(5);
           Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), wide).run(dir);
-          expect(record(dir) == reference, "5 threads, spare ones lent to jobs as lanes: the run equals the serial run");
+          expect(record(dir) == reference,
+                 "5 threads, spare ones lent to jobs as lanes: the run equals the serial run");
           fs::remove_all(dir);
         }
         compare(executor, reference, label);
         const auto& s = executor.statistics();
         std::printf("%s: %zu jobs on workers, %zu on rank 0; agent states sent %zu, reused from worker caches %zu\n",
-                    label.c_str(), s.jobs_on_workers, s.jobs_on_coordinator, s.agent_states_sent, s.agent_states_reused);
+                    label.c_str(), s.jobs_on_workers, s.jobs_on_coordinator, s.agent_states_sent,
+                    s.agent_states_reused);
         expect(executor.ranks() < 2 || s.jobs_on_workers > 0, label + ": worker ranks ran jobs");
         expect(executor.ranks() < 2 || s.agent_states_reused > 0, label + ": workers reused cached agent states");
         if (!coordinator_runs_jobs) expect(s.jobs_on_coordinator == 0, label + ": rank 0 ran no job");
@@ -208,8 +214,8 @@ int main(int argc, char** argv) {
       expect(poet.iteration() > 0 && poet.iteration() < tiny_config().iterations,
              "the dead run stopped mid-way with a checkpoint");
       poet.run(run_dir);
-      expect(record(run_dir) == reference, "resumed on " + std::to_string(executor.ranks()) +
-                                               " ranks, the run equals the straight serial run");
+      expect(record(run_dir) == reference,
+             "resumed on " + std::to_string(executor.ranks()) + " ranks, the run equals the straight serial run");
     } else {
       throw roel::Error("test_mpi: key '--mode' = " + mode + ": expected compare, die, hang or resume");
     }

@@ -136,12 +136,18 @@ int main(int argc, char** argv) {
     int growth_every = 0;
     bool resume = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
-      if (args[i] == "--run-dir" && i + 1 < args.size()) run_dir = args[++i];
-      else if (args[i] == "--iterations" && i + 1 < args.size()) iterations = std::stoi(args[++i]);
-      else if (args[i] == "--resume") resume = true;
-      else if (args[i] == "--growth" && i + 1 < args.size()) growth_every = std::stoi(args[++i]);
+      if (args[i] == "--run-dir" && i + 1 < args.size())
+        run_dir = args[++i];
+      else if (args[i] == "--iterations" && i + 1 < args.size())
+        iterations = std::stoi(args[++i]);
+      else if (args[i] == "--resume")
+        resume = true;
+      else if (args[i] == "--growth" && i + 1 < args.size())
+        growth_every = std::stoi(args[++i]);
       else {
-        std::fprintf(stderr, "usage: roel_crash_run --run-dir DIR [--iterations N] [--resume] [--growth K] | --check DIR | --compare DIR REFERENCE\n");
+        std::fprintf(
+            stderr,
+            "usage: roel_crash_run --run-dir DIR [--iterations N] [--resume] [--growth K] | --check DIR | --compare DIR REFERENCE\n");
         return 2;
       }
     }

@@ -17,8 +17,7 @@ class Error : public std::runtime_error {
   /// "<where>: key '<key>' = <value>: expected <expected>" — the shape of every input error.
   /// `where` is a file path or a component name ("safetensors", "TerrainEncoding").
   template <class Value>
-  static Error invalid(std::string_view where, std::string_view key, const Value& value,
-                       std::string_view expected) {
+  static Error invalid(std::string_view where, std::string_view key, const Value& value, std::string_view expected) {
     std::ostringstream out;
     out << where << ": key '" << key << "' = " << value << ": expected " << expected;
     return Error(out.str());

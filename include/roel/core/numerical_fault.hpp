@@ -17,9 +17,9 @@ namespace roel {
 
 /// One detected and handled fault.
 struct NumericalFault {
-  std::string component;  ///< "sac", "skill_dynamics", "environment"
-  std::string detail;     ///< what was not finite ("critic loss", "observation")
-  std::string action;     ///< what the learner did ("rolled back to the last good parameters")
+  std::string component;               ///< "sac", "skill_dynamics", "environment"
+  std::string detail;                  ///< what was not finite ("critic loss", "observation")
+  std::string action;                  ///< what the learner did ("rolled back to the last good parameters")
   std::int64_t environment_steps = 0;  ///< the learner's environment steps when detected
 
   bool operator==(const NumericalFault&) const = default;

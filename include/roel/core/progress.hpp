@@ -14,8 +14,11 @@ class Progress {
   /// `total` units of work (iterations), `already_done` of them complete before this process
   /// started (a resumed run); `stream` defaults to stderr.
   explicit Progress(int total, int already_done = 0, std::FILE* stream = stderr)
-      : total_(total), start_done_(already_done), stream_(stream),
-        terminal_(::isatty(::fileno(stream)) != 0), start_(std::chrono::steady_clock::now()) {}
+      : total_(total),
+        start_done_(already_done),
+        stream_(stream),
+        terminal_(::isatty(::fileno(stream)) != 0),
+        start_(std::chrono::steady_clock::now()) {}
 
   /// Reports that `done` units are complete, with a short status text.
   void update(int done, const std::string& status) {

@@ -56,8 +56,7 @@ class Rng {
     for (std::uint64_t id : ids) h = mix64(h ^ mix64(id + 0x632BE59BD9B4E019ull));
     return Rng(h);
   }
-  static Rng stream(std::uint64_t seed, std::initializer_list<std::uint64_t> ids,
-                    Purpose purpose) noexcept {
+  static Rng stream(std::uint64_t seed, std::initializer_list<std::uint64_t> ids, Purpose purpose) noexcept {
     Rng base = stream(seed, ids);
     return Rng(mix64(base.next() ^ static_cast<std::uint64_t>(purpose)));
   }
@@ -124,9 +123,7 @@ class Rng {
   }
 
  private:
-  static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept {
-    return (x << k) | (x >> (64 - k));
-  }
+  static constexpr std::uint64_t rotl(std::uint64_t x, int k) noexcept { return (x << k) | (x >> (64 - k)); }
   void seed_with(std::uint64_t seed) noexcept {
     std::uint64_t x = seed;
     for (auto& word : s_) {

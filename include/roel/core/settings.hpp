@@ -8,6 +8,7 @@
 /// Reading is strict: an unknown key is refused with the closest known one, a value of the
 /// wrong type (or an integer that does not fit) names key, value and the type expected.
 #include <algorithm>
+#include <concepts>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -57,8 +58,7 @@ struct SettingCodec<std::string> {
   }
 };
 
-template <class T>
-  requires std::is_floating_point_v<T>
+template <std::floating_point T>
 struct SettingCodec<T> {
   static nlohmann::json to_json(T v) { return v; }
   static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
@@ -67,8 +67,11 @@ struct SettingCodec<T> {
   }
 };
 
+/// Integers other than bool (which reads as true or false).
 template <class T>
-  requires(std::is_integral_v<T> && !std::is_same_v<T, bool>)
+concept SettingInteger = std::integral<T> && !std::same_as<T, bool>;
+
+template <SettingInteger T>
 struct SettingCodec<T> {
   static nlohmann::json to_json(T v) { return v; }
   static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
@@ -82,7 +85,8 @@ struct SettingCodec<T> {
                           : v.get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
                                 v.get<std::int64_t>() <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
     if (!fits)
-      throw Error::invalid(where, key, v.dump(), "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
+      throw Error::invalid(where, key, v.dump(),
+                           "an integer of at most " + std::to_string(std::numeric_limits<T>::max()));
     return v.get<T>();
   }
 };
@@ -104,15 +108,22 @@ struct SettingCodec<std::vector<T>> {
 
 template <class T>
 struct SettingCodec<std::optional<T>> {
-  static nlohmann::json to_json(const std::optional<T>& v) { return v ? SettingCodec<T>::to_json(*v) : nlohmann::json(); }
+  static nlohmann::json to_json(const std::optional<T>& v) {
+    return v ? SettingCodec<T>::to_json(*v) : nlohmann::json();
+  }
   static std::optional<T> from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (v.is_null()) return std::nullopt;
     return SettingCodec<T>::from_json(v, where, key);
   }
 };
 
+/// An enum whose names SettingChoices declares.
 template <class E>
-  requires(std::is_enum_v<E> && requires { SettingChoices<E>::values; })
+concept NamedEnum = std::is_enum_v<E> && requires {
+  SettingChoices<E>::values;
+};
+
+template <NamedEnum E>
 struct SettingCodec<E> {
   /// The names, for messages and help: "a", "b" or "c".
   static std::string names() {

@@ -66,13 +66,13 @@ struct DadsRewardWorkspace {
     typename nn::MixtureGaussianHead<Scalar>::Scratch mixture;
   };
 
-  Mat states;                 ///< normalized s, input_width × B
-  Mat targets;                ///< normalized Δs, target_width × B
-  Mat state_part;             ///< W_s·s + b₀ of a transition block, H₀ × b
+  Mat states;      ///< normalized s, input_width × B
+  Mat targets;     ///< normalized Δs, target_width × B
+  Mat state_part;  ///< W_s·s + b₀ of a transition block, H₀ × b
   std::vector<Lane> lanes;
-  Mat log_probs;              ///< ℓ table, B × (alternatives + 1)
-  Vec true_log_probs;         ///< ℓ of the skill that generated each transition (one-hot path)
-  Mat alternatives;           ///< alternatives drawn from a prior, skill_dim × (L·B)
+  Mat log_probs;       ///< ℓ table, B × (alternatives + 1)
+  Vec true_log_probs;  ///< ℓ of the skill that generated each transition (one-hot path)
+  Mat alternatives;    ///< alternatives drawn from a prior, skill_dim × (L·B)
 };
 
 namespace detail {
@@ -82,14 +82,14 @@ namespace detail {
 /// of alternative a for transitions [t0, t0 + b): ws.state_part (W_s·s + b₀) plus W_z·z_a; it
 /// returns true when it has also applied `activation` (fused into the same pass).
 template <class Scalar, class SkillPart>
-void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transitions,
-                    Eigen::Index count, DadsRewardWorkspace<Scalar>& ws, SkillPart&& skill_part) {
+void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transitions, Eigen::Index count,
+                    DadsRewardWorkspace<Scalar>& ws, SkillPart&& skill_part) {
   using Mat = MatrixT<Scalar>;
   const auto& net = dynamics.network();
   const auto& head = dynamics.head();
   const int L = net.layer_count();
   const Eigen::Index capacity = std::max<Eigen::Index>(ws.chunk_columns, 1);
-  const Eigen::Index block = std::min(transitions, capacity);           // transitions per chunk
+  const Eigen::Index block = std::min(transitions, capacity);              // transitions per chunk
   const Eigen::Index group = std::max<Eigen::Index>(1, capacity / block);  // alternatives per chunk
   const Eigen::Index columns = block * std::min(group, count);
 
@@ -103,8 +103,7 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
       if (m.rows() != net.weight(l).rows() || m.cols() < columns) m.resize(net.weight(l).rows(), columns);
     }
   }
-  if (ws.log_probs.rows() != transitions || ws.log_probs.cols() != count)
-    ws.log_probs.resize(transitions, count);
+  if (ws.log_probs.rows() != transitions || ws.log_probs.cols() != count) ws.log_probs.resize(transitions, count);
 
   const int w = dynamics.input_width();
   const auto w0 = net.weight(0);
@@ -113,8 +112,7 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
 
   for (Eigen::Index t0 = 0; t0 < transitions; t0 += block) {
     const Eigen::Index b = std::min(block, transitions - t0);
-    if (ws.state_part.rows() != w0.rows() || ws.state_part.cols() < block)
-      ws.state_part.resize(w0.rows(), block);
+    if (ws.state_part.rows() != w0.rows() || ws.state_part.cols() < block) ws.state_part.resize(w0.rows(), block);
     auto state_part = ws.state_part.leftCols(b);
     state_part.colwise() = net.bias(0);
     nn::gemm(net.precision(), w_state, ws.states.middleCols(t0, b), state_part, true);
@@ -153,15 +151,15 @@ void log_prob_table(const SkillDynamics<Scalar>& dynamics, Eigen::Index transiti
 }
 
 template <class Scalar>
-void check_batch(const SkillDynamics<Scalar>& dynamics, Eigen::Index obs_cols,
-                 Eigen::Index next_cols, Eigen::Index skill_rows, Eigen::Index skill_cols,
-                 Eigen::Index reward_size) {
+void check_batch(const SkillDynamics<Scalar>& dynamics, Eigen::Index obs_cols, Eigen::Index next_cols,
+                 Eigen::Index skill_rows, Eigen::Index skill_cols, Eigen::Index reward_size) {
   if (next_cols != obs_cols || skill_cols != obs_cols || reward_size != obs_cols)
-    throw Error::invalid("dads_reward", "batch columns",
-                         std::to_string(next_cols) + "/" + std::to_string(skill_cols) + "/" +
-                             std::to_string(reward_size),
-                         std::to_string(obs_cols) + " (observations' columns) for next "
-                         "observations, skills and rewards");
+    throw Error::invalid(
+        "dads_reward", "batch columns",
+        std::to_string(next_cols) + "/" + std::to_string(skill_cols) + "/" + std::to_string(reward_size),
+        std::to_string(obs_cols) +
+            " (observations' columns) for next "
+            "observations, skills and rewards");
   if (skill_rows != dynamics.skill_dim())
     throw Error::invalid("dads_reward", "skills rows", skill_rows,
                          std::to_string(dynamics.skill_dim()) + " (the dynamics' skill_dim)");
@@ -178,29 +176,26 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& observations,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& next_observations,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& skills,
-                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards,
-                 DadsRewardWorkspace<Scalar>& ws) {
+                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards, DadsRewardWorkspace<Scalar>& ws) {
   const Eigen::Index B = observations.cols();
-  detail::check_batch(dynamics, B, next_observations.cols(), skills.rows(), skills.cols(),
-                      rewards.size());
+  detail::check_batch(dynamics, B, next_observations.cols(), skills.rows(), skills.cols(), rewards.size());
   const Eigen::Index D = dynamics.skill_dim();
   if (D < 2) throw Error::invalid("dads_reward", "skill_dim", D, "at least 2 one-hot skills");
   const bool one_hot = ((skills.array() == Scalar(0)) || (skills.array() == Scalar(1))).all() &&
                        (skills.colwise().sum().array() == Scalar(1)).all();
   if (!one_hot)
-    throw Error("dads_reward: enumerating skills needs one-hot skills (columns of 0s and one 1); "
-                "pass sampled alternatives for continuous skills");
+    throw Error(
+        "dads_reward: enumerating skills needs one-hot skills (columns of 0s and one 1); "
+        "pass sampled alternatives for continuous skills");
   if (B == 0) return;
   dynamics.normalized_states(observations, ws.states);
   dynamics.normalized_targets(observations, next_observations, ws.targets);
   const auto w_skill = dynamics.network().weight(0).rightCols(D);
   detail::log_prob_table(dynamics, B, D, ws,
-                         [&](Eigen::Index a, Eigen::Index, Eigen::Index b, auto& h,
-                             nn::Activation activation) {
+                         [&](Eigen::Index a, Eigen::Index, Eigen::Index b, auto& h, nn::Activation activation) {
                            // One pass: state part + skill a's column of W_z, then ReLU.
                            if (activation == nn::Activation::relu) {
-                             h = (ws.state_part.leftCols(b).colwise() + w_skill.col(a))
-                                     .cwiseMax(Scalar(0));
+                             h = (ws.state_part.leftCols(b).colwise() + w_skill.col(a)).cwiseMax(Scalar(0));
                              return true;
                            }
                            h = ws.state_part.leftCols(b).colwise() + w_skill.col(a);
@@ -208,8 +203,7 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
                          });
   // ℓ of the true skill: the one-hot skills are the mask.
   ws.true_log_probs.resize(B);
-  ws.true_log_probs.noalias() =
-      (ws.log_probs.array() * skills.transpose().array()).rowwise().sum().matrix();
+  ws.true_log_probs.noalias() = (ws.log_probs.array() * skills.transpose().array()).rowwise().sum().matrix();
   const Scalar log_count = Scalar(std::log(static_cast<double>(D)));
   rewards.noalias() = (log_count - (ws.log_probs.colwise() - ws.true_log_probs)
                                        .array()
@@ -230,17 +224,13 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& next_observations,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& skills,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& alternatives,
-                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards,
-                 DadsRewardWorkspace<Scalar>& ws) {
+                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards, DadsRewardWorkspace<Scalar>& ws) {
   const Eigen::Index B = observations.cols();
-  detail::check_batch(dynamics, B, next_observations.cols(), skills.rows(), skills.cols(),
-                      rewards.size());
+  detail::check_batch(dynamics, B, next_observations.cols(), skills.rows(), skills.cols(), rewards.size());
   if (B == 0) return;
-  if (alternatives.rows() != dynamics.skill_dim() || alternatives.cols() % B != 0 ||
-      alternatives.cols() == 0)
+  if (alternatives.rows() != dynamics.skill_dim() || alternatives.cols() % B != 0 || alternatives.cols() == 0)
     throw Error::invalid("dads_reward", "alternatives shape",
-                         std::to_string(alternatives.rows()) + "x" +
-                             std::to_string(alternatives.cols()),
+                         std::to_string(alternatives.rows()) + "x" + std::to_string(alternatives.cols()),
                          "skill_dim × (L·B) with L ≥ 1 alternatives per transition");
   const Eigen::Index L = alternatives.cols() / B;
   dynamics.normalized_states(observations, ws.states);
@@ -248,27 +238,24 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
   const auto w_skill = dynamics.network().weight(0).rightCols(dynamics.skill_dim());
   // Alternative 0 is the true skill, 1..L the sampled ones.
   detail::log_prob_table(dynamics, B, L + 1, ws,
-                         [&](Eigen::Index a, Eigen::Index t0, Eigen::Index b, auto& h,
-                             nn::Activation) {
+                         [&](Eigen::Index a, Eigen::Index t0, Eigen::Index b, auto& h, nn::Activation) {
                            h = ws.state_part.leftCols(b);
                            const auto precision = dynamics.network().precision();
                            if (a == 0)
                              nn::gemm(precision, w_skill, skills.middleCols(t0, b), h, true);
                            else
-                             nn::gemm(precision, w_skill, alternatives.middleCols((a - 1) * B + t0, b),
-                                      h, true);
+                             nn::gemm(precision, w_skill, alternatives.middleCols((a - 1) * B + t0, b), h, true);
                            return false;
                          });
   const Scalar log_count = Scalar(std::log(static_cast<double>(L + 1)));
-  rewards.noalias() = (log_count - (Scalar(1) + (ws.log_probs.rightCols(L).colwise() -
-                                                 ws.log_probs.col(0))
+  rewards.noalias() = (log_count - (Scalar(1) + (ws.log_probs.rightCols(L).colwise() - ws.log_probs.col(0))
                                                     .array()
                                                     .max(Scalar(-50))
                                                     .min(Scalar(50))
                                                     .exp()
                                                     .rowwise()
                                                     .sum())
-                                                   .log())
+                                       .log())
                           .matrix();
 }
 
@@ -279,10 +266,8 @@ template <class Scalar, SkillPrior Prior>
 void dads_reward(const SkillDynamics<Scalar>& dynamics, const Prior& prior,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& observations,
                  const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& next_observations,
-                 const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& skills,
-                 int alternative_count, Rng& rng,
-                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards,
-                 DadsRewardWorkspace<Scalar>& ws) {
+                 const std::type_identity_t<Eigen::Ref<const MatrixT<Scalar>>>& skills, int alternative_count, Rng& rng,
+                 std::type_identity_t<Eigen::Ref<VectorT<Scalar>>> rewards, DadsRewardWorkspace<Scalar>& ws) {
   if (prior.skill_dim() != dynamics.skill_dim())
     throw Error::invalid("dads_reward", "prior skill_dim", prior.skill_dim(),
                          std::to_string(dynamics.skill_dim()) + " (the dynamics' skill_dim)");
@@ -291,8 +276,7 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics, const Prior& prior,
       dads_reward(dynamics, observations, next_observations, skills, rewards, ws);
       return;
     } else {
-      throw Error::invalid("dads_reward", "alternative_count", 0,
-                           "at least 1 for a prior that cannot be enumerated");
+      throw Error::invalid("dads_reward", "alternative_count", 0, "at least 1 for a prior that cannot be enumerated");
     }
   }
   if (alternative_count < 0)
@@ -315,12 +299,11 @@ class DadsReward {
   /// enumerable prior (the reference's default; paper: D = 20 one-hot skills). `rng` is the
   /// stream the alternatives are drawn from (unused when enumerating).
   DadsReward(const Dynamics& dynamics, Prior prior, int alternative_count, Rng rng)
-      : dynamics_(&dynamics), prior_(std::move(prior)), alternative_count_(alternative_count),
-        rng_(rng) {
+      : dynamics_(&dynamics), prior_(std::move(prior)), alternative_count_(alternative_count), rng_(rng) {
     if (alternative_count < 0 || (alternative_count == 0 && !Prior::enumerable))
-      throw Error::invalid("DadsReward", "alternative_count", alternative_count,
-                           Prior::enumerable ? "0 (enumerate) or a positive sample count"
-                                             : "a positive sample count (reference: 100)");
+      throw Error::invalid(
+          "DadsReward", "alternative_count", alternative_count,
+          Prior::enumerable ? "0 (enumerate) or a positive sample count" : "a positive sample count (reference: 100)");
     if (prior_.skill_dim() != dynamics.skill_dim())
       throw Error::invalid("DadsReward", "prior skill_dim", prior_.skill_dim(),
                            std::to_string(dynamics.skill_dim()) + " (the dynamics' skill_dim)");
@@ -333,8 +316,8 @@ class DadsReward {
       for (Eigen::Index j = 0; j < batch.slots.size(); ++j) rewards[j] = buffer_rewards_[batch.slots[j]];
       return;
     }
-    dads_reward(*dynamics_, prior_, batch.observations, batch.next_observations, batch.skills,
-                alternative_count_, rng_, rewards, workspace_);
+    dads_reward(*dynamics_, prior_, batch.observations, batch.next_observations, batch.skills, alternative_count_, rng_,
+                rewards, workspace_);
   }
 
   /// Scores the first `size` slots of a replay buffer's storage once, so that the batches
@@ -375,15 +358,15 @@ class DadsReward {
   int alternative_count_;
   Rng rng_;
   DadsRewardWorkspace<float> workspace_;
-  Vector buffer_rewards_;       ///< by replay slot, while buffer_scored_
+  Vector buffer_rewards_;  ///< by replay slot, while buffer_scored_
   bool buffer_scored_ = false;
 };
 
 /// The flop count the kernel must do for B transitions and `count` = L + 1 skill evaluations
 /// each, with the first layer split (W_s·s once; W_z·z per evaluation unless one-hot).
 template <class Scalar>
-double dads_reward_flops(const SkillDynamics<Scalar>& dynamics, Eigen::Index transitions,
-                         Eigen::Index count, bool one_hot) {
+double dads_reward_flops(const SkillDynamics<Scalar>& dynamics, Eigen::Index transitions, Eigen::Index count,
+                         bool one_hot) {
   const auto& net = dynamics.network();
   double flops = 2.0 * net.weight(0).rows() * dynamics.input_width() * transitions;
   if (!one_hot) flops += 2.0 * net.weight(0).rows() * dynamics.skill_dim() * transitions * count;
@@ -448,8 +431,7 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
         double sigma = 1.0;
         if (head.learned()) {
           const double u = out(head.std_row(k) + e, c);
-          sigma = std::clamp(std::log1p(std::exp(-std::abs(u))) + std::max(u, 0.0),
-                             head.std_min(), head.std_max());
+          sigma = std::clamp(std::log1p(std::exp(-std::abs(u))) + std::max(u, 0.0), head.std_min(), head.std_max());
         }
         const double z = (double(targets(e, i)) - double(out(head.mean_row(k) + e, c))) / sigma;
         lp += -0.5 * z * z - std::log(sigma) - 0.5 * std::log(2.0 * 3.14159265358979323846);
@@ -464,9 +446,8 @@ void dads_reward(const SkillDynamics<Scalar>& dynamics,
   for (Eigen::Index i = 0; i < B; ++i) {
     double denominator = 1.0;
     for (Eigen::Index l = 1; l <= L; ++l)
-      denominator += std::exp(std::clamp(ell[static_cast<std::size_t>(l * B + i)] -
-                                             ell[static_cast<std::size_t>(i)],
-                                         -50.0, 50.0));
+      denominator += std::exp(
+          std::clamp(ell[static_cast<std::size_t>(l * B + i)] - ell[static_cast<std::size_t>(i)], -50.0, 50.0));
     rewards(i) = Scalar(std::log(double(L + 1)) - std::log(denominator));
   }
 }

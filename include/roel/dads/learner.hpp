@@ -77,7 +77,8 @@ struct DadsLearnerConfig {
 
   void validate() const {
     agent.validate();
-    if (alternatives < 0) throw Error::invalid("DadsLearnerConfig", "alternatives", alternatives, "0 (enumerate) or more");
+    if (alternatives < 0)
+      throw Error::invalid("DadsLearnerConfig", "alternatives", alternatives, "0 (enumerate) or more");
     if (initial_collect_steps < 0)
       throw Error::invalid("DadsLearnerConfig", "initial_collect_steps", initial_collect_steps, "0 or more");
   }
@@ -116,8 +117,11 @@ class DadsLearner {
     rebind();
   }
   DadsLearner(DadsLearner&& other) noexcept
-      : config_(std::move(other.config_)), prior_(std::move(other.prior_)), dynamics_(std::move(other.dynamics_)),
-        agent_(std::move(other.agent_)), good_dynamics_(std::move(other.good_dynamics_)) {
+      : config_(std::move(other.config_)),
+        prior_(std::move(other.prior_)),
+        dynamics_(std::move(other.dynamics_)),
+        agent_(std::move(other.agent_)),
+        good_dynamics_(std::move(other.good_dynamics_)) {
     rebind();
   }
   DadsLearner& operator=(const DadsLearner& other) {
@@ -173,7 +177,8 @@ class DadsLearner {
   StepReport train_step(Env& env, Rng& rng) {
     StepReport report;
     const bool first = agent_.environment_steps() == 0;
-    report.collection = agent_.collect(env, config_.agent.collect_steps + (first ? config_.initial_collect_steps : 0), rng);
+    report.collection =
+        agent_.collect(env, config_.agent.collect_steps + (first ? config_.initial_collect_steps : 0), rng);
     const auto& replay = agent_.replay();
     const auto& stored = replay.storage();
     const Eigen::Index n = replay.size();
@@ -284,7 +289,8 @@ class DadsLearner {
     nn::load_tensors(copy.agent_.sac().actor(), file, prefix + ".actor", where);
     copy.dynamics_.load(file, prefix + ".skill_dynamics", where);
     if (!copy.dynamics_.finite()) throw Error(where + ": the skill dynamics hold non-finite parameters");
-    if (!copy.agent_.sac().actor().parameters().allFinite()) throw Error(where + ": the policy holds non-finite parameters");
+    if (!copy.agent_.sac().actor().parameters().allFinite())
+      throw Error(where + ": the policy holds non-finite parameters");
     *this = std::move(copy);
   }
 
@@ -318,14 +324,16 @@ class DadsLearner {
                         const Eigen::Ref<const Matrix>& skills, Rng& rng) {
     auto roll_back = [&](const char* what) {
       if (!good_dynamics_.present())
-        throw Error(std::string("DadsLearner: non-finite skill-dynamics ") + what + " and no good state to roll back to");
+        throw Error(std::string("DadsLearner: non-finite skill-dynamics ") + what +
+                    " and no good state to roll back to");
       dynamics_.restore_training_state(good_dynamics_.get());
       agent_.record_numerical_fault("skill_dynamics", std::string("non-finite ") + what,
                                     "rolled back to the last good parameters");
     };
     if (!dynamics_.finite()) roll_back("parameters (before training)");
     if (!good_dynamics_.present()) dynamics_.save_training_state(good_dynamics_.store());
-    const double loss = dynamics_.train(observations, next_observations, skills, config_.dynamics.steps_per_iteration, rng);
+    const double loss =
+        dynamics_.train(observations, next_observations, skills, config_.dynamics.steps_per_iteration, rng);
     if (!std::isfinite(loss) || !dynamics_.finite()) {
       roll_back(std::isfinite(loss) ? "parameters (after training)" : "loss");
       return loss;

@@ -32,20 +32,20 @@ struct DadsSettings {
   static constexpr const char* settings_name = "DADS";
 
   int skills = 20;  ///< D one-hot skills, uniform prior (paper: 20; the prior's size, not a learner field)
-  std::vector<int> hidden = library_defaults().agent.sac.actor_hidden;  ///< actor, critics, skill dynamics
-  int collect_steps = library_defaults().agent.collect_steps;           ///< environment steps per DADS step
-  int gradient_steps = library_defaults().agent.gradient_steps;         ///< SAC updates per DADS step
+  std::vector<int> hidden = library_defaults().agent.sac.actor_hidden;   ///< actor, critics, skill dynamics
+  int collect_steps = library_defaults().agent.collect_steps;            ///< environment steps per DADS step
+  int gradient_steps = library_defaults().agent.gradient_steps;          ///< SAC updates per DADS step
   int dynamics_steps = library_defaults().dynamics.steps_per_iteration;  ///< skill-dynamics Adam steps per DADS step
   int batch_size = library_defaults().agent.sac.batch_size;
   double learning_rate = library_defaults().agent.sac.actor_learning_rate;  ///< actor, critics and dynamics
-  double alpha = library_defaults().agent.sac.alpha;  ///< entropy temperature: initial value when learned
+  double alpha = library_defaults().agent.sac.alpha;            ///< entropy temperature: initial value when learned
   bool learn_alpha = library_defaults().agent.sac.learn_alpha;  ///< tune α towards target_entropy (reference)
   /// Unset (null): DadsLearner's −|A|/2 for the environment it is made for (TF-Agents 0.4's
   /// default, which DADS pins; −2 on BipedalWalker).
   std::optional<double> target_entropy = library_defaults().agent.sac.target_entropy;
   double reward_scale = library_defaults().agent.sac.reward_scale;  ///< 1/agent_entropy (reference: 10)
   int replay_capacity = library_defaults().agent.replay_capacity;
-  int initial_collect_steps = library_defaults().initial_collect_steps;  ///< untrained-policy steps first
+  int initial_collect_steps = library_defaults().initial_collect_steps;    ///< untrained-policy steps first
   int evaluation_episodes = library_defaults().agent.evaluation_episodes;  ///< episodes of a POET score
   /// POET score: intrinsic reward per step ("step_mean"), or "episode_return".
   DadsLearnerConfig::Score score = library_defaults().score;
@@ -146,7 +146,8 @@ struct DadsSettings {
   /// The settings a run stored under "dads" in its config.json (`where`: that file).
   static DadsSettings of_run_config(const nlohmann::json& config, const std::string& where) {
     if (!config.is_object() || !config.contains("dads"))
-      throw Error(where + ": no 'dads' learner settings (store DadsSettings::to_json() there to make the run loadable)");
+      throw Error(where +
+                  ": no 'dads' learner settings (store DadsSettings::to_json() there to make the run loadable)");
     return from_json(config.at("dads"), where);
   }
 };

@@ -53,20 +53,20 @@ enum class PredictionMean {
 /// batch 256, Adam 3e-4, D = 20 skills) and the DADS reference (K = 4 experts, fixed unit
 /// variance, normalization on, 8 dynamics steps per iteration).
 struct SkillDynamicsConfig {
-  int observation_dim = 0;             ///< full observation width (required)
-  int skill_dim = 20;                  ///< skill width (one-hot D or continuous d)
-  std::vector<int> hidden{512, 512};   ///< hidden layer widths (ReLU)
-  int components = 4;                  ///< mixture experts K
+  int observation_dim = 0;            ///< full observation width (required)
+  int skill_dim = 20;                 ///< skill width (one-hot D or continuous d)
+  std::vector<int> hidden{512, 512};  ///< hidden layer widths (ReLU)
+  int components = 4;                 ///< mixture experts K
   nn::MixtureVariance variance = nn::MixtureVariance::fixed_unit;
-  double std_min = 0.3;                ///< learned-σ clip, lower (reference 0.3)
-  double std_max = 10.0;               ///< learned-σ clip, upper (reference 10)
+  double std_min = 0.3;                   ///< learned-σ clip, lower (reference 0.3)
+  double std_max = 10.0;                  ///< learned-σ clip, upper (reference 10)
   std::vector<int> input_dimensions;      ///< observation entries the dynamics sees; empty: all
   std::vector<int> predicted_dimensions;  ///< observation entries whose Δ it predicts; empty: all
-  bool normalize = true;               ///< standardize input and target (reference: on)
-  nn::NormalizerOptions normalizer{};  ///< momentum 0.99, ε 1e-3
+  bool normalize = true;                  ///< standardize input and target (reference: on)
+  nn::NormalizerOptions normalizer{};     ///< momentum 0.99, ε 1e-3
   double learning_rate = 3e-4;
   int batch_size = 256;
-  int steps_per_iteration = 8;         ///< dynamics Adam steps per DADS iteration (reference: 8)
+  int steps_per_iteration = 8;               ///< dynamics Adam steps per DADS iteration (reference: 8)
   nn::Init init = nn::Init::glorot_uniform;  ///< TF Dense default, what the reference used
   PredictionMean prediction = PredictionMean::mixture;
   /// The network's products, in training and in eq. 3: fp32 (the paper's) or bf16 with fp32
@@ -77,41 +77,34 @@ struct SkillDynamicsConfig {
     return input_dimensions.empty() ? observation_dim : static_cast<int>(input_dimensions.size());
   }
   int target_width() const {
-    return predicted_dimensions.empty() ? observation_dim
-                                        : static_cast<int>(predicted_dimensions.size());
+    return predicted_dimensions.empty() ? observation_dim : static_cast<int>(predicted_dimensions.size());
   }
 
   void validate() const {
     constexpr const char* where = "SkillDynamicsConfig";
-    if (observation_dim < 1)
-      throw Error::invalid(where, "observation_dim", observation_dim, "at least 1");
+    if (observation_dim < 1) throw Error::invalid(where, "observation_dim", observation_dim, "at least 1");
     if (skill_dim < 1) throw Error::invalid(where, "skill_dim", skill_dim, "at least 1");
     for (int h : hidden)
       if (h < 1) throw Error::invalid(where, "hidden", h, "positive layer widths");
     if (components < 1) throw Error::invalid(where, "components", components, "at least 1");
     if (variance == nn::MixtureVariance::learned && !(std_min > 0.0 && std_min < std_max))
-      throw Error::invalid(where, "std_min", std_min,
-                           "0 < std_min < std_max = " + std::to_string(std_max));
+      throw Error::invalid(where, "std_min", std_min, "0 < std_min < std_max = " + std::to_string(std_max));
     auto check_dims = [&](const std::vector<int>& dims, const char* key) {
       std::vector<int> sorted = dims;
       std::sort(sorted.begin(), sorted.end());
       for (std::size_t i = 0; i < sorted.size(); ++i) {
         if (sorted[i] < 0 || sorted[i] >= observation_dim)
           throw Error::invalid(where, key, sorted[i],
-                               "indices in [0, observation_dim = " +
-                                   std::to_string(observation_dim) + ")");
-        if (i > 0 && sorted[i] == sorted[i - 1])
-          throw Error::invalid(where, key, sorted[i], "distinct indices");
+                               "indices in [0, observation_dim = " + std::to_string(observation_dim) + ")");
+        if (i > 0 && sorted[i] == sorted[i - 1]) throw Error::invalid(where, key, sorted[i], "distinct indices");
       }
     };
     check_dims(input_dimensions, "input_dimensions");
     check_dims(predicted_dimensions, "predicted_dimensions");
     normalizer.validate();
-    if (!(learning_rate > 0.0))
-      throw Error::invalid(where, "learning_rate", learning_rate, "a positive value");
+    if (!(learning_rate > 0.0)) throw Error::invalid(where, "learning_rate", learning_rate, "a positive value");
     if (batch_size < 1) throw Error::invalid(where, "batch_size", batch_size, "at least 1");
-    if (steps_per_iteration < 0)
-      throw Error::invalid(where, "steps_per_iteration", steps_per_iteration, "0 or more");
+    if (steps_per_iteration < 0) throw Error::invalid(where, "steps_per_iteration", steps_per_iteration, "0 or more");
     nn::require_precision(precision, where);
   }
 };
@@ -130,12 +123,12 @@ class SkillDynamics {
   /// Buffers of one log-probability or loss evaluation; reuse at a fixed batch size
   /// allocates nothing.
   struct Workspace {
-    Mat input;          ///< concat(normalized s, z)
-    Mat target;         ///< normalized Δs
-    Mat head_gradient;  ///< ∂loss/∂head
+    Mat input;                                                  ///< concat(normalized s, z)
+    Mat target;                                                 ///< normalized Δs
+    Mat head_gradient;                                          ///< ∂loss/∂head
     typename nn::MixtureGaussianHead<Scalar>::Scratch scratch;  ///< loss buffers (training)
     typename nn::MixtureGaussianHead<Scalar>::Scratch mixture;  ///< log-density buffers
-    Mat point;          ///< predictions
+    Mat point;                                                  ///< predictions
     Vec log_probs;
     Vec batch_mean, batch_variance;
     typename Network::Workspace network;
@@ -143,11 +136,9 @@ class SkillDynamics {
 
   explicit SkillDynamics(SkillDynamicsConfig config, Rng& rng) : config_(std::move(config)) {
     config_.validate();
-    head_ = Head(config_.components, config_.target_width(), config_.variance, config_.std_min,
-                 config_.std_max);
-    network_ = Network(nn::MlpShape{config_.input_width() + config_.skill_dim, config_.hidden,
-                                    head_.output_size(), nn::Activation::relu,
-                                    nn::Activation::identity},
+    head_ = Head(config_.components, config_.target_width(), config_.variance, config_.std_min, config_.std_max);
+    network_ = Network(nn::MlpShape{config_.input_width() + config_.skill_dim, config_.hidden, head_.output_size(),
+                                    nn::Activation::relu, nn::Activation::identity},
                        config_.init, rng);
     if constexpr (std::is_same_v<Scalar, float>) network_.set_precision(config_.precision, "SkillDynamicsConfig");
     input_normalizer_ = nn::Normalizer<Scalar>(config_.input_width(), config_.normalizer);
@@ -194,8 +185,7 @@ class SkillDynamics {
   }
 
   /// normalize(s' − s) on the predicted dimensions: target_width × n. `out` is resized.
-  void normalized_targets(const ConstMatRef& observations, const ConstMatRef& next_observations,
-                          Mat& out) const {
+  void normalized_targets(const ConstMatRef& observations, const ConstMatRef& next_observations, Mat& out) const {
     check_observations(observations, "observations");
     check_observations(next_observations, "next_observations");
     check_same_columns(observations, next_observations, "next_observations");
@@ -204,15 +194,14 @@ class SkillDynamics {
   }
 
   /// log q_φ(s' − s | s, z) for each column (inference mode), into `out` (n).
-  void log_prob(const ConstMatRef& observations, const ConstMatRef& next_observations,
-                const ConstMatRef& skills, Eigen::Ref<Vec> out, Workspace& ws) const {
+  void log_prob(const ConstMatRef& observations, const ConstMatRef& next_observations, const ConstMatRef& skills,
+                Eigen::Ref<Vec> out, Workspace& ws) const {
     build_input(observations, skills, ws.input, /*training=*/false, ws);
     normalized_targets(observations, next_observations, ws.target);
     const Mat& head = network_.forward(ws.input, ws.network);
     head_.log_prob(head, ws.target, out, ws.mixture);
   }
-  Vec log_prob(const ConstMatRef& observations, const ConstMatRef& next_observations,
-               const ConstMatRef& skills) const {
+  Vec log_prob(const ConstMatRef& observations, const ConstMatRef& next_observations, const ConstMatRef& skills) const {
     Workspace ws;
     Vec out(observations.cols());
     log_prob(observations, next_observations, skills, out, ws);
@@ -221,8 +210,7 @@ class SkillDynamics {
 
   /// The predicted next observation on the predicted dimensions (target_width × n):
   /// s + de-normalized mixture mean (or modal mean, per config().prediction).
-  Mat predict_next(const ConstMatRef& observations, const ConstMatRef& skills,
-                   Workspace& ws) const {
+  Mat predict_next(const ConstMatRef& observations, const ConstMatRef& skills, Workspace& ws) const {
     build_input(observations, skills, ws.input, /*training=*/false, ws);
     const Mat& head = network_.forward(ws.input, ws.network);
     if (config_.prediction == PredictionMean::mixture)
@@ -249,8 +237,8 @@ class SkillDynamics {
   /// −mean log q on a batch in training mode (normalized with the batch's own statistics, the
   /// moving averages untouched), and its gradient w.r.t. network().parameters() into
   /// `gradient` unless null. A pure function of the parameters: what the gradient check uses.
-  Scalar training_loss(const ConstMatRef& observations, const ConstMatRef& next_observations,
-                       const ConstMatRef& skills, Vec* gradient, Workspace& ws) const {
+  Scalar training_loss(const ConstMatRef& observations, const ConstMatRef& next_observations, const ConstMatRef& skills,
+                       Vec* gradient, Workspace& ws) const {
     build_input(observations, skills, ws.input, /*training=*/true, ws);
     check_observations(next_observations, "next_observations");
     check_same_columns(observations, next_observations, "next_observations");
@@ -265,8 +253,7 @@ class SkillDynamics {
   /// One maximum-likelihood step on every column given: moves the moving statistics toward
   /// the batch's (as TF's batch-norm update ops), then one Adam step. Returns the loss before
   /// the step.
-  double train_step(const ConstMatRef& observations, const ConstMatRef& next_observations,
-                    const ConstMatRef& skills) {
+  double train_step(const ConstMatRef& observations, const ConstMatRef& next_observations, const ConstMatRef& skills) {
     const Scalar loss = training_loss(observations, next_observations, skills, &gradient_, ws_);
     if (config_.normalize) {
       select(observations, input_index_, moving_scratch_);
@@ -281,8 +268,8 @@ class SkillDynamics {
   /// `steps` steps (config().steps_per_iteration when negative) on batches of
   /// config().batch_size columns drawn without replacement from the given transitions (all of
   /// them when there are fewer), as the reference. Returns the mean loss over the steps.
-  double train(const ConstMatRef& observations, const ConstMatRef& next_observations,
-               const ConstMatRef& skills, int steps, Rng& rng) {
+  double train(const ConstMatRef& observations, const ConstMatRef& next_observations, const ConstMatRef& skills,
+               int steps, Rng& rng) {
     if (steps < 0) steps = config_.steps_per_iteration;
     const Eigen::Index n = observations.cols();
     check_same_columns(observations, next_observations, "next_observations");
@@ -299,8 +286,7 @@ class SkillDynamics {
       order_.resize(static_cast<std::size_t>(n));
       std::iota(order_.begin(), order_.end(), Eigen::Index(0));
       for (Eigen::Index i = 0; i < batch; ++i)
-        std::swap(order_[static_cast<std::size_t>(i)],
-                  order_[static_cast<std::size_t>(rng.integer(i, n - 1))]);
+        std::swap(order_[static_cast<std::size_t>(i)], order_[static_cast<std::size_t>(rng.integer(i, n - 1))]);
       picked_.assign(order_.begin(), order_.begin() + batch);
       batch_observations_ = observations(Eigen::all, picked_);
       batch_next_ = next_observations(Eigen::all, picked_);
@@ -332,10 +318,9 @@ class SkillDynamics {
   }
   /// True when the parameters, Adam moments and normalizer statistics are all finite.
   bool finite() const {
-    return network_.parameters().allFinite() && adam_.first_moment().allFinite() &&
-           adam_.second_moment().allFinite() && input_normalizer_.mean().allFinite() &&
-           input_normalizer_.variance().allFinite() && target_normalizer_.mean().allFinite() &&
-           target_normalizer_.variance().allFinite();
+    return network_.parameters().allFinite() && adam_.first_moment().allFinite() && adam_.second_moment().allFinite() &&
+           input_normalizer_.mean().allFinite() && input_normalizer_.variance().allFinite() &&
+           target_normalizer_.mean().allFinite() && target_normalizer_.variance().allFinite();
   }
 
   // ---- persistence -------------------------------------------------------------------------
@@ -422,8 +407,7 @@ class SkillDynamics {
   // ---- internals shared with the reward kernel ---------------------------------------------
 
   /// Gathers the given observation rows (all rows when `index` is empty) into `out`.
-  void select(const ConstMatRef& observations, const std::vector<Eigen::Index>& index,
-              Mat& out) const {
+  void select(const ConstMatRef& observations, const std::vector<Eigen::Index>& index, Mat& out) const {
     if (index.empty())
       out = observations;
     else
@@ -458,8 +442,7 @@ class SkillDynamics {
                            std::to_string(a.cols()) + " (one per transition)");
   }
 
-  void delta(const ConstMatRef& observations, const ConstMatRef& next_observations,
-             Mat& out) const {
+  void delta(const ConstMatRef& observations, const ConstMatRef& next_observations, Mat& out) const {
     if (target_index_.empty())
       out = next_observations - observations;
     else
@@ -476,8 +459,8 @@ class SkillDynamics {
     x = ((x.colwise() - ws.batch_mean).array().colwise() / ws.batch_variance.array()).matrix();
   }
 
-  void build_input(const ConstMatRef& observations, const ConstMatRef& skills, Mat& input,
-                   bool training, Workspace& ws) const {
+  void build_input(const ConstMatRef& observations, const ConstMatRef& skills, Mat& input, bool training,
+                   Workspace& ws) const {
     check_observations(observations, "observations");
     if (skills.rows() != config_.skill_dim)
       throw Error::invalid("SkillDynamics", "skills rows", skills.rows(),

@@ -28,8 +28,7 @@ struct SkillResampling {
     if (!(probability >= 0.0 && probability <= 1.0))
       throw Error::invalid("SkillResampling", "probability", probability, "a value in [0, 1]");
     if (interval_steps < 0)
-      throw Error::invalid("SkillResampling", "interval_steps", interval_steps,
-                           "0 (off) or a positive step count");
+      throw Error::invalid("SkillResampling", "interval_steps", interval_steps, "0 (off) or a positive step count");
   }
 
   bool enabled() const noexcept { return probability > 0.0 || interval_steps > 0; }
@@ -61,9 +60,7 @@ class DiscreteUniformPrior {
 
   explicit DiscreteUniformPrior(int skill_count = 20, SkillResampling resampling = {})
       : skill_count_(skill_count), resampling_(resampling) {
-    if (skill_count < 2)
-      throw Error::invalid("DiscreteUniformPrior", "skill_count", skill_count,
-                           "at least 2 skills");
+    if (skill_count < 2) throw Error::invalid("DiscreteUniformPrior", "skill_count", skill_count, "at least 2 skills");
     resampling_.validate();
   }
 
@@ -120,8 +117,7 @@ class ContinuousUniformPrior {
 
   explicit ContinuousUniformPrior(int skill_dim = 2, SkillResampling resampling = {})
       : skill_dim_(skill_dim), resampling_(resampling) {
-    if (skill_dim < 1)
-      throw Error::invalid("ContinuousUniformPrior", "skill_dim", skill_dim, "at least 1");
+    if (skill_dim < 1) throw Error::invalid("ContinuousUniformPrior", "skill_dim", skill_dim, "at least 1");
     resampling_.validate();
   }
 

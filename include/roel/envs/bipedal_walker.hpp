@@ -17,17 +17,17 @@
 /// world's broad-phase tree that also holds the walker's own fixtures.
 #include <algorithm>
 #include <array>
-#include <limits>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <Eigen/Core>
 #include <box2d/box2d.h>
+#include <Eigen/Core>
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
@@ -47,14 +47,12 @@ struct BipedalWalkerOptions {
 
   void validate(const Terrain& terrain) const {
     if (episode_steps < 1)
-      throw Error::invalid("BipedalWalkerOptions", "episode_steps", episode_steps,
-                           "an integer >= 1");
+      throw Error::invalid("BipedalWalkerOptions", "episode_steps", episode_steps, "an integer >= 1");
     if (start_x_meters) {
       const double x = *start_x_meters;
       if (!(std::isfinite(x) && x >= terrain.ground.front().x && x <= terrain.ground.back().x))
         throw Error::invalid("BipedalWalkerOptions", "start_x_meters", x,
-                             "a position on the terrain, in [" +
-                                 std::to_string(terrain.ground.front().x) + ", " +
+                             "a position on the terrain, in [" + std::to_string(terrain.ground.front().x) + ", " +
                                  std::to_string(terrain.ground.back().x) + "]");
     }
   }
@@ -78,12 +76,11 @@ class BipedalWalker {
 
   /// Gymnasium's observation bounds: angles ±π, speeds ±5, contacts [0, 5], lidar ±1.
   static constexpr std::array<float, observation_dim> observation_high{
-      3.14159265f, 5.f, 5.f, 5.f, 3.14159265f, 5.f, 3.14159265f, 5.f, 5.f, 3.14159265f, 5.f,
-      3.14159265f, 5.f, 5.f, 1.f, 1.f, 1.f, 1.f, 1.f, 1.f, 1.f, 1.f, 1.f, 1.f};
+      3.14159265f, 5.f, 5.f, 5.f, 3.14159265f, 5.f, 3.14159265f, 5.f, 5.f, 3.14159265f, 5.f, 3.14159265f,
+      5.f,         5.f, 1.f, 1.f, 1.f,         1.f, 1.f,         1.f, 1.f, 1.f,         1.f, 1.f};
   static constexpr std::array<float, observation_dim> observation_low{
-      -3.14159265f, -5.f, -5.f, -5.f, -3.14159265f, -5.f, -3.14159265f, -5.f, 0.f,
-      -3.14159265f, -5.f, -3.14159265f, -5.f, 0.f, -1.f, -1.f, -1.f, -1.f, -1.f, -1.f, -1.f,
-      -1.f, -1.f, -1.f};
+      -3.14159265f, -5.f, -5.f, -5.f, -3.14159265f, -5.f, -3.14159265f, -5.f, 0.f,  -3.14159265f, -5.f, -3.14159265f,
+      -5.f,         0.f,  -1.f, -1.f, -1.f,         -1.f, -1.f,         -1.f, -1.f, -1.f,         -1.f, -1.f};
 
   using Options = BipedalWalkerOptions;
 
@@ -102,8 +99,7 @@ class BipedalWalker {
 
   /// The walker on a given terrain (e.g. one built by hand with an obstacle at a known place).
   explicit BipedalWalker(Terrain terrain, Options options = {})
-      : terrain_(std::move(terrain)), options_(std::move(options)),
-        physics_(std::make_unique<Physics>()) {
+      : terrain_(std::move(terrain)), options_(std::move(options)), physics_(std::make_unique<Physics>()) {
     terrain_.validate();
     options_.validate(terrain_);
     build_terrain_shapes();
@@ -187,8 +183,7 @@ class BipedalWalker {
     hull_fixture.filter.categoryBits = 0x0020;
     hull_fixture.filter.maskBits = 0x0001;
     p.hull->CreateFixture(&hull_fixture);
-    p.hull->ApplyForceToCenter(
-        b2Vec2(static_cast<float>(rng.uniform(-initial_random, initial_random)), 0.0f), true);
+    p.hull->ApplyForceToCenter(b2Vec2(static_cast<float>(rng.uniform(-initial_random, initial_random)), 0.0f), true);
 
     const auto leg_fixture = [](const b2PolygonShape& shape) {
       b2FixtureDef fixture;
@@ -208,8 +203,7 @@ class BipedalWalker {
       upper_def.type = b2_dynamicBody;
       // Gym's sign of LEG_DOWN here is "wrong" (the hip anchor is LEG_DOWN below the hull, the
       // leg is placed LEG_DOWN above it); kept: the joint pulls the anchors together.
-      upper_def.position.Set(static_cast<float>(init_x),
-                             static_cast<float>(init_y - leg_h / 2 - leg_down));
+      upper_def.position.Set(static_cast<float>(init_x), static_cast<float>(init_y - leg_h / 2 - leg_down));
       upper_def.angle = static_cast<float>(side * 0.05);
       upper_def.allowSleep = false;
       b2Body* upper = world.CreateBody(&upper_def);
@@ -233,8 +227,7 @@ class BipedalWalker {
 
       b2BodyDef lower_def;
       lower_def.type = b2_dynamicBody;
-      lower_def.position.Set(static_cast<float>(init_x),
-                             static_cast<float>(init_y - leg_h * 3 / 2 - leg_down));
+      lower_def.position.Set(static_cast<float>(init_x), static_cast<float>(init_y - leg_h * 3 / 2 - leg_down));
       lower_def.angle = static_cast<float>(side * 0.05);
       lower_def.allowSleep = false;
       b2Body* lower = world.CreateBody(&lower_def);
@@ -271,14 +264,13 @@ class BipedalWalker {
   StepResult step(ConstVectorRef action) {
     if (!physics_->world) throw Error("BipedalWalker::step: call reset() first");
     if (action.size() != action_dim)
-      throw Error::invalid("BipedalWalker::step", "action.size()", action.size(),
-                           "4 (hip 1, knee 1, hip 2, knee 2)");
+      throw Error::invalid("BipedalWalker::step", "action.size()", action.size(), "4 (hip 1, knee 1, hip 2, knee 2)");
     std::array<float, action_dim> a;
     for (int k = 0; k < action_dim; ++k) {
       a[static_cast<std::size_t>(k)] = action[k];
       if (!std::isfinite(action[k]))
-        throw Error::invalid("BipedalWalker::step", "action[" + std::to_string(k) + "]",
-                             action[k], "a finite number in [-1, 1]");
+        throw Error::invalid("BipedalWalker::step", "action[" + std::to_string(k) + "]", action[k],
+                             "a finite number in [-1, 1]");
     }
     StepResult result = advance(a);
     ++episode_step_;
@@ -306,9 +298,7 @@ class BipedalWalker {
   }
   const b2Body& hull() const { return *checked(physics_->hull); }
   /// Legs in gym's order: [upper 1, lower 1, upper 2, lower 2].
-  const b2Body& leg(int index) const {
-    return *checked(physics_->legs.at(static_cast<std::size_t>(index)));
-  }
+  const b2Body& leg(int index) const { return *checked(physics_->legs.at(static_cast<std::size_t>(index))); }
   /// Joints in gym's order: [hip 1, knee 1, hip 2, knee 2].
   const b2RevoluteJoint& joint(int index) const {
     return *checked(physics_->joints.at(static_cast<std::size_t>(index)));
@@ -326,9 +316,7 @@ class BipedalWalker {
   /// The ground polyline (TERRAIN_LENGTH points), meters.
   const std::vector<TerrainPoint>& ground() const noexcept { return terrain_.ground; }
   /// The obstacle polygons (pit walls, stumps, stairs), meters.
-  const std::vector<TerrainPolygon>& terrain_polygons() const noexcept {
-    return terrain_.polygons;
-  }
+  const std::vector<TerrainPolygon>& terrain_polygons() const noexcept { return terrain_.polygons; }
 
  private:
   /// Gym's ContactDetector: a contact that begins with the hull ends the episode; the lower
@@ -374,8 +362,8 @@ class BipedalWalker {
     std::vector<b2PolygonShape> polygons;
     std::vector<b2AABB> polygon_boxes;
     std::vector<b2EdgeShape> edges;
-    std::vector<float> ground_x;            ///< x of each ground point, as Box2D has it
-    std::vector<int> candidate_polygons;    ///< per-step scratch, reserved once
+    std::vector<float> ground_x;          ///< x of each ground point, as Box2D has it
+    std::vector<int> candidate_polygons;  ///< per-step scratch, reserved once
   };
 
   template <class T>
@@ -389,8 +377,7 @@ class BipedalWalker {
     for (const TerrainPolygon& polygon : terrain_.polygons) {
       std::array<b2Vec2, 4> v;
       for (std::size_t k = 0; k < 4; ++k)
-        v[k].Set(static_cast<float>(polygon.vertices[k].x),
-                 static_cast<float>(polygon.vertices[k].y));
+        v[k].Set(static_cast<float>(polygon.vertices[k].x), static_cast<float>(polygon.vertices[k].y));
       b2PolygonShape shape;
       shape.Set(v.data(), 4);
       b2AABB box;
@@ -427,8 +414,7 @@ class BipedalWalker {
       const double speed = (k % 2 == 0) ? speed_hip : speed_knee;
       const float sign = a > 0.0f ? 1.0f : (a < 0.0f ? -1.0f : 0.0f);
       p.joints[k]->SetMotorSpeed(static_cast<float>(speed) * sign);
-      p.joints[k]->SetMaxMotorTorque(static_cast<float>(motors_torque) *
-                                     std::min(std::abs(a), 1.0f));
+      p.joints[k]->SetMaxMotorTorque(static_cast<float>(motors_torque) * std::min(std::abs(a), 1.0f));
     }
     p.world->Step(static_cast<float>(1.0 / fps), 6 * 30, 2 * 30);
 
@@ -460,8 +446,7 @@ class BipedalWalker {
     double reward = has_prev_shaping_ ? shaping - prev_shaping_ : 0.0;
     prev_shaping_ = shaping;
     has_prev_shaping_ = true;
-    for (float a : action)
-      reward -= 0.00035 * motors_torque * std::min(std::abs(static_cast<double>(a)), 1.0);
+    for (float a : action) reward -= 0.00035 * motors_torque * std::min(std::abs(static_cast<double>(a)), 1.0);
 
     StepResult result;
     if (p.contacts.game_over || pos.x < 0.0f) {
@@ -512,8 +497,7 @@ class BipedalWalker {
       int j = static_cast<int>(std::upper_bound(xs.begin(), xs.end(), x_begin) - xs.begin()) - 1;
       if (j < 0) j = 0;
       for (; j < edge_count; ++j) {
-        const float x_end =
-            input.p1.x + input.maxFraction * (input.p2.x - input.p1.x) + margin;
+        const float x_end = input.p1.x + input.maxFraction * (input.p2.x - input.p1.x) + margin;
         if (xs[static_cast<std::size_t>(j)] > x_end) break;
         if (shapes_.edges[static_cast<std::size_t>(j)].RayCast(&output, input, identity, 0)) {
           input.maxFraction = output.fraction;

@@ -28,8 +28,8 @@
 namespace roel {
 
 struct EncodingRegion {
-  TerrainEncoding low;   ///< per field the smallest value seen (a range's low: the smallest low)
-  TerrainEncoding high;  ///< per field the largest value seen (a range's high: the largest high)
+  TerrainEncoding low;          ///< per field the smallest value seen (a range's low: the smallest low)
+  TerrainEncoding high;         ///< per field the largest value seen (a range's high: the largest high)
   double pit_fraction = 0.0;    ///< share of visited encodings with pits
   double stump_fraction = 0.0;  ///< ... with stumps
   double stair_fraction = 0.0;  ///< ... with stairs

@@ -48,19 +48,16 @@ class Pendulum {
 
   /// Applies torque 2·action[0] (clipped to ±2) for one 0.05 s step.
   StepResult step(ConstVectorRef action) {
-    if (action.size() != action_dim)
-      throw Error::invalid("Pendulum::step", "action size", action.size(), "1");
+    if (action.size() != action_dim) throw Error::invalid("Pendulum::step", "action size", action.size(), "1");
     const double a = static_cast<double>(action[0]);
     // A NaN torque would silently poison the state (and every later observation).
-    if (!std::isfinite(a))
-      throw Error::invalid("Pendulum::step", "action[0]", a, "a finite value in [-1, 1]");
+    if (!std::isfinite(a)) throw Error::invalid("Pendulum::step", "action[0]", a, "a finite value in [-1, 1]");
     const double u = std::clamp(max_torque * a, -max_torque, max_torque);
     const double theta = normalized_angle(angle_);
-    const double cost =
-        theta * theta + 0.1 * angular_velocity_ * angular_velocity_ + 0.001 * u * u;
-    double velocity = angular_velocity_ + (3.0 * gravity / (2.0 * length) * std::sin(angle_) +
-                                           3.0 / (mass * length * length) * u) *
-                                              dt_seconds;
+    const double cost = theta * theta + 0.1 * angular_velocity_ * angular_velocity_ + 0.001 * u * u;
+    double velocity =
+        angular_velocity_ +
+        (3.0 * gravity / (2.0 * length) * std::sin(angle_) + 3.0 / (mass * length * length) * u) * dt_seconds;
     velocity = std::clamp(velocity, -max_speed, max_speed);
     angle_ += velocity * dt_seconds;
     angular_velocity_ = velocity;

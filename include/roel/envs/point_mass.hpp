@@ -91,8 +91,7 @@ struct PointMassEncoding {
     auto in_range = [&](std::string_view key, double value, double lo, double hi) {
       // Written as !(lo <= v <= hi) so that NaN fails too.
       if (!(value >= lo && value <= hi))
-        throw Error::invalid(where, key, value,
-                             "a number in [" + format_number(lo) + ", " + format_number(hi) + "]");
+        throw Error::invalid(where, key, value, "a number in [" + format_number(lo) + ", " + format_number(hi) + "]");
     };
     in_range("box_size", box_size, min_box_size, max_box_size);
     in_range("friction", friction, 0.0, max_friction);
@@ -119,23 +118,20 @@ struct PointMassEncoding {
   PointMassEncoding mutate(Rng& rng) const {
     PointMassEncoding child = *this;
     for (int attempt = 0; attempt < 64 && child == *this; ++attempt) {
-      if (rng.uniform() < 0.5)
-        child.box_size = step(child.box_size, box_size_step, min_box_size, max_box_size, rng);
-      if (rng.uniform() < 0.5)
-        child.friction = step(child.friction, friction_step, 0.0, max_friction, rng);
+      if (rng.uniform() < 0.5) child.box_size = step(child.box_size, box_size_step, min_box_size, max_box_size, rng);
+      if (rng.uniform() < 0.5) child.friction = step(child.friction, friction_step, 0.0, max_friction, rng);
       if (rng.uniform() < 0.5) {
         child.goal.x = step(child.goal.x, goal_centre_step, -1.0, 1.0, rng);
         child.goal.y = step(child.goal.y, goal_centre_step, -1.0, 1.0, rng);
-        child.goal.radius =
-            step(child.goal.radius, goal_radius_step, min_goal_radius, max_goal_radius, rng);
+        child.goal.radius = step(child.goal.radius, goal_radius_step, min_goal_radius, max_goal_radius, rng);
       }
       if (rng.uniform() < 0.5) mutate_walls(child.walls, rng);
     }
     // Every draw above can be clamped to no change only at a bound, and each gene has a free
     // direction, so 64 attempts practically always succeed; this keeps the contract anyway.
     if (child == *this)
-      child.friction = friction < max_friction / 2 ? quantize(friction + friction_step)
-                                                   : quantize(friction - friction_step);
+      child.friction =
+          friction < max_friction / 2 ? quantize(friction + friction_step) : quantize(friction - friction_step);
     return child;
   }
 
@@ -143,9 +139,8 @@ struct PointMassEncoding {
   /// (so encodings that print alike but differ, e.g. in a wall, get different names).
   std::string name() const {
     char text[128];
-    std::snprintf(text, sizeof text, "pm_b%.2f_f%.2f_g%+.2f%+.2fr%.2f_w%zu_%012llx", box_size,
-                  friction, goal.x, goal.y, goal.radius, walls.size(),
-                  static_cast<unsigned long long>(fnv1a(to_json()) & 0xFFFFFFFFFFFFull));
+    std::snprintf(text, sizeof text, "pm_b%.2f_f%.2f_g%+.2f%+.2fr%.2f_w%zu_%012llx", box_size, friction, goal.x, goal.y,
+                  goal.radius, walls.size(), static_cast<unsigned long long>(fnv1a(to_json()) & 0xFFFFFFFFFFFFull));
     return text;
   }
 
@@ -153,12 +148,11 @@ struct PointMassEncoding {
   std::string to_json() const {
     nlohmann::json walls_json = nlohmann::json::array();
     for (const auto& wall : walls)
-      walls_json.push_back({{"orientation", wall.orientation == PointMassWall::Orientation::horizontal
-                                                ? "horizontal"
-                                                : "vertical"},
-                            {"position", wall.position},
-                            {"from", wall.from},
-                            {"to", wall.to}});
+      walls_json.push_back(
+          {{"orientation", wall.orientation == PointMassWall::Orientation::horizontal ? "horizontal" : "vertical"},
+           {"position", wall.position},
+           {"from", wall.from},
+           {"to", wall.to}});
     const nlohmann::json json = {
         {"box_size", box_size},
         {"friction", friction},
@@ -183,8 +177,8 @@ struct PointMassEncoding {
       if (!j.is_object()) throw Error::invalid(where, key, j.dump(), "a JSON object");
       for (const auto& item : j.items())
         if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end())
-          throw Error::invalid(where, key.empty() ? item.key() : key + "." + item.key(),
-                               item.value().dump(), "no such key");
+          throw Error::invalid(where, key.empty() ? item.key() : key + "." + item.key(), item.value().dump(),
+                               "no such key");
       return j;
     };
     auto number = [&](const nlohmann::json& j, const std::string& key, const std::string& path) {
@@ -198,8 +192,7 @@ struct PointMassEncoding {
     enc.friction = number(json, "friction", "friction");
     if (!json.contains("goal")) throw Error::invalid(where, "goal", "(missing)", "an object {x, y, radius}");
     const auto& goal = object(json.at("goal"), "goal", {"x", "y", "radius"});
-    enc.goal = {number(goal, "x", "goal.x"), number(goal, "y", "goal.y"),
-                number(goal, "radius", "goal.radius")};
+    enc.goal = {number(goal, "x", "goal.x"), number(goal, "y", "goal.y"), number(goal, "radius", "goal.radius")};
     if (json.contains("walls")) {
       const auto& walls = json.at("walls");
       if (!walls.is_array()) throw Error::invalid(where, "walls", walls.dump(), "an array of walls");
@@ -213,8 +206,7 @@ struct PointMassEncoding {
         else if (orientation == "vertical")
           wall.orientation = PointMassWall::Orientation::vertical;
         else
-          throw Error::invalid(where, key + ".orientation",
-                               orientation.is_null() ? "(missing)" : orientation.dump(),
+          throw Error::invalid(where, key + ".orientation", orientation.is_null() ? "(missing)" : orientation.dump(),
                                "\"horizontal\" or \"vertical\"");
         wall.position = number(w, "position", key + ".position");
         wall.from = number(w, "from", key + ".from");
@@ -239,8 +231,8 @@ struct PointMassEncoding {
     const double choice = rng.uniform();
     if (walls.empty() || (choice < 1.0 / 3.0 && walls.size() < max_walls)) {
       PointMassWall wall;
-      wall.orientation = rng.uniform() < 0.5 ? PointMassWall::Orientation::horizontal
-                                             : PointMassWall::Orientation::vertical;
+      wall.orientation =
+          rng.uniform() < 0.5 ? PointMassWall::Orientation::horizontal : PointMassWall::Orientation::vertical;
       wall.position = quantize(rng.uniform(-0.8, 0.8));
       const double centre = rng.uniform(-0.6, 0.6);
       const double half = rng.uniform(min_wall_length, max_new_wall_length / 2);
@@ -282,8 +274,8 @@ inline double distance(const PointMassEncoding& a, const PointMassEncoding& b) {
   auto features = [](const PointMassEncoding& e) {
     double length = 0.0;
     for (const auto& wall : e.walls) length += wall.to - wall.from;
-    return std::array<double, 7>{e.box_size, e.friction, e.goal.x, e.goal.y, e.goal.radius,
-                                 static_cast<double>(e.walls.size()), length};
+    return std::array<double, 7>{
+        e.box_size, e.friction, e.goal.x, e.goal.y, e.goal.radius, static_cast<double>(e.walls.size()), length};
   };
   const auto fa = features(a), fb = features(b);
   double sum = 0.0;
@@ -335,12 +327,9 @@ class PointMass {
                         static_cast<float>(encoding_.goal.y) * half_size_);
     goal_radius_ = static_cast<float>(encoding_.goal.radius) * half_size_;
     for (const auto& wall : encoding_.walls) {
-      const WorldWall w{static_cast<float>(wall.position) * half_size_,
-                        static_cast<float>(wall.from) * half_size_,
+      const WorldWall w{static_cast<float>(wall.position) * half_size_, static_cast<float>(wall.from) * half_size_,
                         static_cast<float>(wall.to) * half_size_};
-      (wall.orientation == PointMassWall::Orientation::vertical ? vertical_walls_
-                                                                : horizontal_walls_)
-          .push_back(w);
+      (wall.orientation == PointMassWall::Orientation::vertical ? vertical_walls_ : horizontal_walls_).push_back(w);
     }
     observation_.setZero();
   }
@@ -367,11 +356,9 @@ class PointMass {
   /// the box. Throws `roel::Error` on a wrong-sized or non-finite action, or when no episode
   /// is running (before `reset`, after termination or truncation).
   StepResult step(ConstVectorRef action) {
-    if (action.size() != action_dim)
-      throw Error::invalid("PointMass::step", "action size", action.size(), "2");
+    if (action.size() != action_dim) throw Error::invalid("PointMass::step", "action size", action.size(), "2");
     if (!std::isfinite(action[0]) || !std::isfinite(action[1]))
-      throw Error::invalid("PointMass::step", "action",
-                           std::to_string(action[0]) + ", " + std::to_string(action[1]),
+      throw Error::invalid("PointMass::step", "action", std::to_string(action[0]) + ", " + std::to_string(action[1]),
                            "finite numbers");
     if (!running_) throw Error("PointMass::step: no episode running; call reset() first");
 
@@ -412,8 +399,7 @@ class PointMass {
 
   // Moves `from` by `delta` along one axis; `across` is the other coordinate, which decides
   // whether a wall's extent covers the path. Stops short of the nearest wall crossed.
-  static float move_along(float from, float delta, float across,
-                          const std::vector<WorldWall>& walls) noexcept {
+  static float move_along(float from, float delta, float across, const std::vector<WorldWall>& walls) noexcept {
     float to = from + delta;
     for (const auto& w : walls) {
       if (across < w.lo || across > w.hi) continue;

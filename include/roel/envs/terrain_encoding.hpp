@@ -53,7 +53,8 @@ template <>
 struct roel::SettingCodec<roel::TerrainRange> {
   static nlohmann::json to_json(const TerrainRange& r) { return nlohmann::json::array({r.low, r.high}); }
   static TerrainRange from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
-    if (!v.is_array() || (v.size() != 0 && v.size() != 2)) throw Error::invalid(where, key, v.dump(), "[low, high] or []");
+    if (!v.is_array() || (v.size() != 0 && v.size() != 2))
+      throw Error::invalid(where, key, v.dump(), "[low, high] or []");
     if (v.empty()) return {};
     const auto number = [&](const nlohmann::json& x) {
       const double d = SettingCodec<double>::from_json(x, where, key);
@@ -192,8 +193,7 @@ struct TerrainEncoding {
   void validate(std::string_view where) const {
     if (!(ground_roughness >= 0.0 && ground_roughness <= max_ground_roughness))
       throw Error::invalid(where, "ground_roughness", ground_roughness, "a number in [0, 10]");
-    const auto check = [&](std::string_view key, const TerrainRange& r, double max,
-                           bool integer) {
+    const auto check = [&](std::string_view key, const TerrainRange& r, double max, bool integer) {
       const auto shown = format_range(r);
       std::ostringstream expected;
       expected << "[low, high] with 0 <= low <= high <= " << max;
@@ -217,25 +217,19 @@ struct TerrainEncoding {
       for (int k = 0; k < 3; ++k)
         if (!ranges[k]->configured())
           throw Error::invalid(where, keys[k], format_range(*ranges[k]),
-                               std::string("a non-zero range: ") + std::string(type) +
-                                   " need all of " + std::string(keys[0]) + ", " +
-                                   std::string(keys[1]) + ", " + std::string(keys[2]) +
+                               std::string("a non-zero range: ") + std::string(type) + " need all of " +
+                                   std::string(keys[0]) + ", " + std::string(keys[1]) + ", " + std::string(keys[2]) +
                                    " set, or all [0, 0] for none");
     };
-    all_or_none("stumps", {"stump_width", "stump_height", "stump_float"},
-                {&stump_width, &stump_height, &stump_float});
-    all_or_none("stairs", {"stair_height", "stair_width", "stair_steps"},
-                {&stair_height, &stair_width, &stair_steps});
+    all_or_none("stumps", {"stump_width", "stump_height", "stump_float"}, {&stump_width, &stump_height, &stump_float});
+    all_or_none("stairs", {"stair_height", "stair_width", "stair_steps"}, {&stair_height, &stair_width, &stair_steps});
     // A 0-step stump never ends (POET's counter skips 0) and a 0-wide stair divides by zero.
     if (has_stumps() && stump_width.low < 1.0)
-      throw Error::invalid(where, "stump_width", format_range(stump_width),
-                           "low >= 1 when stumps are configured");
+      throw Error::invalid(where, "stump_width", format_range(stump_width), "low >= 1 when stumps are configured");
     if (has_stairs() && stair_width.low < 1.0)
-      throw Error::invalid(where, "stair_width", format_range(stair_width),
-                           "low >= 1 when stairs are configured");
+      throw Error::invalid(where, "stair_width", format_range(stair_width), "low >= 1 when stairs are configured");
     if (has_stairs() && stair_steps.low < 1.0)
-      throw Error::invalid(where, "stair_steps", format_range(stair_steps),
-                           "low >= 1 when stairs are configured");
+      throw Error::invalid(where, "stair_steps", format_range(stair_steps), "low >= 1 when stairs are configured");
   }
 
   /// A child encoding, as POET's `Reproducer.mutate` makes it, for every enabled category:
@@ -347,7 +341,6 @@ struct TerrainEncoding {
   friend bool operator==(const TerrainEncoding&, const TerrainEncoding&) = default;
 
  private:
-
   /// numpy's np.round(x, 1): x·10 rounded half to even, divided by 10.
   static double round_to_tenth(double x) { return std::nearbyint(x * 10.0) / 10.0; }
 
@@ -355,8 +348,8 @@ struct TerrainEncoding {
   /// {+increment, 0, −increment} (rounded to 0.1) that keeps low in [defaults.low, max],
   /// high in [defaults.high, max], low + interval <= high and changes something, uniformly;
   /// unchanged when none is valid.
-  static TerrainRange step_range(Rng& rng, const TerrainRange& range, TerrainRange defaults,
-                                 double interval, double increment, double max) {
+  static TerrainRange step_range(Rng& rng, const TerrainRange& range, TerrainRange defaults, double interval,
+                                 double increment, double max) {
     if (!range.configured()) return defaults;
     std::array<TerrainRange, 8> choices{};
     int count = 0;

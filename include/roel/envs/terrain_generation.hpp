@@ -65,10 +65,10 @@ enum class ObstacleKind { pit, stump, stairs };
 /// encoding) — what tests check against the encoding's ranges and what a log can show.
 struct ObstaclePlacement {
   ObstacleKind kind = ObstacleKind::pit;
-  int ground_index = 0;  ///< index of the ground point where it starts
-  double gap = 0.0;      ///< pit: width 1 + U(pit_gap)
-  double width = 0.0;    ///< stump: randint(stump_width); stairs: randint(stair_width)
-  double height = 0.0;   ///< stump: U(stump_height); stairs: U(stair_height)
+  int ground_index = 0;       ///< index of the ground point where it starts
+  double gap = 0.0;           ///< pit: width 1 + U(pit_gap)
+  double width = 0.0;         ///< stump: randint(stump_width); stairs: randint(stair_width)
+  double height = 0.0;        ///< stump: U(stump_height); stairs: U(stair_height)
   double float_height = 0.0;  ///< stump: randint(stump_float)
   int slope = 0;              ///< stairs: +1 up, −1 down
   int steps = 0;              ///< stairs: randint(stair_steps)
@@ -97,8 +97,8 @@ struct Terrain {
     if (ground.empty()) return walker::terrain_height;
     if (x <= ground.front().x) return ground.front().y;
     if (x >= ground.back().x) return ground.back().y;
-    const auto it = std::upper_bound(ground.begin(), ground.end(), x,
-                                     [](double v, const TerrainPoint& p) { return v < p.x; });
+    const auto it =
+        std::upper_bound(ground.begin(), ground.end(), x, [](double v, const TerrainPoint& p) { return v < p.x; });
     const TerrainPoint& b = *it;
     const TerrainPoint& a = *(it - 1);
     if (b.x == a.x) return b.y;
@@ -108,12 +108,10 @@ struct Terrain {
   /// Throws `roel::Error` unless the ground has at least 2 points, x increases and every
   /// number is finite — what the walker needs of a hand-built terrain.
   void validate() const {
-    if (ground.size() < 2)
-      throw Error::invalid("Terrain", "ground", ground.size(), "at least 2 points");
+    if (ground.size() < 2) throw Error::invalid("Terrain", "ground", ground.size(), "at least 2 points");
     for (std::size_t i = 0; i < ground.size(); ++i) {
       if (!std::isfinite(ground[i].x) || !std::isfinite(ground[i].y))
-        throw Error::invalid("Terrain", "ground[" + std::to_string(i) + "]", ground[i].x,
-                             "finite coordinates");
+        throw Error::invalid("Terrain", "ground[" + std::to_string(i) + "]", ground[i].x, "finite coordinates");
       if (i > 0 && !(ground[i].x > ground[i - 1].x))
         throw Error::invalid("Terrain", "ground[" + std::to_string(i) + "].x", ground[i].x,
                              "x increasing along the ground (no zero-length edges)");
@@ -121,8 +119,7 @@ struct Terrain {
     for (std::size_t i = 0; i < polygons.size(); ++i)
       for (const auto& v : polygons[i].vertices)
         if (!std::isfinite(v.x) || !std::isfinite(v.y))
-          throw Error::invalid("Terrain", "polygons[" + std::to_string(i) + "]", v.x,
-                               "finite coordinates");
+          throw Error::invalid("Terrain", "polygons[" + std::to_string(i) + "]", v.x, "finite coordinates");
   }
 };
 
@@ -200,10 +197,8 @@ inline Terrain generate_terrain(const TerrainEncoding& encoding, std::uint64_t t
       const double ceiling = std::ceil(pit_gap);
       counter = static_cast<int>(ceiling);
       pit_diff = ceiling - pit_gap;
-      const std::array<TerrainPoint, 4> wall{{{x, y},
-                                              {x + terrain_step, y},
-                                              {x + terrain_step, y - 4 * terrain_step},
-                                              {x, y - 4 * terrain_step}}};
+      const std::array<TerrainPoint, 4> wall{
+          {{x, y}, {x + terrain_step, y}, {x + terrain_step, y - 4 * terrain_step}, {x, y - 4 * terrain_step}}};
       add_polygon(ObstacleKind::pit, wall);
       std::array<TerrainPoint, 4> far_wall = wall;
       for (auto& p : far_wall) p.x += terrain_step * pit_gap;
@@ -224,16 +219,14 @@ inline Terrain generate_terrain(const TerrainEncoding& encoding, std::uint64_t t
       }
     } else if (state == stump && oneshot) {
       const double stump_width = detail::randint(rng, encoding.stump_width);
-      const double stump_height =
-          rng.uniform(encoding.stump_height.low, encoding.stump_height.high);
+      const double stump_height = rng.uniform(encoding.stump_height.low, encoding.stump_height.high);
       const double stump_float = detail::randint(rng, encoding.stump_float);
       counter = static_cast<int>(stump_width);
       const double bottom = y + stump_float * terrain_step;
       const double top = y + stump_height * terrain_step + stump_float * terrain_step;
-      add_polygon(ObstacleKind::stump, {{{x, bottom},
-                                         {x + stump_width * terrain_step, bottom},
-                                         {x + stump_width * terrain_step, top},
-                                         {x, top}}});
+      add_polygon(
+          ObstacleKind::stump,
+          {{{x, bottom}, {x + stump_width * terrain_step, bottom}, {x + stump_width * terrain_step, top}, {x, top}}});
       ObstaclePlacement placement;
       placement.kind = ObstacleKind::stump;
       placement.ground_index = i;
@@ -252,8 +245,7 @@ inline Terrain generate_terrain(const TerrainEncoding& encoding, std::uint64_t t
         const double right = x + ((1 + s) * stair_width) * terrain_step;
         const double upper = y + (s * stair_height * stair_slope) * terrain_step;
         const double lower = y + (-stair_height + s * stair_height * stair_slope) * terrain_step;
-        add_polygon(ObstacleKind::stairs, {{{left, upper}, {right, upper}, {right, lower},
-                                            {left, lower}}});
+        add_polygon(ObstacleKind::stairs, {{{left, upper}, {right, upper}, {right, lower}, {left, lower}}});
       }
       counter = stair_steps * static_cast<int>(stair_width) + 1;
       ObstaclePlacement placement;

@@ -19,10 +19,10 @@ namespace roel::eval {
 
 /// Per-step prediction error over a set of skills, for each observation entry studied.
 struct DynamicsErrorCurve {
-  std::vector<int> dimensions;             ///< observation entries
-  std::vector<std::vector<double>> mean;   ///< [entry][t]: mean over skills of the skill's mean |error|
-  std::vector<std::vector<double>> sd;     ///< [entry][t]: SD over skills (0 with one skill)
-  std::vector<int> skills_at_step;         ///< [t]: skills that still had an episode running at t
+  std::vector<int> dimensions;            ///< observation entries
+  std::vector<std::vector<double>> mean;  ///< [entry][t]: mean over skills of the skill's mean |error|
+  std::vector<std::vector<double>> sd;    ///< [entry][t]: SD over skills (0 with one skill)
+  std::vector<int> skills_at_step;        ///< [t]: skills that still had an episode running at t
   /// The mean of `mean[entry]` over all steps (one number per entry, for tables).
   double overall(std::size_t entry) const {
     if (mean[entry].empty()) return 0.0;
@@ -48,7 +48,8 @@ std::vector<std::vector<double>> skill_prediction_error(const Dynamics& dynamics
     }
     const auto it = std::find(predicted.begin(), predicted.end(), d);
     if (it == predicted.end())
-      throw Error::invalid("skill_prediction_error", "dimension", d, "an observation entry the skill dynamics predicts");
+      throw Error::invalid("skill_prediction_error", "dimension", d,
+                           "an observation entry the skill dynamics predicts");
     rows.push_back(static_cast<int>(it - predicted.begin()));
   }
   std::size_t longest = 0;

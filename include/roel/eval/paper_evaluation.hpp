@@ -26,10 +26,10 @@
 namespace roel::eval {
 
 struct PaperEvaluationOptions {
-  int episodes = 100;          ///< episodes per skill (paper: 100)
-  int dynamics_skills = 5;     ///< skills whose dynamics error is measured (paper: 5 random)
-  int max_steps = 0;           ///< cut episodes at this many steps (0: the walker's 2000)
-  std::uint64_t seed = 0;      ///< terrains, resets and the choice of dynamics skills
+  int episodes = 100;                ///< episodes per skill (paper: 100)
+  int dynamics_skills = 5;           ///< skills whose dynamics error is measured (paper: 5 random)
+  int max_steps = 0;                 ///< cut episodes at this many steps (0: the walker's 2000)
+  std::uint64_t seed = 0;            ///< terrains, resets and the choice of dynamics skills
   std::uint64_t encoding_index = 0;  ///< which terrain of the evaluation (a stream id)
   /// Observation entries of figure 4: [2] hull x-velocity, [3] y-velocity, [0] angle.
   std::vector<int> dimensions{2, 3, 0};
@@ -65,7 +65,8 @@ struct PaperEvaluation {
   /// figure 3's dispersion, figure 4's mean error per entry, and what the skills do — how far
   /// they go (hull x, m) and whether they meet the terrain.
   nlohmann::json summary() const {
-    nlohmann::json s{{"dispersion_of_skill_means", dispersion_of_means(skill_returns)}, {"dynamics_skills", dynamics_skills}};
+    nlohmann::json s{{"dispersion_of_skill_means", dispersion_of_means(skill_returns)},
+                     {"dynamics_skills", dynamics_skills}};
     for (std::size_t d = 0; d < dynamics_error.dimensions.size(); ++d)
       s["dynamics_error_" + entry_name(dynamics_error.dimensions[d])] = dynamics_error.overall(d);
     s["mean_episode_length"] = std::accumulate(mean_episode_length.begin(), mean_episode_length.end(), 0.0) /
@@ -95,8 +96,8 @@ inline std::vector<int> choose_dynamics_skills(int skill_count, int count, std::
 /// seed and stream meets the same terrains (the paper's evaluation, `roel select`).
 template <class Policy>
 SkillEpisodes skill_episodes_on(const Policy& sac, int k, int skill_count, const TerrainEncoding& encoding,
-                                int episodes, std::uint64_t seed, std::uint64_t stream,
-                                bool keep_observations = false, int max_steps = 0) {
+                                int episodes, std::uint64_t seed, std::uint64_t stream, bool keep_observations = false,
+                                int max_steps = 0) {
   const auto id = static_cast<std::uint64_t>(k);
   Rng rng = Rng::stream(seed, {stream, id}, Purpose::evaluation);
   Rng terrain = Rng::stream(seed, {stream, id}, Purpose::terrain);

@@ -48,7 +48,7 @@ struct SkillPlannerConfig {
   int refine_steps = 10;       ///< refinements of the plan before it is executed (reference: 10)
   double mppi_gamma = 10.0;    ///< γ of the MPPI weights (reference: 10)
   double exploration = 0.05;   ///< share of the uniform mixed into every refined step distribution
-  double state_clip = 3.0;     ///< σ of the training states a predicted state may stray (0: unbounded; see bound_states)
+  double state_clip = 3.0;  ///< σ of the training states a predicted state may stray (0: unbounded; see bound_states)
 
   void validate(const std::string& where = "SkillPlannerConfig") const {
     if (planning_horizon < 1) throw Error::invalid(where, "planning_horizon", planning_horizon, "at least 1 skill");
@@ -60,7 +60,8 @@ struct SkillPlannerConfig {
     if (!(exploration >= 0.0 && exploration <= 1.0))
       throw Error::invalid(where, "exploration", exploration, "a share in [0, 1]");
     if (!(state_clip >= 0.0 && std::isfinite(state_clip)))
-      throw Error::invalid(where, "state_clip", state_clip, "0 (unbounded) or a positive number of standard deviations");
+      throw Error::invalid(where, "state_clip", state_clip,
+                           "0 (unbounded) or a positive number of standard deviations");
   }
   /// The settings as a table, f(key, &SkillPlannerConfig::member, help): the JSON below and
   /// the command's --planner.* options both come from it.
@@ -112,9 +113,7 @@ class SkillPlanner {
   }
 
   /// Forgets the plan (a new episode): every step's distribution uniform.
-  void reset() {
-    plan_.assign(static_cast<std::size_t>(config_.planning_horizon), uniform());
-  }
+  void reset() { plan_.assign(static_cast<std::size_t>(config_.planning_horizon), uniform()); }
 
   /// Refines the plan from `observation` with `task` and returns the skill to execute now; then
   /// shifts the plan (call once per primitive_horizon steps). `predicted_return`, when given,
@@ -162,7 +161,8 @@ class SkillPlanner {
       for (int t = 0; t < config_.primitive_horizon; ++t) {
         const Matrix predicted = dynamics_->predict_next(state, z);
         next = state;  // entries the dynamics does not predict are held
-        for (std::size_t d = 0; d < predicted_.size(); ++d) next.row(predicted_[d]) = predicted.row(static_cast<Eigen::Index>(d));
+        for (std::size_t d = 0; d < predicted_.size(); ++d)
+          next.row(predicted_[d]) = predicted.row(static_cast<Eigen::Index>(d));
         if (low_.size() > 0) next = next.cwiseMax(low_.replicate(1, c)).cwiseMin(high_.replicate(1, c));
         task(state, next, reward);
         returns += reward;

@@ -120,7 +120,8 @@ template <class Policy, class MakeEnv>
 SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episodes, MakeEnv&& make_env, Rng& rng,
                             bool keep_observations = false, int max_steps = 0) {
   if (skill.size() != sac.skill_dim())
-    throw Error::invalid("rollout_skill", "skill width", skill.size(), "the policy's skill_dim " + std::to_string(sac.skill_dim()));
+    throw Error::invalid("rollout_skill", "skill width", skill.size(),
+                         "the policy's skill_dim " + std::to_string(sac.skill_dim()));
   return rollout_skills(
       sac, episodes, std::forward<MakeEnv>(make_env), rng,
       [&skill](int, int, ConstVectorRef, Eigen::Ref<Vector> z) { z = skill; }, keep_observations, max_steps);
@@ -128,7 +129,8 @@ SkillEpisodes rollout_skill(const Policy& sac, ConstVectorRef skill, int episode
 
 /// The one-hot skill vector e_k of a discrete prior with `count` skills.
 inline Vector one_hot_skill(int k, int count) {
-  if (k < 0 || k >= count) throw Error::invalid("skill", "skill", k, "an index in [0, " + std::to_string(count - 1) + "]");
+  if (k < 0 || k >= count)
+    throw Error::invalid("skill", "skill", k, "an index in [0, " + std::to_string(count - 1) + "]");
   Vector z = Vector::Zero(count);
   z[k] = 1.0f;
   return z;

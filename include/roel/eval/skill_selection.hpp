@@ -27,7 +27,8 @@ std::vector<double> demonstration_log_likelihoods(const Dynamics& dynamics, int 
   if (observations.rows() != dynamics.observation_dim())
     throw Error::invalid("demonstration", "observation width", observations.rows(),
                          std::to_string(dynamics.observation_dim()) + " entries per step");
-  if (observations.cols() < 2) throw Error::invalid("demonstration", "steps", observations.cols(), "at least 2 observations");
+  if (observations.cols() < 2)
+    throw Error::invalid("demonstration", "steps", observations.cols(), "at least 2 observations");
   const Eigen::Index n = observations.cols() - 1;
   std::vector<double> out;
   typename Dynamics::Workspace ws;
@@ -115,8 +116,9 @@ rl::SacLearner<Env, rl::ExtrinsicReward, FixedSkill> fine_tuning_learner(const S
       for (int x : w) out += (out.empty() ? "" : " ") + std::to_string(x);
       return out;
     };
-    throw Error::invalid("fine_tuning_learner", "actor_hidden", widths(config.sac.actor_hidden),
-                         "the skill's actor widths " + widths(source.config().actor_hidden) + " (its policy is copied)");
+    throw Error::invalid(
+        "fine_tuning_learner", "actor_hidden", widths(config.sac.actor_hidden),
+        "the skill's actor widths " + widths(source.config().actor_hidden) + " (its policy is copied)");
   }
   config.warmup_steps = 0;
   rl::SacLearner<Env, rl::ExtrinsicReward, FixedSkill> learner(config, init, rl::ExtrinsicReward{},

@@ -18,8 +18,8 @@
 /// Scheduling is dynamic, largest first: jobs are ordered by cost (training steps before
 /// evaluation cells), each idle worker gets the next one — among jobs of equal cost preferably
 /// one whose agent it already holds, so one agent's cells gather on few workers — and rank 0
-/// itself runs jobs on a second thread while its main thread serves the workers. Results come back in job order, so a run
-/// equals SerialExecutor's bit for bit, on any number of ranks.
+/// itself runs jobs on a second thread while its main thread serves the workers. Results come back in job order, so a
+/// run equals SerialExecutor's bit for bit, on any number of ranks.
 ///
 /// Within a rank, the job gets `lanes_per_rank` lanes (exec/lanes.hpp): ranks × lanes cores.
 ///
@@ -62,9 +62,9 @@
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/exec/jobs.hpp"
 #include "roel/exec/lanes.hpp"
 #include "roel/io/safetensors.hpp"
-#include "roel/exec/jobs.hpp"
 
 #ifdef EIGEN_USE_BLAS
 extern "C" void openblas_set_num_threads(int);
@@ -293,8 +293,9 @@ class MpiExecutor {
   /// Runs POET jobs across the ranks (rank 0 only), results in job order.
   template <class Env, class Agent>
   std::vector<PoetJobResult<Agent>> run_jobs(std::vector<PoetJob<Env, Agent>>& jobs) {
-    if (rank_ != 0) throw Error("MpiExecutor::run_jobs: called on rank " + std::to_string(rank_) +
-                                ", expected rank 0 (the other ranks call serve)");
+    if (rank_ != 0)
+      throw Error("MpiExecutor::run_jobs: called on rank " + std::to_string(rank_) +
+                  ", expected rank 0 (the other ranks call serve)");
     const std::size_t n = jobs.size();
     std::vector<PoetJobResult<Agent>> results(n);
     std::vector<std::exception_ptr> errors(n);
@@ -307,7 +308,8 @@ class MpiExecutor {
         std::unique_ptr<exec::LanePool> lanes;
         if (config_.lanes_per_rank > 1) lanes = std::make_unique<exec::LanePool>(config_.lanes_per_rank);
         const exec::LaneScope scope(lanes.get());
-        for (auto i = queue.take([](std::size_t) { return false; }); i; i = queue.take([](std::size_t) { return false; })) {
+        for (auto i = queue.take([](std::size_t) { return false; }); i;
+             i = queue.take([](std::size_t) { return false; })) {
           try {
             results[*i] = run_poet_job(jobs[*i]);
           } catch (...) {
@@ -333,7 +335,7 @@ class MpiExecutor {
   /// Executes jobs from rank 0 until it stops the workers (ranks ≠ 0). `template_agent` must be
   /// configured as rank 0's agents are (same program, same settings): states load into copies.
   template <EvolvableEnvironment Env, class Agent>
-    requires Learner<Agent, Env>
+  requires Learner<Agent, Env>
   void serve(const Agent& template_agent) {
     if (rank_ == 0) throw Error("MpiExecutor::serve: called on rank 0, which runs the POET loop");
     using Encoding = typename Env::Encoding;
@@ -361,11 +363,15 @@ class MpiExecutor {
       try {
         for (const auto& key : header.at("evict")) cache.erase(key.get<std::uint64_t>());
         const std::uint64_t key = header.at("agent").get<std::uint64_t>();
-        if (!payload.empty()) cache.insert_or_assign(key, mpi_detail::deserialize_agent(template_agent, payload, where));
+        if (!payload.empty())
+          cache.insert_or_assign(key, mpi_detail::deserialize_agent(template_agent, payload, where));
         const auto it = cache.find(key);
         if (it == cache.end()) throw Error(where + ": agent state " + std::to_string(key) + " is not cached here");
-        PoetJob<Env, Agent> job{&it->second, nullptr, Encoding::from_json(header.at("encoding").get<std::string>()),
-                                header.at("terrain_seed").get<std::uint64_t>(), header.at("training_steps").get<int>(),
+        PoetJob<Env, Agent> job{&it->second,
+                                nullptr,
+                                Encoding::from_json(header.at("encoding").get<std::string>()),
+                                header.at("terrain_seed").get<std::uint64_t>(),
+                                header.at("training_steps").get<int>(),
                                 mpi_detail::rng_from_json(header.at("training")),
                                 mpi_detail::rng_from_json(header.at("evaluation"))};
         const auto start = std::chrono::steady_clock::now();
@@ -407,7 +413,8 @@ class MpiExecutor {
         order_[i] = i;
         costs_[i] = cost(i);
       }
-      std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) { return costs_[a] > costs_[b]; });
+      std::stable_sort(order_.begin(), order_.end(),
+                       [&](std::size_t a, std::size_t b) { return costs_[a] > costs_[b]; });
     }
     /// The first job left, or among the jobs of its cost the first one that `preferred` accepts.
     template <class Preferred>
@@ -570,11 +577,12 @@ class MpiExecutor {
       const auto& job = jobs[i];
       char limit[32];
       std::snprintf(limit, sizeof limit, "%g", config_.job_timeout_seconds);
-      throw Error("MpiExecutor: rank " + std::to_string(w) + " has not returned job " + std::to_string(i) + " (" +
-                  (job.training_steps > 0 ? std::to_string(job.training_steps) + " training steps" : std::string("a score")) +
-                  ") after " + std::to_string(static_cast<long long>(held)) + " s, more than job_timeout_seconds = " +
-                  limit + " s: taken as hung. The run directory's latest checkpoint "
-                  "is complete; resume from it, on any number of ranks (the MPI job is aborted)");
+      throw Error(
+          "MpiExecutor: rank " + std::to_string(w) + " has not returned job " + std::to_string(i) + " (" +
+          (job.training_steps > 0 ? std::to_string(job.training_steps) + " training steps" : std::string("a score")) +
+          ") after " + std::to_string(static_cast<long long>(held)) + " s, more than job_timeout_seconds = " + limit +
+          " s: taken as hung. The run directory's latest checkpoint "
+          "is complete; resume from it, on any number of ranks (the MPI job is aborted)");
     }
   }
 
@@ -598,8 +606,8 @@ class MpiExecutor {
   void check(int code, const std::string& what) {
     if (code == MPI_SUCCESS) return;
     mpi_detail::communication_failed() = true;
-    throw Error("MpiExecutor rank " + std::to_string(rank_) + ": " + what + " failed: " +
-                mpi_detail::error_text(code) + " (a rank died?). The run directory's latest checkpoint is complete; "
+    throw Error("MpiExecutor rank " + std::to_string(rank_) + ": " + what + " failed: " + mpi_detail::error_text(code) +
+                " (a rank died?). The run directory's latest checkpoint is complete; "
                 "resume from it on any number of ranks");
   }
 

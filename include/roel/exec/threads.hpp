@@ -114,7 +114,8 @@ class ThreadExecutor {
         lane_count = lanes_;
         ++active_;
       }
-      if (lane_count > 1 && (!lanes || lanes->size() != lane_count)) lanes = std::make_unique<exec::LanePool>(lane_count);
+      if (lane_count > 1 && (!lanes || lanes->size() != lane_count))
+        lanes = std::make_unique<exec::LanePool>(lane_count);
       const exec::LaneScope scope(lane_count > 1 ? lanes.get() : nullptr);
       std::size_t finished = 0;
       for (std::size_t i = next_.fetch_add(1); i < count; i = next_.fetch_add(1)) {

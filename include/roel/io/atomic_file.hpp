@@ -29,15 +29,13 @@ inline std::string read_file(const std::filesystem::path& path) {
 }
 
 inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
-  const std::filesystem::path directory =
-      path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const std::filesystem::path directory = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   // Built by appends: GCC 12 warns falsely (-Wrestrict) on chained string operator+.
   std::string name(".");
   name.append(path.filename().string()).append(".tmp.XXXXXX");
   std::string temporary = (directory / name).string();
   const int fd = ::mkstemp(temporary.data());
-  if (fd < 0)
-    throw Error(path.string() + ": cannot create a temporary file: " + std::strerror(errno));
+  if (fd < 0) throw Error(path.string() + ": cannot create a temporary file: " + std::strerror(errno));
   auto fail = [&](const char* what) {
     const std::string reason = std::strerror(errno);
     ::close(fd);

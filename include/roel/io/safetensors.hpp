@@ -80,7 +80,8 @@ inline std::string serialize_safetensors(const TensorFile& file) {
   std::uint64_t offset = 0;
   for (const auto& t : file.tensors) {
     if (t.name.empty() || t.name == "__metadata__")
-      throw Error::invalid("safetensors", "tensor name", '"' + t.name + '"', "a non-empty name other than __metadata__");
+      throw Error::invalid("safetensors", "tensor name", '"' + t.name + '"',
+                           "a non-empty name other than __metadata__");
     if (static_cast<std::int64_t>(t.data.size()) != t.element_count())
       throw Error::invalid("safetensors", t.name, t.data.size(), "as many values as the shape holds");
     if (header.contains(t.name)) throw Error::invalid("safetensors", "tensor name", t.name, "unique names");
@@ -136,8 +137,7 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
       }
       continue;
     }
-    if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") ||
-        !entry.contains("data_offsets"))
+    if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") || !entry.contains("data_offsets"))
       throw fail("tensor '" + name + "' lacks dtype, shape or data_offsets");
     if (entry["dtype"] != "F32")
       throw fail("tensor '" + name + "' has dtype " + entry["dtype"].dump() + ", roel reads only F32");
@@ -161,12 +161,11 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
     const std::uint64_t begin = offsets[0].get<std::uint64_t>();
     const std::uint64_t end = offsets[1].get<std::uint64_t>();
     if (begin > end || end > data_size)
-      throw fail("tensor '" + name + "' data_offsets [" + std::to_string(begin) + ", " +
-                 std::to_string(end) + "] lie outside the " + std::to_string(data_size) +
-                 " data bytes (truncated?)");
+      throw fail("tensor '" + name + "' data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
+                 "] lie outside the " + std::to_string(data_size) + " data bytes (truncated?)");
     if (end - begin != 4 * count)
-      throw fail("tensor '" + name + "' holds " + std::to_string(end - begin) +
-                 " bytes, its shape needs " + std::to_string(4 * count));
+      throw fail("tensor '" + name + "' holds " + std::to_string(end - begin) + " bytes, its shape needs " +
+                 std::to_string(4 * count));
     t.data.resize(count);
     if (count > 0) std::memcpy(t.data.data(), data + begin, 4 * count);
     if constexpr (std::endian::native == std::endian::big) {
@@ -186,8 +185,7 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
     if (r.begin != cursor) throw fail("tensor data overlaps or leaves a gap at byte " + std::to_string(cursor));
     cursor = r.end;
   }
-  if (cursor != data_size)
-    throw fail(std::to_string(data_size - cursor) + " trailing bytes after the last tensor");
+  if (cursor != data_size) throw fail(std::to_string(data_size - cursor) + " trailing bytes after the last tensor");
   // Tensors in file order, not JSON-key order.
   std::vector<Tensor> ordered;
   ordered.reserve(ranges.size());

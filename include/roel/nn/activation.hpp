@@ -41,14 +41,11 @@ void activate(Activation activation, Eigen::MatrixBase<Derived>& a) {
 /// g ← g ⊙ act'(z), written in terms of the activation's output y = act(z) so that the forward
 /// pass need not keep pre-activations: relu' = [y > 0], tanh' = 1 − y².
 template <class DerivedY, class DerivedG>
-void activation_backward(Activation activation, const Eigen::MatrixBase<DerivedY>& y,
-                         Eigen::MatrixBase<DerivedG>& g) {
+void activation_backward(Activation activation, const Eigen::MatrixBase<DerivedY>& y, Eigen::MatrixBase<DerivedG>& g) {
   using Scalar = typename DerivedG::Scalar;
   switch (activation) {
     case Activation::identity: break;
-    case Activation::relu:
-      g = (y.array() > Scalar(0)).select(g, Scalar(0));
-      break;
+    case Activation::relu: g = (y.array() > Scalar(0)).select(g, Scalar(0)); break;
     case Activation::tanh: g = (g.array() * (Scalar(1) - y.array().square())).matrix(); break;
   }
 }

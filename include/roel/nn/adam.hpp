@@ -44,8 +44,7 @@ class Adam {
     if (options_.weight_decay != 0.0) {
       const Scalar wd = Scalar(options_.weight_decay);
       m_.array() = b1 * m_.array() + (Scalar(1) - b1) * (gradient.array() + wd * parameters.array());
-      v_.array() = b2 * v_.array() +
-                   (Scalar(1) - b2) * (gradient.array() + wd * parameters.array()).square();
+      v_.array() = b2 * v_.array() + (Scalar(1) - b2) * (gradient.array() + wd * parameters.array()).square();
     } else {
       m_.array() = b1 * m_.array() + (Scalar(1) - b1) * gradient.array();
       v_.array() = b2 * v_.array() + (Scalar(1) - b2) * gradient.array().square();

@@ -61,20 +61,17 @@ namespace roel::nn {
 inline std::string to_string(Precision p) { return SettingCodec<Precision>::name(p); }
 
 /// "fp32" or "bf16"; anything else is an Error naming `where`, `key` and the value.
-inline Precision parse_precision(std::string_view value, std::string_view where,
-                                 std::string_view key = "precision") {
+inline Precision parse_precision(std::string_view value, std::string_view where, std::string_view key = "precision") {
   return SettingCodec<Precision>::parse(value, std::string(where), std::string(key));
 }
 
 /// Why bf16 cannot run, given what the build and the CPU offer; nothing when it can. The one
 /// place of the rule, a pure function so that tests can ask it about other machines.
-inline std::optional<std::string> bf16_unavailable_reason(bool built_with_onednn,
-                                                          bool cpu_has_avx512_bf16) {
+inline std::optional<std::string> bf16_unavailable_reason(bool built_with_onednn, bool cpu_has_avx512_bf16) {
   if (!built_with_onednn)
     return "roel was built without oneDNN (Debian: libdnnl-dev; target roel::roel links it "
            "when it is installed)";
-  if (!cpu_has_avx512_bf16)
-    return "this CPU lacks AVX512_BF16 (bf16 products would be slower than fp32 here)";
+  if (!cpu_has_avx512_bf16) return "this CPU lacks AVX512_BF16 (bf16 products would be slower than fp32 here)";
   return std::nullopt;
 }
 
@@ -96,8 +93,7 @@ inline bool cpu_has_avx512_bf16() noexcept {
 }
 
 /// Throws unless `p` runs here: `where` and `key` name the setting that asked for it.
-inline void require_precision(Precision p, std::string_view where,
-                              std::string_view key = "precision") {
+inline void require_precision(Precision p, std::string_view where, std::string_view key = "precision") {
   if (p != Precision::bf16) return;
   if (auto reason = bf16_unavailable_reason(built_with_onednn(), cpu_has_avx512_bf16()))
     throw Error::invalid(where, key, "bf16", "fp32 here: " + *reason);
@@ -114,16 +110,13 @@ inline std::uint16_t to_bf16(float x) noexcept {
   return static_cast<std::uint16_t>(u >> 16);
 }
 
-inline float from_bf16(std::uint16_t b) noexcept {
-  return std::bit_cast<float>(static_cast<std::uint32_t>(b) << 16);
-}
+inline float from_bf16(std::uint16_t b) noexcept { return std::bit_cast<float>(static_cast<std::uint32_t>(b) << 16); }
 
 namespace detail {
 
 /// C = A·B (or +=) as an Eigen product: the fp32 path, and any precision for other scalars.
 template <class A, class B, class C>
-void eigen_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, C&& c,
-                   bool accumulate) {
+void eigen_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, C&& c, bool accumulate) {
   if (accumulate)
     c.noalias() += a.derived() * b.derived();
   else
@@ -132,8 +125,8 @@ void eigen_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
 
 #if defined(ROEL_HAVE_DNNL)
 
-__attribute__((target("avx512f,avx512bf16"))) inline void to_bf16_avx512(
-    const float* in, std::uint16_t* out, std::size_t n) {
+__attribute__((target("avx512f,avx512bf16"))) inline void to_bf16_avx512(const float* in, std::uint16_t* out,
+                                                                         std::size_t n) {
   std::size_t i = 0;
   for (; i + 32 <= n; i += 32) {
     const __m512 lo = _mm512_loadu_ps(in + i);
@@ -151,8 +144,8 @@ struct Factor {
 
 /// Packs the strided float matrix (`outer` runs of `inner` contiguous values, `stride` apart)
 /// into `out` densely, rounding to bf16.
-inline void pack_bf16(const float* data, Eigen::Index outer, Eigen::Index inner,
-                      Eigen::Index stride, std::vector<std::uint16_t>& out) {
+inline void pack_bf16(const float* data, Eigen::Index outer, Eigen::Index inner, Eigen::Index stride,
+                      std::vector<std::uint16_t>& out) {
   const auto size = static_cast<std::size_t>(outer * inner);
   if (out.size() < size) out.resize(size);
   if (stride == inner) {
@@ -172,8 +165,8 @@ class Bf16Context {
   }
 
   /// dst (N×M row-major, leading dimension ldc) = src (N×K) · weights (K×M) [+ dst].
-  void matmul(Eigen::Index n, Eigen::Index k, Eigen::Index m, bool src_row_major,
-              bool weights_row_major, float* dst, Eigen::Index ldc, bool accumulate) {
+  void matmul(Eigen::Index n, Eigen::Index k, Eigen::Index m, bool src_row_major, bool weights_row_major, float* dst,
+              Eigen::Index ldc, bool accumulate) {
     const Key key{n, k, m, ldc, src_row_major, weights_row_major, accumulate};
     Entry* entry = nullptr;
     for (Entry& e : entries_)
@@ -182,9 +175,8 @@ class Bf16Context {
     entry->src.set_data_handle(src_.data());
     entry->weights.set_data_handle(weights_.data());
     entry->dst.set_data_handle(dst);
-    entry->primitive.execute(stream_, {{DNNL_ARG_SRC, entry->src},
-                                       {DNNL_ARG_WEIGHTS, entry->weights},
-                                       {DNNL_ARG_DST, entry->dst}});
+    entry->primitive.execute(
+        stream_, {{DNNL_ARG_SRC, entry->src}, {DNNL_ARG_WEIGHTS, entry->weights}, {DNNL_ARG_DST, entry->dst}});
     stream_.wait();
   }
 
@@ -212,12 +204,9 @@ class Bf16Context {
     using dt = dnnl::memory::data_type;
     using dims = dnnl::memory::dims;
     // A dense matrix of r × c is {c, 1} strides row-major, {1, r} column-major.
-    auto strides = [](Eigen::Index r, Eigen::Index c, bool row_major) {
-      return row_major ? dims{c, 1} : dims{1, r};
-    };
+    auto strides = [](Eigen::Index r, Eigen::Index c, bool row_major) { return row_major ? dims{c, 1} : dims{1, r}; };
     const dnnl::memory::desc src({key.n, key.k}, dt::bf16, strides(key.n, key.k, key.src_row_major));
-    const dnnl::memory::desc weights({key.k, key.m}, dt::bf16,
-                                     strides(key.k, key.m, key.weights_row_major));
+    const dnnl::memory::desc weights({key.k, key.m}, dt::bf16, strides(key.k, key.m, key.weights_row_major));
     const dnnl::memory::desc dst({key.n, key.m}, dt::f32, dims{key.ldc, 1});
     dnnl::primitive_attr attr;
     if (key.accumulate) {
@@ -226,8 +215,8 @@ class Bf16Context {
       attr.set_post_ops(ops);
     }
     const dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(src, weights, dst), attr, engine_);
-    return Entry{key, dnnl::matmul(pd), dnnl::memory(src, engine_, nullptr),
-                 dnnl::memory(weights, engine_, nullptr), dnnl::memory(dst, engine_, nullptr)};
+    return Entry{key, dnnl::matmul(pd), dnnl::memory(src, engine_, nullptr), dnnl::memory(weights, engine_, nullptr),
+                 dnnl::memory(dst, engine_, nullptr)};
   }
 
   dnnl::engine engine_;
@@ -244,8 +233,7 @@ Factor pack_factor(const Eigen::MatrixBase<M>& m, std::vector<std::uint16_t>& ou
   const bool row_major = bool(M::IsRowMajor);
   const Eigen::Index rows = m.rows(), cols = m.cols();
   const Eigen::Index inner = row_major ? cols : rows, outer = row_major ? rows : cols;
-  if (m.derived().innerStride() != 1)
-    throw Error("bf16 gemm: a factor with a non-unit inner stride");
+  if (m.derived().innerStride() != 1) throw Error("bf16 gemm: a factor with a non-unit inner stride");
   pack_bf16(m.derived().data(), outer, inner, m.derived().outerStride(), out);
   return {rows, cols, row_major};
 }
@@ -254,8 +242,7 @@ Factor pack_factor(const Eigen::MatrixBase<M>& m, std::vector<std::uint16_t>& ou
 /// to oneDNN, so the batch-as-columns layout maps onto its plain row-major matmul without any
 /// transposition: src = Bᵀ (N×K), weights = Aᵀ (K×M).
 template <class A, class B, class C>
-void bf16_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, C& c,
-                  bool accumulate) {
+void bf16_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, C& c, bool accumulate) {
   static_assert(!bool(std::remove_cvref_t<C>::IsRowMajor), "bf16 gemm: C must be column-major");
   if (c.rows() == 0 || c.cols() == 0) return;
   if (a.cols() == 0) {
@@ -267,8 +254,7 @@ void bf16_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, 
   const Factor fa = pack_factor(a, context.weights());
   const Factor fb = pack_factor(b, context.src());
   // Bᵀ is row-major exactly when B is column-major; likewise Aᵀ.
-  context.matmul(fb.cols, fb.rows, fa.rows, !fb.row_major, !fa.row_major, c.data(),
-                 c.outerStride(), accumulate);
+  context.matmul(fb.cols, fb.rows, fa.rows, !fb.row_major, !fa.row_major, c.data(), c.outerStride(), accumulate);
 }
 
 #endif  // ROEL_HAVE_DNNL
@@ -280,8 +266,8 @@ void bf16_product(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, 
 /// already sized rows(a) × cols(b). Other scalars than float (gradient checks in double) always
 /// take the Eigen product.
 template <class A, class B, class C>
-void gemm(Precision precision, const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
-          C&& c, bool accumulate = false) {
+void gemm(Precision precision, const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b, C&& c,
+          bool accumulate = false) {
   using Scalar = typename A::Scalar;
   if constexpr (std::is_same_v<Scalar, float>) {
     if (precision == Precision::bf16) {

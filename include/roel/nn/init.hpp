@@ -23,8 +23,9 @@ enum class Init {
 
 template <>
 struct roel::SettingChoices<roel::nn::Init> {
-  static constexpr std::array<std::pair<nn::Init, const char*>, 3> values{
-      {{nn::Init::glorot_uniform, "glorot_uniform"}, {nn::Init::he_uniform, "he_uniform"}, {nn::Init::he_normal, "he_normal"}}};
+  static constexpr std::array<std::pair<nn::Init, const char*>, 3> values{{{nn::Init::glorot_uniform, "glorot_uniform"},
+                                                                           {nn::Init::he_uniform, "he_uniform"},
+                                                                           {nn::Init::he_normal, "he_normal"}}};
 };
 
 namespace roel::nn {

@@ -11,8 +11,7 @@ namespace roel::nn {
 /// (The mean is over columns, so the loss of one sample does not depend on the batch size.)
 template <class Scalar>
 Scalar half_squared_error(const Eigen::Ref<const MatrixT<Scalar>>& prediction,
-                          const Eigen::Ref<const MatrixT<Scalar>>& target,
-                          MatrixT<Scalar>& gradient) {
+                          const Eigen::Ref<const MatrixT<Scalar>>& target, MatrixT<Scalar>& gradient) {
   if (prediction.rows() != target.rows() || prediction.cols() != target.cols())
     throw Error("half_squared_error: prediction and target shapes differ");
   const Scalar n = Scalar(prediction.cols());

@@ -49,15 +49,11 @@ class MixtureGaussianHead {
   using Vec = VectorT<Scalar>;
 
   MixtureGaussianHead() = default;
-  MixtureGaussianHead(int components, int target_dim,
-                      MixtureVariance variance = MixtureVariance::fixed_unit,
+  MixtureGaussianHead(int components, int target_dim, MixtureVariance variance = MixtureVariance::fixed_unit,
                       double std_min = 0.3, double std_max = 10.0)
-      : components_(components), target_dim_(target_dim), variance_(variance),
-        std_min_(std_min), std_max_(std_max) {
-    if (components < 1)
-      throw Error::invalid("MixtureGaussianHead", "components", components, "at least 1");
-    if (target_dim < 1)
-      throw Error::invalid("MixtureGaussianHead", "target_dim", target_dim, "at least 1");
+      : components_(components), target_dim_(target_dim), variance_(variance), std_min_(std_min), std_max_(std_max) {
+    if (components < 1) throw Error::invalid("MixtureGaussianHead", "components", components, "at least 1");
+    if (target_dim < 1) throw Error::invalid("MixtureGaussianHead", "target_dim", target_dim, "at least 1");
     if (!(std_min > 0.0 && std_min < std_max))
       throw Error::invalid("MixtureGaussianHead", "std_min", std_min,
                            "0 < std_min < std_max = " + std::to_string(std_max));
@@ -69,35 +65,29 @@ class MixtureGaussianHead {
   double std_min() const noexcept { return std_min_; }
   double std_max() const noexcept { return std_max_; }
   /// Rows of network output the head reads.
-  int output_size() const noexcept {
-    return components_ + components_ * target_dim_ * (learned() ? 2 : 1);
-  }
+  int output_size() const noexcept { return components_ + components_ * target_dim_ * (learned() ? 2 : 1); }
   bool learned() const noexcept { return variance_ == MixtureVariance::learned; }
 
   Eigen::Index mean_row(int k) const noexcept { return components_ + Eigen::Index(k) * target_dim_; }
-  Eigen::Index std_row(int k) const noexcept {
-    return components_ + Eigen::Index(components_ + k) * target_dim_;
-  }
+  Eigen::Index std_row(int k) const noexcept { return components_ + Eigen::Index(components_ + k) * target_dim_; }
 
   /// −½·d·log 2π: the Gaussian normalization every expert shares.
-  Scalar log_normalizer() const noexcept {
-    return Scalar(-0.5 * target_dim_ * std::log(2.0 * std::numbers::pi));
-  }
+  Scalar log_normalizer() const noexcept { return Scalar(-0.5 * target_dim_ * std::log(2.0 * std::numbers::pi)); }
 
   /// Per-batch buffers of `log_prob` and `negative_log_likelihood`; reuse at a fixed batch
   /// size allocates nothing.
   struct Scratch {
-    Mat terms;                                   ///< K × n: logit_k + log N_k (shifted)
+    Mat terms;  ///< K × n: logit_k + log N_k (shifted)
     Eigen::Matrix<Scalar, 1, Eigen::Dynamic> joint_max, logit_max;
     Eigen::Matrix<Scalar, 1, Eigen::Dynamic> joint_lse, logit_lse;  ///< training: per-column lse
-    Mat sigma;                                   ///< training, learned σ: one expert's σ (d × n)
+    Mat sigma;                                                      ///< training, learned σ: one expert's σ (d × n)
   };
 
   /// log q(t) for every column: `head` (output_size × n), `targets` (d × n), `out` (n).
   /// log q = lse_k(logit_k + log N_k) − lse_k(logit_k), both log-sum-exps max-shifted and
   /// evaluated in one pass over the K × n terms (no temporaries: this runs in the reward kernel).
-  void log_prob(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets,
-                Eigen::Ref<Vec> out, Scratch& scratch) const {
+  void log_prob(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets, Eigen::Ref<Vec> out,
+                Scratch& scratch) const {
     check(head, targets, "log_prob");
     if (out.size() != head.cols())
       throw Error::invalid("MixtureGaussianHead::log_prob", "output size", out.size(),
@@ -109,10 +99,9 @@ class MixtureGaussianHead {
     scratch.joint_max = terms.colwise().maxCoeff();
     scratch.logit_max = logits.colwise().maxCoeff();
     out.noalias() =
-        ((terms.rowwise() - scratch.joint_max).array().exp().colwise().sum().log() +
-         scratch.joint_max.array() -
-         (logits.rowwise() - scratch.logit_max).array().exp().colwise().sum().log() -
-         scratch.logit_max.array() + log_normalizer())
+        ((terms.rowwise() - scratch.joint_max).array().exp().colwise().sum().log() + scratch.joint_max.array() -
+         (logits.rowwise() - scratch.logit_max).array().exp().colwise().sum().log() - scratch.logit_max.array() +
+         log_normalizer())
             .matrix()
             .transpose();
   }
@@ -122,8 +111,7 @@ class MixtureGaussianHead {
   ///   ∂/∂logit_k = −(γ_k − π_k)/n,  ∂/∂μ_k = −γ_k (t − μ_k)/σ_k² / n,
   ///   ∂/∂u_k = −γ_k ((t − μ_k)²/σ_k³ − 1/σ_k)·sigmoid(u_k)/n inside the clip range, 0 outside
   ///   (clip_by_value passes no gradient where it clips).
-  Scalar negative_log_likelihood(const Eigen::Ref<const Mat>& head,
-                                 const Eigen::Ref<const Mat>& targets, Mat& gradient,
+  Scalar negative_log_likelihood(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets, Mat& gradient,
                                  Scratch& buffers) const {
     check(head, targets, "negative_log_likelihood");
     const Eigen::Index n = head.cols();
@@ -140,26 +128,22 @@ class MixtureGaussianHead {
     const auto& logit_lse = buffers.logit_lse;
     const Scalar loss = -((joint_lse - logit_lse).sum() * inv_n + log_normalizer());
     scratch = (scratch.rowwise() - joint_lse).array().exp().matrix();
-    gradient.topRows(components_) =
-        -inv_n * (scratch - (logits.rowwise() - logit_lse).array().exp().matrix());
+    gradient.topRows(components_) = -inv_n * (scratch - (logits.rowwise() - logit_lse).array().exp().matrix());
     for (int k = 0; k < components_; ++k) {
       const auto residual = (targets - head.middleRows(mean_row(k), target_dim_)).array();
       const auto g = scratch.row(k).array();
       if (!learned()) {
-        gradient.middleRows(mean_row(k), target_dim_) =
-            ((residual.rowwise() * g) * (-inv_n)).matrix();
+        gradient.middleRows(mean_row(k), target_dim_) = ((residual.rowwise() * g) * (-inv_n)).matrix();
       } else {
         const auto u = head.middleRows(std_row(k), target_dim_).array();
         Mat& sigma = buffers.sigma;
         sigma = standard_deviation(u).matrix();
         const auto s = sigma.array();
-        gradient.middleRows(mean_row(k), target_dim_) =
-            (((residual / s.square()).rowwise() * g) * (-inv_n)).matrix();
+        gradient.middleRows(mean_row(k), target_dim_) = (((residual / s.square()).rowwise() * g) * (-inv_n)).matrix();
         const auto inside = (s > Scalar(std_min_)) && (s < Scalar(std_max_));
         const auto sigmoid = Scalar(1) / (Scalar(1) + (-u).exp());
         const auto dsigma = ((residual.square() / s.cube() - s.inverse()).rowwise() * g) * sigmoid;
-        gradient.middleRows(std_row(k), target_dim_) =
-            inside.select(dsigma * (-inv_n), Scalar(0)).matrix();
+        gradient.middleRows(std_row(k), target_dim_) = inside.select(dsigma * (-inv_n), Scalar(0)).matrix();
       }
     }
     return loss;
@@ -169,12 +153,10 @@ class MixtureGaussianHead {
   void mixture_mean(const Eigen::Ref<const Mat>& head, Mat& out) const {
     check_head(head, "mixture_mean");
     const auto logits = head.topRows(components_);
-    const Mat weights =
-        (logits.rowwise() - column_logsumexp(logits)).array().exp().matrix();  // π, K × n
+    const Mat weights = (logits.rowwise() - column_logsumexp(logits)).array().exp().matrix();  // π, K × n
     out.setZero(target_dim_, head.cols());
     for (int k = 0; k < components_; ++k)
-      out.array() += head.middleRows(mean_row(k), target_dim_).array().rowwise() *
-                     weights.row(k).array();
+      out.array() += head.middleRows(mean_row(k), target_dim_).array().rowwise() * weights.row(k).array();
   }
 
   /// The mean of the most likely expert (largest logit) per column.
@@ -197,8 +179,7 @@ class MixtureGaussianHead {
 
   /// Column-wise max-shifted log-sum-exp of a K × n matrix → 1 × n.
   template <class Derived>
-  static Eigen::Matrix<Scalar, 1, Eigen::Dynamic> column_logsumexp(
-      const Eigen::MatrixBase<Derived>& x) {
+  static Eigen::Matrix<Scalar, 1, Eigen::Dynamic> column_logsumexp(const Eigen::MatrixBase<Derived>& x) {
     Eigen::Matrix<Scalar, 1, Eigen::Dynamic> m, out;
     column_logsumexp(x, m, out);
     return out;
@@ -213,8 +194,8 @@ class MixtureGaussianHead {
 
  private:
   /// scratch(k, j) = log N(t_j; μ_k, σ_k) + ½·d·log 2π (the shared constant is added once).
-  void expert_log_densities(const Eigen::Ref<const Mat>& head,
-                            const Eigen::Ref<const Mat>& targets, Mat& scratch) const {
+  void expert_log_densities(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets,
+                            Mat& scratch) const {
     scratch.resize(components_, head.cols());
     for (int k = 0; k < components_; ++k) {
       const auto mean = head.middleRows(mean_row(k), target_dim_);
@@ -224,11 +205,8 @@ class MixtureGaussianHead {
         // σ as an expression (evaluated twice, allocating nothing): this runs in the kernel.
         const auto u = head.middleRows(std_row(k), target_dim_).array();
         const auto sigma = standard_deviation(u);
-        scratch.row(k) = (Scalar(-0.5) * ((targets - mean).array() / sigma).square() -
-                          sigma.log())
-                             .colwise()
-                             .sum()
-                             .matrix();
+        scratch.row(k) =
+            (Scalar(-0.5) * ((targets - mean).array() / sigma).square() - sigma.log()).colwise().sum().matrix();
       }
     }
   }
@@ -238,8 +216,7 @@ class MixtureGaussianHead {
       throw Error::invalid(std::string("MixtureGaussianHead::") + what, "head rows", head.rows(),
                            std::to_string(output_size()) + " (K + K·d, ×2 for learned σ)");
   }
-  void check(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets,
-             const char* what) const {
+  void check(const Eigen::Ref<const Mat>& head, const Eigen::Ref<const Mat>& targets, const char* what) const {
     check_head(head, what);
     if (targets.rows() != target_dim_ || targets.cols() != head.cols())
       throw Error::invalid(std::string("MixtureGaussianHead::") + what, "targets shape",

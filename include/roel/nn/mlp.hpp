@@ -158,16 +158,15 @@ class Mlp {
   /// Backward pass for the last `forward` on `ws`, given dL/dy (outputs × n).
   /// Writes dL/dθ into `gradient` (same layout as parameters(); overwritten, or added to when
   /// `accumulate`) unless it is null, and dL/dx into ws.input_gradient when `input_gradient`.
-  void backward(const Eigen::Ref<const Mat>& output_gradient, Workspace& ws, Vec* gradient,
-                bool input_gradient = false, bool accumulate = false) const {
+  void backward(const Eigen::Ref<const Mat>& output_gradient, Workspace& ws, Vec* gradient, bool input_gradient = false,
+                bool accumulate = false) const {
     const int L = layer_count();
     if (ws.activations.size() != layers_.size() + 1)
       throw Error("Mlp::backward: called without a forward pass on this workspace");
     const Eigen::Index n = ws.activations[0].cols();
     if (output_gradient.rows() != outputs() || output_gradient.cols() != n)
       throw Error::invalid("Mlp::backward", "output gradient shape",
-                           std::to_string(output_gradient.rows()) + "x" +
-                               std::to_string(output_gradient.cols()),
+                           std::to_string(output_gradient.rows()) + "x" + std::to_string(output_gradient.cols()),
                            "outputs × batch of the last forward");
     if (gradient != nullptr && gradient->size() != parameter_count()) {
       if (accumulate) throw Error("Mlp::backward: gradient to accumulate into has the wrong size");

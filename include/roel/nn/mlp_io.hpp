@@ -16,11 +16,11 @@ inline void append_tensors(io::TensorFile& file, const Mlp<float>& mlp, const st
     io::Tensor weight{prefix + "." + std::to_string(l) + ".weight", {w.rows(), w.cols()}, {}};
     weight.data.resize(static_cast<std::size_t>(w.size()));
     // Row-major [out, in] is the column-major storage of Wᵀ.
-    Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        weight.data.data(), w.rows(), w.cols()) = w;
+    Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(weight.data.data(), w.rows(),
+                                                                                      w.cols()) = w;
     const auto b = mlp.bias(l);
-    io::Tensor bias{prefix + "." + std::to_string(l) + ".bias", {b.size()},
-                    std::vector<float>(b.data(), b.data() + b.size())};
+    io::Tensor bias{
+        prefix + "." + std::to_string(l) + ".bias", {b.size()}, std::vector<float>(b.data(), b.data() + b.size())};
     file.tensors.push_back(std::move(weight));
     file.tensors.push_back(std::move(bias));
   }
@@ -45,11 +45,13 @@ inline void load_tensors(Mlp<float>& mlp, const io::TensorFile& file, const std:
       return out + "]";
     };
     if (wt->shape != wshape)
-      throw Error::invalid(where, wname, shape_text(wt->shape), "shape " + shape_text(wshape) + " (other network shape?)");
+      throw Error::invalid(where, wname, shape_text(wt->shape),
+                           "shape " + shape_text(wshape) + " (other network shape?)");
     if (bt->shape != bshape)
-      throw Error::invalid(where, bname, shape_text(bt->shape), "shape " + shape_text(bshape) + " (other network shape?)");
-    w = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        wt->data.data(), w.rows(), w.cols());
+      throw Error::invalid(where, bname, shape_text(bt->shape),
+                           "shape " + shape_text(bshape) + " (other network shape?)");
+    w = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(wt->data.data(),
+                                                                                                w.rows(), w.cols());
     b = Eigen::Map<const Eigen::VectorXf>(bt->data.data(), b.size());
   }
 }

@@ -54,8 +54,7 @@ class Normalizer {
     if (mean.size() != mean_.size() || variance.size() != variance_.size())
       throw Error::invalid("Normalizer::set_statistics", "size", mean.size(),
                            std::to_string(mean_.size()) + " (the normalizer's width)");
-    if ((variance.array() < Scalar(0)).any())
-      throw Error("Normalizer::set_statistics: a variance is negative");
+    if ((variance.array() < Scalar(0)).any()) throw Error("Normalizer::set_statistics: a variance is negative");
     mean_ = mean;
     variance_ = variance;
     refresh_scale();

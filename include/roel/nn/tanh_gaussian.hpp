@@ -53,8 +53,7 @@ RowVectorT<Scalar> tanh_gaussian_log_probability(const Eigen::Ref<const MatrixT<
                                                  const Eigen::Ref<const MatrixT<Scalar>>& pre_tanh) {
   const auto epsilon = ((pre_tanh - mean).array() * (-log_std.array()).exp()).eval();
   const Scalar half_log_two_pi = Scalar(0.5 * std::log(2.0 * std::numbers::pi));
-  return (Scalar(-0.5) * epsilon.square() - log_std.array() - half_log_two_pi -
-          log_tanh_jacobian(pre_tanh.array()))
+  return (Scalar(-0.5) * epsilon.square() - log_std.array() - half_log_two_pi - log_tanh_jacobian(pre_tanh.array()))
       .matrix()
       .colwise()
       .sum();
@@ -72,8 +71,7 @@ class TanhGaussian {
   using RowVec = RowVectorT<Scalar>;
 
   explicit TanhGaussian(int action_dim = 1) : action_dim_(action_dim) {
-    if (action_dim <= 0)
-      throw Error::invalid("TanhGaussian", "action_dim", action_dim, "a positive size");
+    if (action_dim <= 0) throw Error::invalid("TanhGaussian", "action_dim", action_dim, "a positive size");
   }
 
   int action_dim() const noexcept { return action_dim_; }
@@ -95,14 +93,12 @@ class TanhGaussian {
                            std::to_string(head_rows()) + " (mean and log-std per action)");
     if (epsilon.rows() != action_dim_ || epsilon.cols() != n)
       throw Error::invalid("TanhGaussian::forward", "noise shape",
-                           std::to_string(epsilon.rows()) + "x" + std::to_string(epsilon.cols()),
-                           "action_dim × batch");
+                           std::to_string(epsilon.rows()) + "x" + std::to_string(epsilon.cols()), "action_dim × batch");
     const auto raw_log_std = head_output.bottomRows(action_dim_);
     mean_ = head_output.topRows(action_dim_);
     log_std_ = raw_log_std.cwiseMax(Scalar(log_std_min)).cwiseMin(Scalar(log_std_max));
     // The clip's gradient is zero outside the bounds (PyTorch's clamp: inclusive inside).
-    clip_pass_ = ((raw_log_std.array() >= Scalar(log_std_min)) &&
-                  (raw_log_std.array() <= Scalar(log_std_max)))
+    clip_pass_ = ((raw_log_std.array() >= Scalar(log_std_min)) && (raw_log_std.array() <= Scalar(log_std_max)))
                      .template cast<Scalar>()
                      .matrix();
     std_ = log_std_.array().exp().matrix();
@@ -111,8 +107,8 @@ class TanhGaussian {
     actions_ = pre_tanh_.array().tanh().matrix();
     const Scalar half_log_two_pi = Scalar(0.5 * std::log(2.0 * std::numbers::pi));
     // ε is known exactly here, so (u − μ)/σ need not be recomputed.
-    log_probabilities_ = (Scalar(-0.5) * epsilon_.array().square() - log_std_.array() -
-                          half_log_two_pi - log_tanh_jacobian(pre_tanh_.array()))
+    log_probabilities_ = (Scalar(-0.5) * epsilon_.array().square() - log_std_.array() - half_log_two_pi -
+                          log_tanh_jacobian(pre_tanh_.array()))
                              .matrix()
                              .colwise()
                              .sum();
@@ -125,21 +121,18 @@ class TanhGaussian {
   void backward(const Eigen::Ref<const Mat>& action_gradient,
                 const Eigen::Ref<const RowVec>& log_probability_gradient) {
     const Eigen::Index n = actions_.cols();
-    if (action_gradient.rows() != action_dim_ || action_gradient.cols() != n ||
-        log_probability_gradient.cols() != n)
+    if (action_gradient.rows() != action_dim_ || action_gradient.cols() != n || log_probability_gradient.cols() != n)
       throw Error("TanhGaussian::backward: gradient shapes differ from the last forward");
     pre_tanh_gradient_ =
         (action_gradient.array() * (Scalar(1) - actions_.array().square()) +
-         Scalar(2) * actions_.array() *
-             log_probability_gradient.colwise().replicate(action_dim_).array())
+         Scalar(2) * actions_.array() * log_probability_gradient.colwise().replicate(action_dim_).array())
             .matrix();
     head_gradient_.resize(head_rows(), n);
     head_gradient_.topRows(action_dim_) = pre_tanh_gradient_;
-    head_gradient_.bottomRows(action_dim_) =
-        ((pre_tanh_gradient_.array() * std_.array() * epsilon_.array() -
-          log_probability_gradient.colwise().replicate(action_dim_).array()) *
-         clip_pass_.array())
-            .matrix();
+    head_gradient_.bottomRows(action_dim_) = ((pre_tanh_gradient_.array() * std_.array() * epsilon_.array() -
+                                               log_probability_gradient.colwise().replicate(action_dim_).array()) *
+                                              clip_pass_.array())
+                                                 .matrix();
   }
 
   const Mat& actions() const noexcept { return actions_; }

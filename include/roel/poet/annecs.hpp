@@ -17,7 +17,8 @@ struct AnnecsEntry {
 
 /// The pairs (indices into `active`) that ANNECS counts now: admitted through the MC, not yet
 /// counted, scoring at or above the reproduction threshold. ANNECS grows by their number.
-inline std::vector<std::size_t> annecs_increments(const std::vector<AnnecsEntry>& active, double reproduction_threshold) {
+inline std::vector<std::size_t> annecs_increments(const std::vector<AnnecsEntry>& active,
+                                                  double reproduction_threshold) {
   std::vector<std::size_t> solved;
   for (std::size_t i = 0; i < active.size(); ++i)
     if (active[i].passed_minimal_criterion && !active[i].solved && active[i].score >= reproduction_threshold)

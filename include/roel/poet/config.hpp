@@ -26,9 +26,9 @@ struct PoetConfig {
   double reproduction_threshold = -0.1;   ///< a parent's score must be ≥ this to reproduce
   double mc_lower = 0.05;                 ///< minimal criterion [lower, upper] on a child's score
   double mc_upper = 100.0;
-  int novelty_k = 5;                      ///< nearest neighbours in the novelty mean
-  int transfer_window = 5;                ///< transfer threshold = best of the last N self-scores
-  int max_mutation_attempts = 50;         ///< mutations per child before giving up on duplicates
+  int novelty_k = 5;               ///< nearest neighbours in the novelty mean
+  int transfer_window = 5;         ///< transfer threshold = best of the last N self-scores
+  int max_mutation_attempts = 50;  ///< mutations per child before giving up on duplicates
   /// Which transfers may be adopted. "proposals" (Enhanced POET's reference,
   /// `update_dicts_after_transfer`): a direct transfer that beats the target's threshold only
   /// screens its source in for a fine-tuned proposal; the best proposal above the threshold is
@@ -110,7 +110,8 @@ struct PoetConfig {
       throw Error::invalid(where, "reproduction_threshold", reproduction_threshold, "a finite number");
     if (!std::isfinite(mc_lower)) throw Error::invalid(where, "mc_lower", mc_lower, "a finite number");
     if (!std::isfinite(mc_upper) || mc_upper < mc_lower)
-      throw Error::invalid(where, "mc_upper", mc_upper, "a finite number ≥ mc_lower (" + std::to_string(mc_lower) + ")");
+      throw Error::invalid(where, "mc_upper", mc_upper,
+                           "a finite number ≥ mc_lower (" + std::to_string(mc_lower) + ")");
   }
 
   nlohmann::json to_json() const { return settings_to_json(*this); }

@@ -15,15 +15,18 @@ namespace roel {
 template <class Encoding, class Agent>
 struct EaPair {
   EaPair(std::uint64_t id_, Encoding encoding_, std::uint64_t terrain_seed_, Agent agent_, int created_iteration_)
-      : id(id_), encoding(std::move(encoding_)), terrain_seed(terrain_seed_), agent(std::move(agent_)),
+      : id(id_),
+        encoding(std::move(encoding_)),
+        terrain_seed(terrain_seed_),
+        agent(std::move(agent_)),
         created_iteration(created_iteration_) {}
 
-  std::uint64_t id = 0;           ///< unique within a run, never reused
+  std::uint64_t id = 0;  ///< unique within a run, never reused
   Encoding encoding{};
   std::uint64_t terrain_seed = 0;
   Agent agent;
   int created_iteration = 0;
-  std::deque<double> recent_scores;  ///< last self-evaluations, newest last
+  std::deque<double> recent_scores;       ///< last self-evaluations, newest last
   bool passed_minimal_criterion = false;  ///< admitted through the MC (the initial pair was not)
   bool solved = false;                    ///< counted in ANNECS
 

@@ -58,7 +58,7 @@
 namespace roel {
 
 template <EvolvableEnvironment Env, class Agent, class Novelty = PataEc, class Exec = ThreadExecutor>
-  requires Learner<Agent, Env> && roel::Novelty<Novelty, typename Env::Encoding> && PoetExecutor<Exec, Env, Agent>
+requires Learner<Agent, Env> && roel::Novelty<Novelty, typename Env::Encoding> && PoetExecutor<Exec, Env, Agent>
 class POET {
  public:
   using Encoding = typename Env::Encoding;
@@ -120,8 +120,10 @@ class POET {
         write_checkpoint(*dir);
         last_checkpoint_seconds_ = seconds_since(t0);
       }
-      if (on_iteration) on_iteration(line);
-      else progress.update(iteration_, status_text());
+      if (on_iteration)
+        on_iteration(line);
+      else
+        progress.update(iteration_, status_text());
     }
   }
 
@@ -140,8 +142,7 @@ class POET {
   /// stopped before its first checkpoint starts over from the default encoding (ROEL's flat
   /// start) with `agent_template` as its initial agent. A checkpoint that fails verification
   /// (checksums, version, config, network shapes) is refused before anything on disk changes.
-  static POET resume(const std::filesystem::path& run_dir, Agent agent_template, Exec& executor,
-                     int iterations = 0) {
+  static POET resume(const std::filesystem::path& run_dir, Agent agent_template, Exec& executor, int iterations = 0) {
     RunDirectory dir(run_dir);
     if (!std::filesystem::exists(dir.config_path()))
       throw Error(run_dir.string() + ": holds no run to resume (no config.json); start a new run there");
@@ -178,13 +179,12 @@ class POET {
     update_annecs();
     // Numerical faults the agents detected and rolled back from (core/numerical_fault.hpp).
     nlohmann::json faults = nlohmann::json::array();
-    if constexpr (requires(Agent& a) { a.take_numerical_faults(); })
+    if constexpr (requires(Agent & a) { a.take_numerical_faults(); })
       for (auto& p : active_)
         for (const auto& fault : p.agent.take_numerical_faults()) faults.push_back(fault_json(fault, p.id));
-    const nlohmann::json line =
-        iteration_metrics(iteration_, reproduction, transfers, faults, active_, archive_, annecs_,
-                          {seconds_between(t0, t1), seconds_between(t1, t2), seconds_between(t2, t3),
-                           last_checkpoint_seconds_});
+    const nlohmann::json line = iteration_metrics(
+        iteration_, reproduction, transfers, faults, active_, archive_, annecs_,
+        {seconds_between(t0, t1), seconds_between(t1, t2), seconds_between(t2, t3), last_checkpoint_seconds_});
     ++iteration_;
     return line;
   }
@@ -296,8 +296,9 @@ class POET {
       const Candidate& candidate = passing[i];
       auto [decision, agent] = offer_admission(candidate);
       const Pair& source = active_[decision.initial_agent.source];
-      AdmissionRecord record{std::nullopt, candidate.encoding.name(), candidate.parent_id, novelty[i], source.id,
-                             decision.initial_agent.fine_tuned, decision.initial_agent.score, decision.refused_by};
+      AdmissionRecord record{
+          std::nullopt, candidate.encoding.name(),         candidate.parent_id,          novelty[i],
+          source.id,    decision.initial_agent.fine_tuned, decision.initial_agent.score, decision.refused_by};
       if (!decision.admitted()) {
         log.refused.push_back(std::move(record));
         continue;
@@ -321,7 +322,7 @@ class POET {
     for (std::size_t n = retirements(active_.size(), config_.capacity); n > 0; --n) {
       log.retired.push_back(active_.front().id);
       // An archived agent is only evaluated again (PATA-EC): let it drop training state.
-      if constexpr (requires(Agent& a) { a.release_training_state(); }) active_.front().agent.release_training_state();
+      if constexpr (requires(Agent & a) { a.release_training_state(); }) active_.front().agent.release_training_state();
       archive_.push_back(std::move(active_.front()));
       active_.erase(active_.begin());
     }
@@ -367,10 +368,11 @@ class POET {
     std::vector<Job> jobs;
     for (const Pair& source : active_)
       for (std::uint64_t fine_tune = 0; fine_tune < 2; ++fine_tune)
-        jobs.push_back({&source.agent, nullptr, candidate.encoding, candidate.terrain_seed, static_cast<int>(fine_tune),
-                        Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id}, Purpose::training),
-                        Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, fine_tune},
-                                    Purpose::initial_agent)});
+        jobs.push_back(
+            {&source.agent, nullptr, candidate.encoding, candidate.terrain_seed, static_cast<int>(fine_tune),
+             Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id}, Purpose::training),
+             Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, fine_tune},
+                         Purpose::initial_agent)});
     auto proposals = run_poet_jobs(executor_, jobs);
     std::vector<double> scores;
     for (const auto& p : proposals) scores.push_back(p.score);
@@ -389,7 +391,8 @@ class POET {
     for (std::size_t t = 0; t < n; ++t)
       for (std::size_t s = 0; s < n; ++s)
         if (s != t)
-          cells.push_back({&active_[s].agent, active_[s].id, &active_[t].encoding, active_[t].terrain_seed, active_[t].id});
+          cells.push_back(
+              {&active_[s].agent, active_[s].id, &active_[t].encoding, active_[t].terrain_seed, active_[t].id});
     const auto scores = evaluate(cells, Purpose::transfer);
     Eigen::MatrixXd direct = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n),
                                                        std::numeric_limits<double>::quiet_NaN());
@@ -403,9 +406,10 @@ class POET {
     const auto screened = screened_for_fine_tuning(direct, thresholds);
     std::vector<Job> jobs;
     for (const auto& [t, s] : screened)
-      jobs.push_back({&active_[s].agent, nullptr, active_[t].encoding, active_[t].terrain_seed, 1,
-                      Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training),
-                      Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer)});
+      jobs.push_back(
+          {&active_[s].agent, nullptr, active_[t].encoding, active_[t].terrain_seed, 1,
+           Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training),
+           Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer)});
     auto tuned = run_poet_jobs(executor_, jobs);
     std::vector<double> tuned_scores;
     for (const auto& r : tuned) tuned_scores.push_back(r.score);

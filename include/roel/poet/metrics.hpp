@@ -88,16 +88,24 @@ inline nlohmann::json to_json(const ScoreMatrixRecord& m) {
 }
 
 inline nlohmann::json to_json(const ReproductionRecord& r) {
-  nlohmann::json log{{"eligible", r.eligible}, {"candidates", nlohmann::json::array()},
-                     {"admitted", nlohmann::json::array()}, {"refused", nlohmann::json::array()},
+  nlohmann::json log{{"eligible", r.eligible},
+                     {"candidates", nlohmann::json::array()},
+                     {"admitted", nlohmann::json::array()},
+                     {"refused", nlohmann::json::array()},
                      {"retired", r.retired}};
   for (const auto& c : r.candidates)
-    log["candidates"].push_back({{"name", c.name}, {"parent", c.parent}, {"parent_score", c.parent_score},
-                                 {"passed_minimal_criterion", !c.refused_by}, {"refused_by", mc_bound_json(c.refused_by)}});
+    log["candidates"].push_back({{"name", c.name},
+                                 {"parent", c.parent},
+                                 {"parent_score", c.parent_score},
+                                 {"passed_minimal_criterion", !c.refused_by},
+                                 {"refused_by", mc_bound_json(c.refused_by)}});
   for (const auto* list : {&r.admitted, &r.refused})
     for (const auto& a : *list) {
-      nlohmann::json entry{{"name", a.name}, {"parent", a.parent}, {"novelty", a.novelty},
-                           {"initial_agent", {{"source", a.source}, {"fine_tuned", a.fine_tuned}}}, {"score", a.score}};
+      nlohmann::json entry{{"name", a.name},
+                           {"parent", a.parent},
+                           {"novelty", a.novelty},
+                           {"initial_agent", {{"source", a.source}, {"fine_tuned", a.fine_tuned}}},
+                           {"score", a.score}};
       if (a.id) entry["id"] = *a.id;
       if (a.refused_by) entry["refused_by"] = mc_bound_json(a.refused_by);
       log[list == &r.admitted ? "admitted" : "refused"].push_back(entry);
@@ -109,7 +117,10 @@ inline nlohmann::json to_json(const ReproductionRecord& r) {
 inline nlohmann::json to_json(const std::vector<TransferRecord>& transfers) {
   nlohmann::json log = nlohmann::json::array();
   for (const auto& t : transfers)
-    log.push_back({{"target", t.target}, {"source", t.source}, {"fine_tuned", t.fine_tuned}, {"score", t.score},
+    log.push_back({{"target", t.target},
+                   {"source", t.source},
+                   {"fine_tuned", t.fine_tuned},
+                   {"score", t.score},
                    {"threshold", t.threshold}});
   return log;
 }
@@ -136,16 +147,20 @@ nlohmann::json iteration_metrics(int iteration, const std::optional<Reproduction
   if (!numerical_faults.empty()) line["numerical_faults"] = numerical_faults;
   nlohmann::json pairs = nlohmann::json::array();
   for (const auto& p : active)
-    pairs.push_back({{"id", p.id}, {"name", p.encoding.name()},
+    pairs.push_back({{"id", p.id},
+                     {"name", p.encoding.name()},
                      {"encoding", nlohmann::json::parse(p.encoding.to_json())},
-                     {"score", p.score()}, {"recent_best", p.recent_best()}});
+                     {"score", p.score()},
+                     {"recent_best", p.recent_best()}});
   line["pairs"] = pairs;
   nlohmann::json archived = nlohmann::json::array();
   for (const auto& p : archive) archived.push_back(p.id);
   line["archive"] = archived;
   line["annecs"] = annecs;
-  line["timings_seconds"] = {{"reproduce", timings.reproduce}, {"optimize", timings.optimize},
-                             {"transfer", timings.transfer}, {"previous_checkpoint", timings.previous_checkpoint}};
+  line["timings_seconds"] = {{"reproduce", timings.reproduce},
+                             {"optimize", timings.optimize},
+                             {"transfer", timings.transfer},
+                             {"previous_checkpoint", timings.previous_checkpoint}};
   return line;
 }
 

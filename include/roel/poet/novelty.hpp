@@ -31,8 +31,7 @@ inline Eigen::VectorXd centered_ranks(const Eigen::VectorXd& values) {
   if (n <= 1) return ranks;
   std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), Eigen::Index{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](Eigen::Index a, Eigen::Index b) { return values(a) < values(b); });
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return values(a) < values(b); });
   for (Eigen::Index r = 0; r < n; ++r)
     ranks(order[static_cast<std::size_t>(r)]) = static_cast<double>(r) / static_cast<double>(n - 1) - 0.5;
   return ranks;

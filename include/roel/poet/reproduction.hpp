@@ -15,9 +15,7 @@ namespace roel {
 
 /// The minimal criterion (Brant & Stanley 2017): an environment is neither too hard nor too
 /// easy for an agent when its score lies in [lower, upper].
-inline bool minimal_criterion(double score, double lower, double upper) {
-  return score >= lower && score <= upper;
-}
+inline bool minimal_criterion(double score, double lower, double upper) { return score >= lower && score <= upper; }
 
 /// The bound of the minimal criterion that refused a score.
 enum class McBound { lower, upper };

@@ -131,8 +131,7 @@ class RunDirectory {
 
   /// Writes the checkpoint of `iteration` atomically and makes it `latest`; then removes all
   /// but the newest `keep` checkpoints (agents with replay buffers are megabytes each).
-  void write_checkpoint(int iteration, const nlohmann::json& state, const io::TensorFile& agents,
-                        int keep = 2) const {
+  void write_checkpoint(int iteration, const nlohmann::json& state, const io::TensorFile& agents, int keep = 2) const {
     remove_leftovers();
     const std::string name = checkpoint_name(iteration);
     const auto final_dir = checkpoints() / name;
@@ -257,8 +256,7 @@ class RunDirectory {
       throw Error::invalid(where, "library_version", version,
                            std::string(roel::version) + " or another " + std::to_string(version_major) + "." +
                                std::to_string(version_minor) + ".x (the checkpoint format of this roel)");
-    if (!manifest.contains("config"))
-      throw Error::invalid(where, "config", "(missing)", "the run's configuration");
+    if (!manifest.contains("config")) throw Error::invalid(where, "config", "(missing)", "the run's configuration");
     const nlohmann::json config = read_config();
     if (manifest["config"] != config)
       throw Error(where + ": written by a run with another configuration than " + config_path().string() + " (" +
@@ -267,8 +265,9 @@ class RunDirectory {
     for (auto [file, bytes] : {std::pair<const char*, std::string*>{"state.json", &out.state},
                                std::pair<const char*, std::string*>{"agents.safetensors", &out.agents}}) {
       const auto path = directory / file;
-      const auto entry = manifest.contains("files") && manifest["files"].is_object() ? manifest["files"].value(file, nlohmann::json())
-                                                                                     : nlohmann::json();
+      const auto entry = manifest.contains("files") && manifest["files"].is_object()
+                             ? manifest["files"].value(file, nlohmann::json())
+                             : nlohmann::json();
       if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
           !entry.contains("sha256") || !entry["sha256"].is_string())
         throw Error::invalid(where, std::string("files.") + file, entry.dump(), "{\"bytes\": N, \"sha256\": \"...\"}");
@@ -303,7 +302,8 @@ class RunDirectory {
       }
       for (auto it = checkpoint.begin(); it != checkpoint.end(); ++it)
         if (!here.contains(it.key()))
-          return "key '" + (path.empty() ? it.key() : path + "." + it.key()) + "' is only in the checkpoint's configuration";
+          return "key '" + (path.empty() ? it.key() : path + "." + it.key()) +
+                 "' is only in the checkpoint's configuration";
     }
     return "key '" + path + "': " + here.dump() + " here, " + checkpoint.dump() + " in the checkpoint";
   }

@@ -55,7 +55,8 @@ struct TransferDecision {
 /// and the best fine-tuned score of its screened sources (`tuned[k]` for `screened[k]`) are
 /// compared with its threshold; the better one above it is adopted, the fine-tuned one on ties.
 /// Best means highest, the first in source order on ties.
-inline std::vector<TransferDecision> transfer_decisions(const Eigen::MatrixXd& direct, const std::vector<double>& thresholds,
+inline std::vector<TransferDecision> transfer_decisions(const Eigen::MatrixXd& direct,
+                                                        const std::vector<double>& thresholds,
                                                         const std::vector<TransferCell>& screened,
                                                         const std::vector<double>& tuned, TransferRule rule) {
   constexpr double none = -std::numeric_limits<double>::infinity();

@@ -15,12 +15,10 @@ namespace roel::render {
 /// Appends one body's fixtures: polygons filled with `fill` and outlined with `outline`,
 /// circles likewise plus a radius line that shows the body's rotation, edges and chains as
 /// lines in `outline`. Use it to give bodies of one world different colors (hull vs legs).
-inline void append_body(Frame& frame, const b2Body& body, Color fill, Color outline,
-                        float line_width_px = 1.5f) {
+inline void append_body(Frame& frame, const b2Body& body, Color fill, Color outline, float line_width_px = 1.5f) {
   const b2Transform& xf = body.GetTransform();
   auto world = [&](const b2Vec2& local) { return to_point(b2Mul(xf, local)); };
-  for (const b2Fixture* fixture = body.GetFixtureList(); fixture != nullptr;
-       fixture = fixture->GetNext()) {
+  for (const b2Fixture* fixture = body.GetFixtureList(); fixture != nullptr; fixture = fixture->GetNext()) {
     const b2Shape* shape = fixture->GetShape();
     switch (shape->GetType()) {
       case b2Shape::e_polygon: {
@@ -41,8 +39,7 @@ inline void append_body(Frame& frame, const b2Body& body, Color fill, Color outl
       }
       case b2Shape::e_edge: {
         const auto* edge = static_cast<const b2EdgeShape*>(shape);
-        frame.shapes.push_back(
-            Segment{world(edge->m_vertex1), world(edge->m_vertex2), outline, line_width_px});
+        frame.shapes.push_back(Segment{world(edge->m_vertex1), world(edge->m_vertex2), outline, line_width_px});
         break;
       }
       case b2Shape::e_chain: {
@@ -54,8 +51,7 @@ inline void append_body(Frame& frame, const b2Body& body, Color fill, Color outl
         frame.shapes.push_back(std::move(out));
         break;
       }
-      default:
-        break;
+      default: break;
     }
   }
 }
@@ -73,8 +69,7 @@ inline void append_world(Frame& frame, const b2World& world, Color body_color, C
 /// Appends rays from `origin` to each of `ends` (lidar: the walker's hull position and its ray
 /// hit points). Points may be `b2Vec2`, `Point` or Eigen 2-vectors.
 template <class P, class Range>
-void append_rays(Frame& frame, const P& origin, const Range& ends, Color color,
-                 float width_px = 1.0f) {
+void append_rays(Frame& frame, const P& origin, const Range& ends, Color color, float width_px = 1.0f) {
   const Point from = to_point(origin);
   for (const auto& end : ends) frame.shapes.push_back(Segment{from, to_point(end), color, width_px});
 }

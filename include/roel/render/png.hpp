@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "roel/core/error.hpp"
-#include "roel/render/scene.hpp"
 #include "roel/io/atomic_file.hpp"
+#include "roel/render/scene.hpp"
 
 #ifdef ROEL_HAVE_CAIRO
 #include <cairo.h>
@@ -38,10 +38,8 @@ inline bool ffmpeg_available() {
   while (true) {
     const auto colon = rest.find(':');
     const std::string_view dir = rest.substr(0, colon);
-    const std::filesystem::path candidate =
-        std::filesystem::path(dir.empty() ? "." : std::string(dir)) / "ffmpeg";
-    if (::access(candidate.c_str(), X_OK) == 0 && !std::filesystem::is_directory(candidate))
-      return true;
+    const std::filesystem::path candidate = std::filesystem::path(dir.empty() ? "." : std::string(dir)) / "ffmpeg";
+    if (::access(candidate.c_str(), X_OK) == 0 && !std::filesystem::is_directory(candidate)) return true;
     if (colon == std::string_view::npos) return false;
     rest.remove_prefix(colon + 1);
   }
@@ -132,11 +130,12 @@ using CairoSurface = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_de
 // The frame drawn on a new image surface (antialiased, 32-bit ARGB); `where` names the caller.
 inline CairoSurface draw_on_image(const Frame& frame, const char* where) {
   frame.viewport.validate();
-  CairoSurface surface(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, frame.viewport.width_px, frame.viewport.height_px),
-                       &cairo_surface_destroy);
+  CairoSurface surface(
+      cairo_image_surface_create(CAIRO_FORMAT_ARGB32, frame.viewport.width_px, frame.viewport.height_px),
+      &cairo_surface_destroy);
   if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
-    throw Error(std::string(where) + ": cannot create the image: " +
-                cairo_status_to_string(cairo_surface_status(surface.get())));
+    throw Error(std::string(where) +
+                ": cannot create the image: " + cairo_status_to_string(cairo_surface_status(surface.get())));
   {
     std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()), &cairo_destroy);
     draw(cr.get(), frame);
@@ -230,8 +229,7 @@ struct ScratchDirectory {
   ScratchDirectory() {
     std::string pattern = (std::filesystem::temp_directory_path() / "roel-render-XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr)
-      throw Error("render: cannot create a scratch directory in " +
-                  std::filesystem::temp_directory_path().string());
+      throw Error("render: cannot create a scratch directory in " + std::filesystem::temp_directory_path().string());
     path = pattern;
   }
   ~ScratchDirectory() {
@@ -249,18 +247,16 @@ struct ScratchDirectory {
 /// colors true). All frames must have the same pixel size. Throws `roel::Error` when ffmpeg is
 /// not on PATH or fails (the message holds ffmpeg's own error output); the target is written
 /// atomically, so a failure never leaves a partial GIF.
-inline void write_gif(std::span<const Frame> frames, const std::filesystem::path& path,
-                      double fps = 25.0) {
+inline void write_gif(std::span<const Frame> frames, const std::filesystem::path& path, double fps = 25.0) {
   constexpr std::string_view where = "render::write_gif";
   if (frames.empty()) throw Error(std::string(where) + ": no frames");
   if (!(fps > 0.0 && fps <= 100.0)) throw Error::invalid(where, "fps", fps, "a number in (0, 100]");
   for (const auto& f : frames)
-    if (f.viewport.width_px != frames[0].viewport.width_px ||
-        f.viewport.height_px != frames[0].viewport.height_px)
+    if (f.viewport.width_px != frames[0].viewport.width_px || f.viewport.height_px != frames[0].viewport.height_px)
       throw Error::invalid(where, "frame size",
                            std::to_string(f.viewport.width_px) + "×" + std::to_string(f.viewport.height_px),
-                           "the size of the first frame, " + std::to_string(frames[0].viewport.width_px) +
-                               "×" + std::to_string(frames[0].viewport.height_px));
+                           "the size of the first frame, " + std::to_string(frames[0].viewport.width_px) + "×" +
+                               std::to_string(frames[0].viewport.height_px));
   if (!ffmpeg_available())
     throw Error(std::string(where) + ": ffmpeg is not on PATH (install it, or write PNG frames / a filmstrip)");
   detail::ScratchDirectory scratch;
@@ -269,11 +265,11 @@ inline void write_gif(std::span<const Frame> frames, const std::filesystem::path
   const auto log = scratch.path / "ffmpeg.log";
   char rate[32];
   std::snprintf(rate, sizeof rate, "%.6g", fps);
-  const std::string command =
-      "ffmpeg -nostdin -hide_banner -loglevel error -y -framerate " + std::string(rate) + " -i " +
-      detail::shell_quoted((scratch.path / "frame_%05d.png").string()) +
-      " -filter_complex \"[0:v]split[a][b];[a]palettegen=stats_mode=full[p];[b][p]paletteuse\""
-      " -f gif " + detail::shell_quoted(gif.string()) + " 2> " + detail::shell_quoted(log.string());
+  const std::string command = "ffmpeg -nostdin -hide_banner -loglevel error -y -framerate " + std::string(rate) +
+                              " -i " + detail::shell_quoted((scratch.path / "frame_%05d.png").string()) +
+                              " -filter_complex \"[0:v]split[a][b];[a]palettegen=stats_mode=full[p];[b][p]paletteuse\""
+                              " -f gif " +
+                              detail::shell_quoted(gif.string()) + " 2> " + detail::shell_quoted(log.string());
   const int status = std::system(command.c_str());
   if (status != 0 || !std::filesystem::exists(gif)) {
     std::string output;
@@ -283,8 +279,8 @@ inline void write_gif(std::span<const Frame> frames, const std::filesystem::path
     }
     if (output.size() > 2000) output = output.substr(output.size() - 2000);
     const int code = status == -1 ? -1 : (WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
-    throw Error(std::string(where) + ": ffmpeg failed (exit status " + std::to_string(code) +
-                ") writing " + path.string() + (output.empty() ? "" : ": " + output));
+    throw Error(std::string(where) + ": ffmpeg failed (exit status " + std::to_string(code) + ") writing " +
+                path.string() + (output.empty() ? "" : ": " + output));
   }
   io::write_file_atomically(path, io::read_file(gif));
 }

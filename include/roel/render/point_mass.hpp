@@ -13,8 +13,7 @@
 namespace roel::render {
 
 /// The box [−h, h]² plus `margin` (fraction of the box) on each side, in a square image.
-inline Viewport point_mass_viewport(const PointMassEncoding& encoding, int size_px = 480,
-                                    double margin = 0.04) {
+inline Viewport point_mass_viewport(const PointMassEncoding& encoding, int size_px = 480, double margin = 0.04) {
   const double h = encoding.box_size / 2 * (1 + 2 * margin);
   Viewport viewport{{-h, -h, h, h}, size_px, size_px};
   viewport.validate();
@@ -25,12 +24,13 @@ inline Viewport point_mass_viewport(const PointMassEncoding& encoding, int size_
 /// (drawn last of the three so they stay visible over the goal).
 inline void append_point_mass(Frame& frame, const PointMassEncoding& encoding) {
   const double h = encoding.box_size / 2;
-  frame.shapes.push_back(Polygon{{{-h, -h}, {h, -h}, {h, h}, {-h, h}},
-                                 Color::rgb(0xf7, 0xf7, 0xf2), Color::rgb(0x33, 0x33, 0x33), 2.0f});
+  frame.shapes.push_back(
+      Polygon{{{-h, -h}, {h, -h}, {h, h}, {-h, h}}, Color::rgb(0xf7, 0xf7, 0xf2), Color::rgb(0x33, 0x33, 0x33), 2.0f});
   frame.shapes.push_back(Circle{{encoding.goal.x * h, encoding.goal.y * h},
                                 encoding.goal.radius * h,
                                 Color::rgb(0x2c, 0xa0, 0x2c, 0.25f),
-                                Color::rgb(0x2c, 0xa0, 0x2c, 0.9f), 1.5f});
+                                Color::rgb(0x2c, 0xa0, 0x2c, 0.9f),
+                                1.5f});
   for (const auto& wall : encoding.walls) {
     const bool horizontal = wall.orientation == PointMassWall::Orientation::horizontal;
     const Point a = horizontal ? Point{wall.from * h, wall.position * h} : Point{wall.position * h, wall.from * h};
@@ -55,8 +55,7 @@ void append_trajectory(Frame& frame, const Range& positions, Color color, float 
 
 /// The environment with trajectory i drawn in `skill_color(skills[i])`: the standard skill
 /// picture. `skills` may be empty (then trajectory i gets color i) or one per trajectory.
-inline Frame point_mass_frame(const PointMassEncoding& encoding,
-                              std::span<const std::vector<Point>> trajectories,
+inline Frame point_mass_frame(const PointMassEncoding& encoding, std::span<const std::vector<Point>> trajectories,
                               std::span<const int> skills = {}, int size_px = 480) {
   if (!skills.empty() && skills.size() != trajectories.size())
     throw Error::invalid("render::point_mass_frame", "skills", std::to_string(skills.size()) + " entries",
@@ -66,8 +65,8 @@ inline Frame point_mass_frame(const PointMassEncoding& encoding,
   append_point_mass(frame, encoding);
   const double marker = 0.012 * encoding.box_size;
   for (std::size_t i = 0; i < trajectories.size(); ++i)
-    append_trajectory(frame, trajectories[i],
-                      skill_color(skills.empty() ? static_cast<int>(i) : skills[i]), 2.0f, marker);
+    append_trajectory(frame, trajectories[i], skill_color(skills.empty() ? static_cast<int>(i) : skills[i]), 2.0f,
+                      marker);
   return frame;
 }
 

@@ -51,7 +51,10 @@ struct Point {
 /// so drawing functions take trajectories and rays in whatever type the caller has.
 template <class P>
 Point to_point(const P& p) {
-  if constexpr (requires { p.x(); p.y(); })
+  if constexpr (requires {
+                  p.x();
+                  p.y();
+                })
     return {static_cast<double>(p.x()), static_cast<double>(p.y())};
   else
     return {static_cast<double>(p.x), static_cast<double>(p.y)};
@@ -140,9 +143,7 @@ struct Viewport {
       throw Error::invalid("render::Viewport", "world height", world.height(), "a finite number > 0");
   }
   /// Pixels per world unit.
-  double scale() const {
-    return std::min(width_px / world.width(), height_px / world.height());
-  }
+  double scale() const { return std::min(width_px / world.width(), height_px / world.height()); }
   /// World → pixel coordinates (origin top-left, y down).
   Point to_pixels(Point p) const {
     const double s = scale();
@@ -192,8 +193,7 @@ inline std::optional<Rect> bounds(std::span<const Shape> shapes) {
 }
 
 /// A viewport showing all of `shapes` with `margin` (fraction of the larger side) around them.
-inline Viewport fit_viewport(std::span<const Shape> shapes, int width_px, int height_px,
-                             double margin = 0.05) {
+inline Viewport fit_viewport(std::span<const Shape> shapes, int width_px, int height_px, double margin = 0.05) {
   Rect box = bounds(shapes).value_or(Rect{});
   const double pad = margin * std::max(box.width(), box.height());
   const double min_extent = 1e-6;  // a single point still gets a valid viewport
@@ -310,8 +310,7 @@ inline Shape faded(const Shape& shape, float factor) {
 /// each panel clipped to its own image area and keeping its own viewport and background. The
 /// result is an ordinary Frame whose world coordinates are its pixels (y up), so it is written
 /// like any other frame. Panels are as large as the largest frame; smaller ones are centred.
-inline Frame tile(std::span<const Frame> frames, int columns = 0, int gap_px = 4,
-                  Color background = white) {
+inline Frame tile(std::span<const Frame> frames, int columns = 0, int gap_px = 4, Color background = white) {
   if (frames.empty()) throw Error("render::tile: no frames to tile");
   if (columns < 0) throw Error::invalid("render::tile", "columns", columns, "≥ 0 (0 = one row)");
   if (gap_px < 0) throw Error::invalid("render::tile", "gap_px", gap_px, "≥ 0");
@@ -343,16 +342,18 @@ inline Frame tile(std::span<const Frame> frames, int columns = 0, int gap_px = 4
     const Point origin = v.to_pixels({0.0, 0.0});
     const double dx = left + origin.x, dy = height - top - origin.y;
     out.shapes.push_back(Clip{panel});
-    out.shapes.push_back(Polygon{{{panel.x_min, panel.y_min}, {panel.x_max, panel.y_min},
-                                  {panel.x_max, panel.y_max}, {panel.x_min, panel.y_max}},
+    out.shapes.push_back(Polygon{{{panel.x_min, panel.y_min},
+                                  {panel.x_max, panel.y_min},
+                                  {panel.x_max, panel.y_max},
+                                  {panel.x_min, panel.y_max}},
                                  f.background});
     for (const auto& shape : f.shapes) {
       Shape placed = detail::transformed(shape, s, dx, dy);
       if (auto* clip = std::get_if<Clip>(&placed)) {
         // A frame's own clip still stays inside its panel; "no clip" means the panel's clip.
         Rect r = clip->rect.value_or(panel);
-        r = {std::max(r.x_min, panel.x_min), std::max(r.y_min, panel.y_min),
-             std::min(r.x_max, panel.x_max), std::min(r.y_max, panel.y_max)};
+        r = {std::max(r.x_min, panel.x_min), std::max(r.y_min, panel.y_min), std::min(r.x_max, panel.x_max),
+             std::min(r.y_max, panel.y_max)};
         r.x_max = std::max(r.x_max, r.x_min);
         r.y_max = std::max(r.y_max, r.y_min);
         clip->rect = r;
@@ -368,8 +369,7 @@ inline Frame tile(std::span<const Frame> frames, int columns = 0, int gap_px = 4
 /// once, then the frames' shapes on top, oldest faintest — alpha rising linearly from
 /// `oldest_alpha` to 1 for the newest. The frames' own viewports and backgrounds are ignored:
 /// they are drawn in `background`'s.
-inline Frame overlay(const Frame& background, std::span<const Frame> frames,
-                     float oldest_alpha = 0.2f) {
+inline Frame overlay(const Frame& background, std::span<const Frame> frames, float oldest_alpha = 0.2f) {
   if (!(oldest_alpha >= 0.0f && oldest_alpha <= 1.0f))
     throw Error::invalid("render::overlay", "oldest_alpha", oldest_alpha, "a number in [0, 1]");
   Frame out = background;

@@ -9,8 +9,8 @@
 #include <type_traits>
 #include <variant>
 
-#include "roel/render/scene.hpp"
 #include "roel/io/atomic_file.hpp"
+#include "roel/render/scene.hpp"
 
 namespace roel::render {
 
@@ -88,9 +88,9 @@ inline std::string to_svg(const Frame& frame) {
   v.validate();
   std::string out;
   out.reserve(256 + 96 * frame.shapes.size());
-  out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(v.width_px) +
-         "\" height=\"" + std::to_string(v.height_px) + "\" viewBox=\"0 0 " +
-         std::to_string(v.width_px) + " " + std::to_string(v.height_px) + "\">\n";
+  out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(v.width_px) + "\" height=\"" +
+         std::to_string(v.height_px) + "\" viewBox=\"0 0 " + std::to_string(v.width_px) + " " +
+         std::to_string(v.height_px) + "\">\n";
   if (frame.background.a > 0.0f) {
     out += "<rect width=\"100%\" height=\"100%\"";
     append_paint(out, frame.background, transparent, 0.0f);

@@ -67,8 +67,10 @@ inline void append_walker_terrain(Frame& frame, const Terrain& terrain, const Wa
     Polygon fill{{}, palette.ground};
     Polyline line{{}, palette.ground_line, 1.5f};
     // Well below the lowest point, so no window that shows the ground shows under it.
-    const double lowest = std::min_element(terrain.ground.begin(), terrain.ground.end(),
-                                           [](const auto& a, const auto& b) { return a.y < b.y; })->y;
+    const double lowest =
+        std::min_element(terrain.ground.begin(), terrain.ground.end(), [](const auto& a, const auto& b) {
+          return a.y < b.y;
+        })->y;
     const double bottom = std::min(0.0, lowest) - 20.0;
     fill.points.push_back({terrain.ground.front().x, bottom});
     for (const auto& p : terrain.ground) {
@@ -85,8 +87,8 @@ inline void append_walker_terrain(Frame& frame, const Terrain& terrain, const Wa
     frame.shapes.push_back(std::move(out));
   }
   const double finish_y = terrain.ground.empty() ? walker::terrain_height : terrain.ground_height(walker::finish_x);
-  frame.shapes.push_back(Segment{{walker::finish_x, finish_y}, {walker::finish_x, finish_y + 50 / walker::scale},
-                                 palette.finish, 2.0f});
+  frame.shapes.push_back(
+      Segment{{walker::finish_x, finish_y}, {walker::finish_x, finish_y + 50 / walker::scale}, palette.finish, 2.0f});
 }
 
 /// Appends the walker: lidar rays (to their hit points) under the body, then the legs — the
@@ -98,8 +100,8 @@ inline void append_walker(Frame& frame, const BipedalWalker& walker, Color skill
     for (const auto& ray : walker.lidar())
       frame.shapes.push_back(Segment{to_point(ray.start), to_point(ray.point), palette.lidar, 1.0f});
   const Color far = skill.darker(0.7f);
-  const Color near{skill.r + (1 - skill.r) * 0.35f, skill.g + (1 - skill.g) * 0.35f,
-                   skill.b + (1 - skill.b) * 0.35f, skill.a};
+  const Color near{skill.r + (1 - skill.r) * 0.35f, skill.g + (1 - skill.g) * 0.35f, skill.b + (1 - skill.b) * 0.35f,
+                   skill.a};
   append_body(frame, walker.leg(0), far, far.darker(), 1.0f);
   append_body(frame, walker.leg(1), far, far.darker(), 1.0f);
   append_body(frame, walker.leg(2), near, skill.darker(0.5f), 1.0f);
@@ -109,9 +111,9 @@ inline void append_walker(Frame& frame, const BipedalWalker& walker, Color skill
 
 /// One frame of an episode as gym shows it: a window following the walker, sky, terrain,
 /// walker in the skill's color and its lidar.
-inline Frame walker_frame(const BipedalWalker& walker, Color skill, int width_px = 600,
-                          int height_px = 400, double width_meters = walker::viewport_w_pixels / walker::scale,
-                          bool lidar = true, const WalkerPalette& palette = {}) {
+inline Frame walker_frame(const BipedalWalker& walker, Color skill, int width_px = 600, int height_px = 400,
+                          double width_meters = walker::viewport_w_pixels / walker::scale, bool lidar = true,
+                          const WalkerPalette& palette = {}) {
   Frame frame;
   frame.viewport = walker_viewport(walker, width_px, height_px, width_meters);
   frame.background = palette.sky;

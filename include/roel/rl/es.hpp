@@ -40,8 +40,10 @@ struct EsConfig {
   int max_episode_steps = 2000;  ///< POET caps every rollout at 2000 steps
 
   void validate(const std::string& where = "EsConfig") const {
-    if (perturbation_pairs <= 0) throw Error::invalid(where, "perturbation_pairs", perturbation_pairs, "a positive count");
-    if (evaluation_episodes <= 0) throw Error::invalid(where, "evaluation_episodes", evaluation_episodes, "a positive count");
+    if (perturbation_pairs <= 0)
+      throw Error::invalid(where, "perturbation_pairs", perturbation_pairs, "a positive count");
+    if (evaluation_episodes <= 0)
+      throw Error::invalid(where, "evaluation_episodes", evaluation_episodes, "a positive count");
     if (!(sigma > 0)) throw Error::invalid(where, "sigma", sigma, "a number > 0");
     if (!(sigma_min > 0 && sigma_min <= sigma)) throw Error::invalid(where, "sigma_min", sigma_min, "in (0, sigma]");
     if (!(sigma_decay > 0 && sigma_decay <= 1)) throw Error::invalid(where, "sigma_decay", sigma_decay, "in (0, 1]");
@@ -75,8 +77,9 @@ class EsLearner {
 
   EsLearner(EsConfig config, Rng& init_rng) : config_(std::move(config)) {
     config_.validate();
-    policy_ = Policy({Env::observation_dim, config_.hidden, Env::action_dim, nn::Activation::tanh, nn::Activation::tanh},
-                     nn::Init::glorot_uniform, init_rng);
+    policy_ =
+        Policy({Env::observation_dim, config_.hidden, Env::action_dim, nn::Activation::tanh, nn::Activation::tanh},
+               nn::Init::glorot_uniform, init_rng);
     adam_ = nn::Adam<float>(policy_.parameter_count(), {.learning_rate = config_.learning_rate});
     sigma_ = config_.sigma;
   }
@@ -127,8 +130,10 @@ class EsLearner {
       episode = Rng(episode_seed);
       minus(i) = episode_return(perturbed[lane], e, episode, workspaces[lane]);
     };
-    if (lanes > 1) exec::for_each_task(static_cast<std::size_t>(n), pair);
-    else for (int i = 0; i < n; ++i) pair(static_cast<std::size_t>(i), 0);
+    if (lanes > 1)
+      exec::for_each_task(static_cast<std::size_t>(n), pair);
+    else
+      for (int i = 0; i < n; ++i) pair(static_cast<std::size_t>(i), 0);
     const Vector g = es_gradient(plus, minus, noise, sigma_);
     // Adam minimizes: ascend g, with L2 pulling θ to 0.
     const Vector descent = -g + static_cast<float>(config_.l2_coefficient) * policy_.parameters();

@@ -52,14 +52,11 @@ struct TransitionBatch {
 class ReplayBuffer {
  public:
   ReplayBuffer(int capacity, int observation_dim, int skill_dim, int action_dim) {
-    if (capacity <= 0)
-      throw Error::invalid("ReplayBuffer", "capacity", capacity, "a positive number of transitions");
+    if (capacity <= 0) throw Error::invalid("ReplayBuffer", "capacity", capacity, "a positive number of transitions");
     if (observation_dim <= 0)
       throw Error::invalid("ReplayBuffer", "observation_dim", observation_dim, "a positive size");
-    if (skill_dim < 0)
-      throw Error::invalid("ReplayBuffer", "skill_dim", skill_dim, "0 or more");
-    if (action_dim <= 0)
-      throw Error::invalid("ReplayBuffer", "action_dim", action_dim, "a positive size");
+    if (skill_dim < 0) throw Error::invalid("ReplayBuffer", "skill_dim", skill_dim, "0 or more");
+    if (action_dim <= 0) throw Error::invalid("ReplayBuffer", "action_dim", action_dim, "a positive size");
     capacity_ = capacity;
     storage_ = TransitionBatch(observation_dim, skill_dim, action_dim, capacity);
   }
@@ -79,13 +76,13 @@ class ReplayBuffer {
            ConstVectorRef next_observation, bool terminated) {
     if (observation.size() != observation_dim() || next_observation.size() != observation_dim() ||
         skill.size() != skill_dim() || action.size() != action_dim())
-      throw Error("ReplayBuffer::add: transition sizes (observation " +
-                  std::to_string(observation.size()) + ", skill " + std::to_string(skill.size()) +
-                  ", action " + std::to_string(action.size()) + ", next observation " +
-                  std::to_string(next_observation.size()) + ") differ from the buffer's (" +
+      throw Error("ReplayBuffer::add: transition sizes (observation " + std::to_string(observation.size()) +
+                  ", skill " + std::to_string(skill.size()) + ", action " + std::to_string(action.size()) +
+                  ", next observation " + std::to_string(next_observation.size()) + ") differ from the buffer's (" +
                   std::to_string(observation_dim()) + ", " + std::to_string(skill_dim()) + ", " +
                   std::to_string(action_dim()) + ")");
-    if (storage_.size() != capacity_) storage_ = TransitionBatch(observation_dim(), skill_dim(), action_dim(), capacity_);
+    if (storage_.size() != capacity_)
+      storage_ = TransitionBatch(observation_dim(), skill_dim(), action_dim(), capacity_);
     storage_.observations.col(next_) = observation;
     storage_.skills.col(next_) = skill;
     storage_.actions.col(next_) = action;
@@ -158,11 +155,16 @@ class ReplayBuffer {
     put("skills", storage_.skills);
     put("actions", storage_.actions);
     put("next_observations", storage_.next_observations);
-    io::Tensor r{prefix + ".rewards", {static_cast<std::int64_t>(size_)}, {storage_.rewards.data(), storage_.rewards.data() + size_}};
-    io::Tensor d{prefix + ".terminated", {static_cast<std::int64_t>(size_)}, {storage_.terminated.data(), storage_.terminated.data() + size_}};
+    io::Tensor r{prefix + ".rewards",
+                 {static_cast<std::int64_t>(size_)},
+                 {storage_.rewards.data(), storage_.rewards.data() + size_}};
+    io::Tensor d{prefix + ".terminated",
+                 {static_cast<std::int64_t>(size_)},
+                 {storage_.terminated.data(), storage_.terminated.data() + size_}};
     file.tensors.push_back(std::move(r));
     file.tensors.push_back(std::move(d));
-    file.metadata[prefix + ".ring"] = std::to_string(size_) + " " + std::to_string(next_) + " " + std::to_string(added_);
+    file.metadata[prefix + ".ring"] =
+        std::to_string(size_) + " " + std::to_string(next_) + " " + std::to_string(added_);
   }
 
   /// Restores what `save` wrote; widths must match this buffer and the contents must fit.
@@ -172,7 +174,8 @@ class ReplayBuffer {
     long long size = -1, next = -1, added = -1;
     if (std::sscanf(ring->second.c_str(), "%lld %lld %lld", &size, &next, &added) != 3 || size < 0 ||
         size > capacity() || next < 0 || next >= capacity() || added < size)
-      throw Error::invalid(where, prefix + ".ring", ring->second, "'size next added' within capacity " + std::to_string(capacity()));
+      throw Error::invalid(where, prefix + ".ring", ring->second,
+                           "'size next added' within capacity " + std::to_string(capacity()));
     // An empty buffer (an archived agent's) stays unallocated until something is added.
     TransitionBatch loaded = size == 0 ? TransitionBatch(observation_dim(), skill_dim(), action_dim(), 0)
                              : storage_.size() == capacity_

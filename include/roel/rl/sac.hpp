@@ -29,9 +29,9 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
-#include "roel/core/suggest.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
+#include "roel/core/suggest.hpp"
 #include "roel/core/types.hpp"
 #include "roel/exec/lanes.hpp"
 #include "roel/io/atomic_file.hpp"
@@ -57,10 +57,10 @@ struct SacConfig {
   double critic_learning_rate = 3e-4;
   double alpha_learning_rate = 3e-4;
   int batch_size = 256;
-  double alpha = 0.1;        ///< the entropy temperature α, or its initial value when learned
-  bool learn_alpha = false;  ///< paper: fixed α = 0.1; true tunes log α against target_entropy
-  std::optional<double> target_entropy;  ///< H̄; unset means −action_dim (SAC's heuristic)
-  double reward_scale = 1.0;             ///< DADS' agent_entropy 0.1 is a reward scale of 10
+  double alpha = 0.1;                        ///< the entropy temperature α, or its initial value when learned
+  bool learn_alpha = false;                  ///< paper: fixed α = 0.1; true tunes log α against target_entropy
+  std::optional<double> target_entropy;      ///< H̄; unset means −action_dim (SAC's heuristic)
+  double reward_scale = 1.0;                 ///< DADS' agent_entropy 0.1 is a reward scale of 10
   nn::Init init = nn::Init::glorot_uniform;  ///< TF-Agents' Dense default
   /// The networks' products: fp32 (the paper's) or bf16 with fp32 accumulation (nn/gemm.hpp).
   nn::Precision precision = nn::Precision::fp32;
@@ -169,11 +169,9 @@ class SacLosses {
   /// a' = tanh(μ(s') + σ(s')·ε'). `next_policy_input` is [s'; z] (policy input × n),
   /// `next_noise` is ε' (action_dim × n), `rewards` and `terminated` have n entries.
   const RowVec& td_targets(const Net& actor, const Net& q1_target, const Net& q2_target,
-                           const Eigen::Ref<const Mat>& next_policy_input,
-                           const Eigen::Ref<const Mat>& next_noise,
-                           const Eigen::Ref<const Vec>& rewards,
-                           const Eigen::Ref<const Vec>& terminated, Scalar discount,
-                           Scalar alpha, Scalar reward_scale) {
+                           const Eigen::Ref<const Mat>& next_policy_input, const Eigen::Ref<const Mat>& next_noise,
+                           const Eigen::Ref<const Vec>& rewards, const Eigen::Ref<const Vec>& terminated,
+                           Scalar discount, Scalar alpha, Scalar reward_scale) {
     const Eigen::Index n = next_policy_input.cols();
     if (rewards.size() != n || terminated.size() != n)
       throw Error("SacLosses::td_targets: rewards/terminated sizes differ from the batch");
@@ -218,9 +216,8 @@ class SacLosses {
 
   /// L_π = mean (α·log π(ã|s) − min_j Q_j(s, ã)), ã = tanh(μ(s) + σ(s)·ε). The critics are
   /// held fixed (only their input gradient is taken); writes dL/dθ of the actor.
-  Scalar actor_loss(const Net& actor, const Net& q1, const Net& q2,
-                    const Eigen::Ref<const Mat>& policy_input, const Eigen::Ref<const Mat>& noise,
-                    Scalar alpha, Vec& actor_gradient) {
+  Scalar actor_loss(const Net& actor, const Net& q1, const Net& q2, const Eigen::Ref<const Mat>& policy_input,
+                    const Eigen::Ref<const Mat>& noise, Scalar alpha, Vec& actor_gradient) {
     const Eigen::Index n = policy_input.cols();
     const int a_dim = action_dim();
     const Scalar inv_n = Scalar(1) / Scalar(n);
@@ -244,8 +241,7 @@ class SacLosses {
       auto& ws = j == 0 ? q1_workspace_ : q2_workspace_;
       q.backward(j == 0 ? output_gradient1_ : output_gradient2_, ws, nullptr);
       action_gradients_[j].resize(a_dim, ws.deltas[0].cols());
-      nn::gemm(q.precision(), q.weight(0).rightCols(a_dim).transpose(), ws.deltas[0],
-               action_gradients_[j]);
+      nn::gemm(q.precision(), q.weight(0).rightCols(a_dim).transpose(), ws.deltas[0], action_gradients_[j]);
     });
     action_gradient_ = action_gradients_[0] + action_gradients_[1];
     log_probability_gradient_.setConstant(n, alpha * inv_n);
@@ -257,8 +253,8 @@ class SacLosses {
   const RowVec& actor_log_probabilities() const noexcept { return head_.log_probabilities(); }
 
   /// L_α = −mean log α·(log π + H̄); returns the loss and writes dL/d log α = −mean(log π + H̄).
-  static Scalar alpha_loss(Scalar log_alpha, const Eigen::Ref<const RowVec>& log_probabilities,
-                           Scalar target_entropy, Scalar& log_alpha_gradient) {
+  static Scalar alpha_loss(Scalar log_alpha, const Eigen::Ref<const RowVec>& log_probabilities, Scalar target_entropy,
+                           Scalar& log_alpha_gradient) {
     const Scalar mean_excess = log_probabilities.array().mean() + target_entropy;
     log_alpha_gradient = -mean_excess;
     return -log_alpha * mean_excess;
@@ -362,25 +358,25 @@ class Sac {
     const float alpha = this->alpha();
     stats.alpha = alpha;
     stats.mean_reward = rewards_.mean();
-    const auto& targets = losses_.td_targets(
-        actor_, target_critic1_, target_critic2_, next_policy_input_, next_noise_, rewards_,
-        batch.terminated, static_cast<float>(config_.discount), alpha,
-        static_cast<float>(config_.reward_scale));
+    const auto& targets = losses_.td_targets(actor_, target_critic1_, target_critic2_, next_policy_input_, next_noise_,
+                                             rewards_, batch.terminated, static_cast<float>(config_.discount), alpha,
+                                             static_cast<float>(config_.reward_scale));
     stats.mean_target = targets.mean();
 
-    stats.critic_loss = losses_.critic_loss(critic1_, critic2_, critic_input_, targets,
-                                            critic1_gradient_, critic2_gradient_);
+    stats.critic_loss =
+        losses_.critic_loss(critic1_, critic2_, critic_input_, targets, critic1_gradient_, critic2_gradient_);
     stats.mean_q = losses_.mean_q();
     if (!std::isfinite(stats.critic_loss)) return stop("critic loss");
     if (!critic1_gradient_.allFinite() || !critic2_gradient_.allFinite()) return stop("critic gradient");
     exec::for_each_task(2, [&](std::size_t j, std::size_t) {
-      if (j == 0) critic1_optimizer_.step(critic1_.parameters(), critic1_gradient_);
-      else critic2_optimizer_.step(critic2_.parameters(), critic2_gradient_);
+      if (j == 0)
+        critic1_optimizer_.step(critic1_.parameters(), critic1_gradient_);
+      else
+        critic2_optimizer_.step(critic2_.parameters(), critic2_gradient_);
     });
 
     // The actor sees the critics just updated, as in TF-Agents' train step.
-    stats.actor_loss = losses_.actor_loss(actor_, critic1_, critic2_, policy_input_, noise_, alpha,
-                                          actor_gradient_);
+    stats.actor_loss = losses_.actor_loss(actor_, critic1_, critic2_, policy_input_, noise_, alpha, actor_gradient_);
     if (!std::isfinite(stats.actor_loss)) return stop("actor loss");
     if (!actor_gradient_.allFinite()) return stop("actor gradient");
     actor_optimizer_.step(actor_.parameters(), actor_gradient_);
@@ -388,15 +384,17 @@ class Sac {
     stats.entropy = -log_probabilities.mean();
 
     if (config_.learn_alpha) {
-      stats.alpha_loss = SacLosses<float>::alpha_loss(log_alpha_[0], log_probabilities,
-                                                      target_entropy(), log_alpha_gradient_[0]);
+      stats.alpha_loss =
+          SacLosses<float>::alpha_loss(log_alpha_[0], log_probabilities, target_entropy(), log_alpha_gradient_[0]);
       alpha_optimizer_.step(log_alpha_, log_alpha_gradient_);
     }
 
     const float tau = static_cast<float>(config_.target_update_rate);
     exec::for_each_task(2, [&](std::size_t j, std::size_t) {
-      if (j == 0) nn::soft_update(target_critic1_, critic1_, tau);
-      else nn::soft_update(target_critic2_, critic2_, tau);
+      if (j == 0)
+        nn::soft_update(target_critic1_, critic1_, tau);
+      else
+        nn::soft_update(target_critic2_, critic2_, tau);
     });
     ++updates_;
     return stats;
@@ -405,18 +403,19 @@ class Sac {
   /// Actions for a batch of observations (observation_dim × n) and skills (skill_dim × n):
   /// a ~ π(·|s, z), or tanh(μ(s, z)) when `deterministic`. Noise comes from `rng`. The result
   /// (action_dim × n) stays valid until the next call.
-  const Matrix& act(ConstMatrixRef observations, ConstMatrixRef skills, Rng& rng,
-                    bool deterministic = false) {
+  const Matrix& act(ConstMatrixRef observations, ConstMatrixRef skills, Rng& rng, bool deterministic = false) {
     const Eigen::Index n = observations.cols();
     if (observations.rows() != observation_dim_ || skills.rows() != skill_dim_ || skills.cols() != n)
-      throw Error("Sac::act: observations " + std::to_string(observations.rows()) + "x" +
-                  std::to_string(n) + " and skills " + std::to_string(skills.rows()) + "x" +
-                  std::to_string(skills.cols()) + " do not match observation_dim " +
-                  std::to_string(observation_dim_) + " and skill_dim " + std::to_string(skill_dim_));
+      throw Error("Sac::act: observations " + std::to_string(observations.rows()) + "x" + std::to_string(n) +
+                  " and skills " + std::to_string(skills.rows()) + "x" + std::to_string(skills.cols()) +
+                  " do not match observation_dim " + std::to_string(observation_dim_) + " and skill_dim " +
+                  std::to_string(skill_dim_));
     stack(observations, skills, act_input_);
     act_noise_.resize(action_dim_, n);
-    if (deterministic) act_noise_.setZero();
-    else nn::TanhGaussian<float>::draw_noise(rng, act_noise_);
+    if (deterministic)
+      act_noise_.setZero();
+    else
+      nn::TanhGaussian<float>::draw_noise(rng, act_noise_);
     head_.forward(actor_.forward(act_input_, act_workspace_), act_noise_);
     return head_.actions();
   }
@@ -537,12 +536,10 @@ class Sac {
       if (state.value("format", "") != "roel.sac")
         throw Error::invalid(where, "format", state.value("format", ""), "\"roel.sac\"");
       using SizeField = std::pair<const char*, int>;
-      for (const SizeField& field : {SizeField{"observation_dim", observation_dim_},
-                                     SizeField{"skill_dim", skill_dim_},
+      for (const SizeField& field : {SizeField{"observation_dim", observation_dim_}, SizeField{"skill_dim", skill_dim_},
                                      SizeField{"action_dim", action_dim_}})
         if (const int found = state.at(field.first).get<int>(); found != field.second)
-          throw Error::invalid(where, field.first, found,
-                               std::to_string(field.second) + " (this SAC's size)");
+          throw Error::invalid(where, field.first, found, std::to_string(field.second) + " (this SAC's size)");
       // Load into copies first so a bad file leaves this SAC unchanged.
       auto nets = networks_mutable();
       auto opts = optimizers_mutable();
@@ -598,8 +595,7 @@ class Sac {
   /// call concurrently on one SAC (POET scores one agent in many environments at once).
   void act_deterministic(ConstMatrixRef observations, ConstMatrixRef skills, nn::Mlp<float>::Workspace& ws,
                          Matrix& input, Matrix& actions) const {
-    if (observations.rows() != observation_dim_ || skills.rows() != skill_dim_ ||
-        skills.cols() != observations.cols())
+    if (observations.rows() != observation_dim_ || skills.rows() != skill_dim_ || skills.cols() != observations.cols())
       throw Error("Sac::act_deterministic: observation/skill sizes do not match this SAC");
     stack(observations, skills, input);
     const Matrix& out = actor_.forward(input, ws);
@@ -611,10 +607,9 @@ class Sac {
   void check_batch(const TransitionBatch& batch) const {
     if (batch.observation_dim() != observation_dim_ || batch.skill_dim() != skill_dim_ ||
         batch.action_dim() != action_dim_ || batch.size() <= 0)
-      throw Error("Sac::update: batch widths (observation " + std::to_string(batch.observation_dim()) +
-                  ", skill " + std::to_string(batch.skill_dim()) + ", action " +
-                  std::to_string(batch.action_dim()) + ", size " + std::to_string(batch.size()) +
-                  ") do not match this SAC");
+      throw Error("Sac::update: batch widths (observation " + std::to_string(batch.observation_dim()) + ", skill " +
+                  std::to_string(batch.skill_dim()) + ", action " + std::to_string(batch.action_dim()) + ", size " +
+                  std::to_string(batch.size()) + ") do not match this SAC");
   }
   static void stack(const Eigen::Ref<const Matrix>& top, const Eigen::Ref<const Matrix>& bottom, Matrix& out) {
     out.resize(top.rows() + bottom.rows(), top.cols());
@@ -624,8 +619,7 @@ class Sac {
   static void append_vector(io::TensorFile& file, const std::string& name, const Vector& v) {
     file.tensors.push_back({name, {v.size()}, std::vector<float>(v.data(), v.data() + v.size())});
   }
-  static void load_vector(const io::TensorFile& file, const std::string& name, Vector& v,
-                          const std::string& where) {
+  static void load_vector(const io::TensorFile& file, const std::string& name, Vector& v, const std::string& where) {
     const io::Tensor* t = file.find(name);
     if (t == nullptr) throw Error(where + ": tensor '" + name + "' is missing");
     if (t->shape != std::vector<std::int64_t>{v.size()})
@@ -633,12 +627,18 @@ class Sac {
     v = Eigen::Map<const Vector>(t->data.data(), v.size());
   }
   std::vector<std::pair<std::string, const nn::Mlp<float>*>> networks() const {
-    return {{"actor", &actor_}, {"critic1", &critic1_}, {"critic2", &critic2_},
-            {"target_critic1", &target_critic1_}, {"target_critic2", &target_critic2_}};
+    return {{"actor", &actor_},
+            {"critic1", &critic1_},
+            {"critic2", &critic2_},
+            {"target_critic1", &target_critic1_},
+            {"target_critic2", &target_critic2_}};
   }
   std::vector<std::pair<std::string, nn::Mlp<float>*>> networks_mutable() {
-    return {{"actor", &actor_}, {"critic1", &critic1_}, {"critic2", &critic2_},
-            {"target_critic1", &target_critic1_}, {"target_critic2", &target_critic2_}};
+    return {{"actor", &actor_},
+            {"critic1", &critic1_},
+            {"critic2", &critic2_},
+            {"target_critic1", &target_critic1_},
+            {"target_critic2", &target_critic2_}};
   }
   std::vector<std::pair<std::string, const nn::Adam<float>*>> optimizers() const {
     return {{"actor", &actor_optimizer_}, {"critic1", &critic1_optimizer_}, {"critic2", &critic2_optimizer_}};

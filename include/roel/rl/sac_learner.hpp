@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <concepts>
-#include <initializer_list>
 #include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <utility>
@@ -37,9 +37,9 @@ struct NoSkill {
 /// The loop's sizes, defaults from the paper and DADS (ant_xy_off).
 struct SacLearnerConfig {
   SacConfig sac;
-  int collect_steps = 500;      ///< N: environment steps per train_step
-  int gradient_steps = 64;      ///< M: SAC updates per train_step
-  int warmup_steps = 2000;      ///< uniform random actions for the first steps (DADS: 2000)
+  int collect_steps = 500;  ///< N: environment steps per train_step
+  int gradient_steps = 64;  ///< M: SAC updates per train_step
+  int warmup_steps = 2000;  ///< uniform random actions for the first steps (DADS: 2000)
   /// No gradient steps before this many environment steps (Stable-Baselines3's learning_starts);
   /// 0: updates start as soon as the replay buffer holds a batch (DADS, the paper).
   int update_after_steps = 0;
@@ -75,10 +75,8 @@ struct SacLearnerConfig {
     sac.validate();
     if (collect_steps <= 0)
       throw Error::invalid("SacLearnerConfig", "collect_steps", collect_steps, "a positive count");
-    if (gradient_steps < 0)
-      throw Error::invalid("SacLearnerConfig", "gradient_steps", gradient_steps, "0 or more");
-    if (warmup_steps < 0)
-      throw Error::invalid("SacLearnerConfig", "warmup_steps", warmup_steps, "0 or more");
+    if (gradient_steps < 0) throw Error::invalid("SacLearnerConfig", "gradient_steps", gradient_steps, "0 or more");
+    if (warmup_steps < 0) throw Error::invalid("SacLearnerConfig", "warmup_steps", warmup_steps, "0 or more");
     if (update_after_steps < 0)
       throw Error::invalid("SacLearnerConfig", "update_after_steps", update_after_steps, "0 or more");
     if (environment_copies <= 0)
@@ -97,16 +95,17 @@ struct TrainStepReport {
   int episodes_finished = 0;           ///< episodes that ended during this train_step
   /// Mean undiscounted extrinsic return of those episodes (NaN when none ended).
   double mean_episode_return = std::numeric_limits<double>::quiet_NaN();
-  int updates = 0;                     ///< gradient steps made (0 until the buffer holds a batch)
-  SacStatistics last_update;           ///< statistics of the last gradient step
+  int updates = 0;            ///< gradient steps made (0 until the buffer holds a batch)
+  SacStatistics last_update;  ///< statistics of the last gradient step
 
   /// A metrics record (run/learner_run.hpp): the counts, the return (null when no episode
   /// ended) and, when updates were made, the last update's losses, α and entropy.
   nlohmann::json to_json() const {
-    nlohmann::json j{{"environment_steps", environment_steps},
-                     {"episodes_finished", episodes_finished},
-                     {"episode_return", std::isfinite(mean_episode_return) ? nlohmann::json(mean_episode_return) : nlohmann::json()},
-                     {"updates", updates}};
+    nlohmann::json j{
+        {"environment_steps", environment_steps},
+        {"episodes_finished", episodes_finished},
+        {"episode_return", std::isfinite(mean_episode_return) ? nlohmann::json(mean_episode_return) : nlohmann::json()},
+        {"updates", updates}};
     if (updates > 0) {
       j["critic_loss"] = last_update.critic_loss;
       j["actor_loss"] = last_update.actor_loss;
@@ -128,8 +127,8 @@ class SacLearner {
   SacLearner(SacLearnerConfig config, Rng& init_rng, R reward = R{}, Skills skills = Skills{})
       : config_((config.validate(), std::move(config))),
         skills_(std::move(skills)),
-        sac_(Env::observation_dim, skill_dim_checked(skills_), Env::action_dim, config_.sac,
-             init_rng, std::move(reward)),
+        sac_(Env::observation_dim, skill_dim_checked(skills_), Env::action_dim, config_.sac, init_rng,
+             std::move(reward)),
         replay_(config_.replay_capacity, Env::observation_dim, skills_.skill_dim(), Env::action_dim),
         batch_(replay_.make_batch(config_.sac.batch_size)),
         observation_(Env::observation_dim),
@@ -152,8 +151,10 @@ class SacLearner {
     double finished_return_sum = 0.0;
     if (training_env_ != &env) {
       // A checkpoint taken mid-episode continues that episode in this (freshly built) env.
-      if (episode_journaled_) replay_episode(env);
-      else episode_active_ = false;
+      if (episode_journaled_)
+        replay_episode(env);
+      else
+        episode_active_ = false;
     }
     training_env_ = &env;
     for (int t = 0; t < steps; ++t) {
@@ -166,8 +167,7 @@ class SacLearner {
         continue;
       }
       if (environment_steps_ < config_.warmup_steps) {
-        for (Eigen::Index i = 0; i < action_.size(); ++i)
-          action_[i] = static_cast<float>(rng.uniform(-1.0, 1.0));
+        for (Eigen::Index i = 0; i < action_.size(); ++i) action_[i] = static_cast<float>(rng.uniform(-1.0, 1.0));
       } else {
         action_ = sac_.act(observation_, skill_, rng, /*deterministic=*/false).col(0);
       }
@@ -189,8 +189,7 @@ class SacLearner {
       }
     }
     report.environment_steps = environment_steps_;
-    if (report.episodes_finished > 0)
-      report.mean_episode_return = finished_return_sum / report.episodes_finished;
+    if (report.episodes_finished > 0) report.mean_episode_return = finished_return_sum / report.episodes_finished;
     return report;
   }
 
@@ -292,12 +291,11 @@ class SacLearner {
     replay_.save(file, prefix + ".replay");
     file.metadata[prefix + ".environment_steps"] = std::to_string(environment_steps_);
     if (episode_active_ && config_.environment_copies == 1) {
-      file.metadata[prefix + ".episode"] =
-          nlohmann::json{{"reset_rng", to_json(episode_reset_rng_.state())},
-                         {"skill", std::vector<float>(skill_.data(), skill_.data() + skill_.size())},
-                         {"step", episode_step_},
-                         {"return", episode_return_}}
-              .dump();
+      file.metadata[prefix + ".episode"] = nlohmann::json{
+          {"reset_rng", to_json(episode_reset_rng_.state())},
+          {"skill", std::vector<float>(skill_.data(), skill_.data() + skill_.size())},
+          {"step", episode_step_},
+          {"return", episode_return_}}.dump();
       const auto n = static_cast<std::int64_t>(episode_actions_.size()) / Env::action_dim;
       file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, episode_actions_});
     }
@@ -318,7 +316,8 @@ class SacLearner {
       try {
         faults.parse(f->second);
       } catch (const nlohmann::json::exception& e) {
-        throw Error::invalid(where, "numerical_faults", f->second.substr(0, 80), std::string("a JSON list of faults (") + e.what() + ")");
+        throw Error::invalid(where, "numerical_faults", f->second.substr(0, 80),
+                             std::string("a JSON list of faults (") + e.what() + ")");
       }
     }
     std::int64_t count = 0;
@@ -346,7 +345,8 @@ class SacLearner {
         step = j.at("step").get<std::int64_t>();
         episode_return = j.at("return").get<double>();
       } catch (const nlohmann::json::exception& ex) {
-        throw Error::invalid(where, "episode", e->second.substr(0, 80), std::string("the episode in progress (") + ex.what() + ")");
+        throw Error::invalid(where, "episode", e->second.substr(0, 80),
+                             std::string("the episode in progress (") + ex.what() + ")");
       }
       if (a == nullptr || a->shape.size() != 2 || a->shape[1] != Env::action_dim || a->shape[0] < step)
         throw Error::invalid(where, "episode_actions", a == nullptr ? "(missing)" : std::to_string(a->element_count()),
@@ -419,8 +419,8 @@ class SacLearner {
     episode_active_ = false;
   }
   void record_environment_fault(const char* what) {
-    faults_.record({"environment", std::string("non-finite ") + what,
-                    "transition dropped, episode restarted", environment_steps_});
+    faults_.record({"environment", std::string("non-finite ") + what, "transition dropped, episode restarted",
+                    environment_steps_});
   }
 
   void roll_back(const char* what) {
@@ -453,8 +453,9 @@ class SacLearner {
     if (steps > 0 && replay_.size() > 0) {
       const auto last = static_cast<Eigen::Index>((replay_.added() - 1) % replay_.capacity());
       if (!(env.observation() == replay_.storage().next_observations.col(last)))
-        throw Error("SacLearner: the episode in progress could not be rebuilt: the environment is not the one "
-                    "checkpointed, or not deterministic (its last observation differs)");
+        throw Error(
+            "SacLearner: the episode in progress could not be rebuilt: the environment is not the one "
+            "checkpointed, or not deterministic (its last observation differs)");
     }
     episode_active_ = true;
     episode_journaled_ = false;
@@ -508,7 +509,9 @@ class SacLearner {
         // independent, so its NaNs reach no other copy's action.
         if (environment_steps_ + m > config_.warmup_steps)
           actions.leftCols(m) = sac_.act(observations.leftCols(m), skills.leftCols(m), rng, /*deterministic=*/false);
-        auto copy_env = [&](int c) -> Env& { return c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)]; };
+        auto copy_env = [&](int c) -> Env& {
+          return c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
+        };
         auto& stepped = copies_.stepped;
         stepped.assign(static_cast<std::size_t>(m), 0);
         std::int64_t steps_so_far = environment_steps_;  // as each copy's step will count it
@@ -528,7 +531,8 @@ class SacLearner {
         // only its own environment); what they return is recorded in copy order below.
         copies_.results.resize(static_cast<std::size_t>(m));
         exec::for_each_task(static_cast<std::size_t>(m), [&](std::size_t c, std::size_t) {
-          if (stepped[c]) copies_.results[c] = copy_env(static_cast<int>(c)).step(actions.col(static_cast<Eigen::Index>(c)));
+          if (stepped[c])
+            copies_.results[c] = copy_env(static_cast<int>(c)).step(actions.col(static_cast<Eigen::Index>(c)));
         });
         for (int c = 0; c < m; ++c) {
           if (!stepped[static_cast<std::size_t>(c)]) continue;

@@ -151,8 +151,10 @@ class LearnerRun {
         chunk_->reports.push_back(agent_.train_step(env, chunk_->rng).to_json());
         ++done_;
         if (done_ < end && checkpoint_every > 0 && (done_ - chunk_->start) % checkpoint_every == 0)
-          checkpoint({{"steps_done", done_},
-                      {"chunk", {{"start", chunk_->start}, {"rng", to_json(chunk_->rng.state())}, {"reports", chunk_->reports}}}});
+          checkpoint(
+              {{"steps_done", done_},
+               {"chunk",
+                {{"start", chunk_->start}, {"rng", to_json(chunk_->rng.state())}, {"reports", chunk_->reports}}}});
       }
       nlohmann::json line = chunk_line(chunk_->reports);
       chunk_.reset();
@@ -206,7 +208,7 @@ class LearnerRun {
       if (count > 0) line[key] = sum / count;
     }
     line["steps"] = reports;
-    if constexpr (requires(Agent& a) { a.take_numerical_faults(); }) {
+    if constexpr (requires(Agent & a) { a.take_numerical_faults(); }) {
       nlohmann::json faults = nlohmann::json::array();
       for (const auto& fault : agent_.take_numerical_faults()) faults.push_back(fault.to_json());
       if (!faults.empty()) line["numerical_faults"] = faults;
@@ -215,8 +217,10 @@ class LearnerRun {
   }
 
   void end_episode() {
-    if constexpr (requires(Agent& a) { a.agent().end_episode(); }) agent_.agent().end_episode();
-    else agent_.end_episode();
+    if constexpr (requires(Agent & a) { a.agent().end_episode(); })
+      agent_.agent().end_episode();
+    else
+      agent_.end_episode();
   }
 
   RunDirectory run_;

@@ -81,8 +81,8 @@ class Pipeline {
     const auto session_start = std::chrono::steady_clock::now();
     double total_units = 0.0;
     for (const auto& s : stages_) total_units += s.units;
-    double units_before = 0.0;  // units of the stages before the current one
-    double session_units = 0.0; // units progressed in this session
+    double units_before = 0.0;   // units of the stages before the current one
+    double session_units = 0.0;  // units progressed in this session
     for (const auto& stage : stages_) {
       if (stage_done(root_, stage.name)) {
         units_before += stage.units;
@@ -145,8 +145,10 @@ class Pipeline {
   static std::string duration(double seconds) {
     const long s = std::lround(std::max(0.0, seconds));
     char text[32];
-    if (s >= 3600) std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s % 3600) / 60);
-    else std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
+    if (s >= 3600)
+      std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s % 3600) / 60);
+    else
+      std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
     return text;
   }
 
@@ -165,7 +167,8 @@ class Pipeline {
                            "\"roel.pipeline\"");
     if (state["config"] != config_)
       throw Error(state_path().string() + ": this directory holds an experiment with other settings (" +
-                  state["config"].dump().substr(0, 200) + "...); continue it with the same settings or choose another directory");
+                  state["config"].dump().substr(0, 200) +
+                  "...); continue it with the same settings or choose another directory");
     if (!state["stages"].is_object()) state["stages"] = nlohmann::json::object();
     return state;
   }

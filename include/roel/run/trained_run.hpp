@@ -37,10 +37,10 @@ enum class RunKind { poet, learner };
 
 struct TrainedRun {
   std::filesystem::path dir;
-  nlohmann::json config;        ///< config.json as stored
+  nlohmann::json config;  ///< config.json as stored
   RunKind kind = RunKind::poet;
-  std::uint64_t seed = 0;       ///< the run's master seed (its agents' initialization stream)
-  bool exported = false;        ///< holds evaluation weights of one agent, no checkpoints
+  std::uint64_t seed = 0;  ///< the run's master seed (its agents' initialization stream)
+  bool exported = false;   ///< holds evaluation weights of one agent, no checkpoints
   /// An exported POET run: the pair whose agent it holds ("evaluated_pair"), when recorded.
   std::optional<std::uint64_t> exported_pair;
 
@@ -71,7 +71,8 @@ inline TrainedRun open_trained_run(const std::filesystem::path& dir) {
       r.kind = RunKind::learner;
       r.seed = r.config.at("seed").get<std::uint64_t>();
     } else {
-      throw Error::invalid(where, "poet/run", "(neither)", "a POET run's 'poet' or a single-learner run's 'run' settings");
+      throw Error::invalid(where, "poet/run", "(neither)",
+                           "a POET run's 'poet' or a single-learner run's 'run' settings");
     }
     if (const auto p = r.config.find("evaluated_pair"); p != r.config.end() && p->is_number_unsigned())
       r.exported_pair = p->get<std::uint64_t>();
@@ -102,16 +103,17 @@ template <class Agent>
 Agent load_agent(const TrainedRun& run, Agent agent, std::optional<std::uint64_t> pair = std::nullopt,
                  std::uint64_t* chosen_pair = nullptr) {
   if (run.exported) {
-    if constexpr (requires(Agent& a, const io::TensorFile& f) { a.load_evaluation(f, "agent"); }) {
+    if constexpr (requires(Agent & a, const io::TensorFile& f) { a.load_evaluation(f, "agent"); }) {
       agent.load_evaluation(io::load_safetensors(run.dir / evaluation_weights_file), "agent");
     } else {
       throw Error(run.dir.string() + ": holds exported evaluation weights, which this agent type cannot load");
     }
     if (pair && run.exported_pair != pair)
-      throw Error::invalid(run.dir.string(), "pair", *pair,
-                           "the exported agent's pair " +
-                               (run.exported_pair ? std::to_string(*run.exported_pair) : std::string("(none recorded)")) +
-                               " (evaluation weights hold one agent)");
+      throw Error::invalid(
+          run.dir.string(), "pair", *pair,
+          "the exported agent's pair " +
+              (run.exported_pair ? std::to_string(*run.exported_pair) : std::string("(none recorded)")) +
+              " (evaluation weights hold one agent)");
     if (chosen_pair && run.exported_pair) *chosen_pair = *run.exported_pair;
     return agent;
   }
