@@ -16,7 +16,10 @@ for dir in "$data"/*/; do
     [[ -e "$run/$stage/final" ]] && { echo "restore-run.sh: $run/$stage/final exists; not touched" >&2; continue; }
     mkdir -p "$run/$stage"
     cp -r "$dir/final" "$run/$stage/"
-    cp "$here/models/$stage/evaluation.safetensors" "$run/$stage/final/"
+    # Training stages' weights live once in git, in models/ (eval, render, summary have none).
+    if [[ -f "$here/models/$stage/evaluation.safetensors" ]]; then
+      cp "$here/models/$stage/evaluation.safetensors" "$run/$stage/final/"
+    fi
     echo "restore-run.sh: $stage (final)"
   elif [[ -d "$dir/resume/run" ]]; then
     [[ -e "$run/$stage/run" ]] && { echo "restore-run.sh: $run/$stage/run exists; not touched" >&2; continue; }
