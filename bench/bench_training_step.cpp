@@ -35,18 +35,18 @@ void training_step(benchmark::State& state, roel::nn::Precision precision) {
   for (auto _ : state) benchmark::DoNotOptimize(learner.train_step(env, rng).updates);
   state.counters["env_steps/s"] = benchmark::Counter(500, benchmark::Counter::kIsIterationInvariantRate);
 }
+/// The lane counts and timing every walker benchmark here runs with.
+void on_one_and_two_lanes(benchmark::internal::Benchmark* b) {
+  b->ArgName("lanes")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+}
+
 void dads_training_step_walker(benchmark::State& state) { training_step(state, roel::nn::Precision::fp32); }
 /// The same step with every network product in bf16 (SAC, skill dynamics, eq. 3).
 void dads_training_step_walker_bf16(benchmark::State& state) { training_step(state, roel::nn::Precision::bf16); }
 const bool bf16_registered = [] {
   if (!roel::nn::bf16_unavailable_reason(roel::nn::built_with_onednn(), roel::nn::cpu_has_avx512_bf16()))
     benchmark::RegisterBenchmark("dads_training_step_walker_bf16", dads_training_step_walker_bf16)
-        ->ArgName("lanes")
-        ->Arg(1)
-        ->Arg(2)
-        ->Unit(benchmark::kMillisecond)
-        ->Iterations(5)
-        ->UseRealTime();
+        ->Apply(on_one_and_two_lanes);
   return true;
 }();
 
@@ -77,20 +77,8 @@ void agent_state_round_trip(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(dads_training_step_walker)
-    ->ArgName("lanes")
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(5)
-    ->UseRealTime();
-BENCHMARK(dads_score_walker)
-    ->ArgName("lanes")
-    ->Arg(1)
-    ->Arg(2)
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(5)
-    ->UseRealTime();
+BENCHMARK(dads_training_step_walker)->Apply(on_one_and_two_lanes);
+BENCHMARK(dads_score_walker)->Apply(on_one_and_two_lanes);
 BENCHMARK(agent_state_round_trip)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 BENCHMARK_MAIN();

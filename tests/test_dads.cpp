@@ -610,23 +610,21 @@ TEST_CASE("Reward kernel reuses its workspace without reallocating at a fixed si
   roel::dads::DadsRewardWorkspace<float> ws;
   ws.chunk_columns = 128;
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
-  std::vector<const float*> before{ws.states.data(),
-                                   ws.targets.data(),
-                                   ws.state_part.data(),
-                                   ws.log_probs.data(),
-                                   ws.true_log_probs.data(),
-                                   ws.lanes[0].mixture.terms.data(),
-                                   ws.lanes[0].mixture.joint_max.data()};
-  for (const auto& m : ws.lanes[0].layers) before.push_back(m.data());
+  // Where each of the workspace's buffers lives.
+  const auto buffers = [&ws] {
+    std::vector<const float*> at{ws.states.data(),
+                                 ws.targets.data(),
+                                 ws.state_part.data(),
+                                 ws.log_probs.data(),
+                                 ws.true_log_probs.data(),
+                                 ws.lanes[0].mixture.terms.data(),
+                                 ws.lanes[0].mixture.joint_max.data()};
+    for (const auto& m : ws.lanes[0].layers) at.push_back(m.data());
+    return at;
+  };
+  const std::vector<const float*> before = buffers();
   roel::dads::dads_reward(dynamics, t.observations, t.next_observations, t.skills, r, ws);
-  std::vector<const float*> after{ws.states.data(),
-                                  ws.targets.data(),
-                                  ws.state_part.data(),
-                                  ws.log_probs.data(),
-                                  ws.true_log_probs.data(),
-                                  ws.lanes[0].mixture.terms.data(),
-                                  ws.lanes[0].mixture.joint_max.data()};
-  for (const auto& m : ws.lanes[0].layers) after.push_back(m.data());
+  const std::vector<const float*> after = buffers();
   CHECK(before == after);
 }
 

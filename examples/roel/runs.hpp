@@ -26,29 +26,22 @@ using run::evaluation_weights_file;
 /// A run the command made (`roel train`: ROEL; `roel dads`: DADS, DADS-DR), or one made through
 /// the library with its DadsSettings stored under "dads": the library's reader
 /// (run/trained_run.hpp) plus the label the command prints and the learner's settings.
-struct TrainedRun {
-  run::TrainedRun run;
-  std::filesystem::path dir;
+struct TrainedRun : run::TrainedRun {
   std::string label;  ///< "ROEL", "DADS" or "DADS-DR"
-  nlohmann::json config;
   DadsSettings dads;
-  std::uint64_t seed = 0;
 };
 
 inline TrainedRun open_run(const std::filesystem::path& dir) {
   TrainedRun r;
   try {
-    r.run = run::open_trained_run(dir);
+    static_cast<run::TrainedRun&>(r) = run::open_trained_run(dir);
   } catch (const Error& e) {
     if (!std::filesystem::exists(dir / "config.json"))
       throw Error(std::string(e.what()) + "; train one with `roel train` or `roel dads`");
     throw;
   }
-  r.dir = dir;
-  r.config = r.run.config;
-  r.seed = r.run.seed;
-  const std::string where = r.run.where();
-  if (r.run.kind == run::RunKind::poet) {
+  const std::string where = r.where();
+  if (r.kind == run::RunKind::poet) {
     // Skills come from a DADS learner: original POET's ES agents have none.
     if (const auto learner = r.config.value("learner", std::string("dads")); learner != "dads")
       throw Error::invalid(where, "learner", learner,
@@ -61,19 +54,22 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
   return r;
 }
 
+/// A fresh agent of the run's settings, for the library's loaders to fill in.
+inline WalkerAgent fresh_agent(const TrainedRun& run) {
+  return run.dads.make_learner<BipedalWalker>(run.seed, run.where());
+}
+
 /// The agent of a run: ROEL, the active pair `pair` (an id), or by default the oldest active pair
 /// (the lineage trained from the run's start); DADS runs and exported runs have one agent.
 inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t> pair = std::nullopt,
                               std::uint64_t* chosen_pair = nullptr) {
-  return run::load_agent(run.run, run.dads.make_learner<BipedalWalker>(run.seed, run.run.where()), pair, chosen_pair);
+  return run::load_agent(run, fresh_agent(run), pair, chosen_pair);
 }
 
 /// The agent of pair `id` in a ROEL run's checkpoint.
 inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Checkpoint& checkpoint,
                                    std::uint64_t id) {
-  WalkerAgent agent = run.dads.make_learner<BipedalWalker>(run.seed, run.run.where());
-  agent.load(checkpoint.agents, "pair" + std::to_string(id));
-  return agent;
+  return run::load_pair(checkpoint, id, fresh_agent(run));
 }
 
 /// Every encoding a ROEL run's pairs held (from metrics.jsonl), without repeats.

@@ -2,7 +2,6 @@
 /// Seeded weight initialization. Biases start at zero in every scheme.
 #include <array>
 #include <cmath>
-#include <string_view>
 #include <utility>
 
 #include <Eigen/Core>
@@ -29,8 +28,6 @@ struct roel::SettingChoices<roel::nn::Init> {
 };
 
 namespace roel::nn {
-
-inline Init init_from_string(std::string_view name) { return SettingCodec<Init>::parse(name, "init", "name"); }
 
 /// Fills `weight` (fan_out × fan_in) from `rng` in column-major order.
 template <class Derived>

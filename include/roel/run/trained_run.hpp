@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@
 #include "roel/core/error.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/io/sha256sums.hpp"
+#include "roel/poet/checkpoint.hpp"
 #include "roel/poet/run_directory.hpp"
 
 namespace roel::run {
@@ -95,6 +97,14 @@ inline std::vector<std::uint64_t> active_pairs(const RunDirectory::Checkpoint& c
   return ids;
 }
 
+/// The agent of pair `id` in a POET run's checkpoint, loaded into `agent` (freshly made with the
+/// run's settings).
+template <class Agent>
+Agent load_pair(const RunDirectory::Checkpoint& checkpoint, std::uint64_t id, Agent agent) {
+  agent.load(checkpoint.agents, agent_prefix(id));
+  return agent;
+}
+
 /// The trained agent of `run`, loaded into `agent` (freshly made with the run's settings).
 /// POET runs: the active pair `pair` of the latest checkpoint, by default the oldest — the
 /// lineage trained from the run's start; `chosen_pair` receives the pair used. An exported run
@@ -136,8 +146,7 @@ Agent load_agent(const TrainedRun& run, Agent agent, std::optional<std::uint64_t
     id = *pair;
   }
   if (chosen_pair) *chosen_pair = id;
-  agent.load(checkpoint->agents, "pair" + std::to_string(id));
-  return agent;
+  return load_pair(*checkpoint, id, std::move(agent));
 }
 
 }  // namespace roel::run
