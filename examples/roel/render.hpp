@@ -2,8 +2,10 @@
 // `roel render` — a skill's rollout on any encoding, as a filmstrip PNG and/or an animated
 // GIF (the paper's figures 1 and 2): one row per (run, skill), the same terrain for all, so
 // ROEL's and DADS' behaviour on one out-of-sample terrain can be set side by side.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include <roel/io/atomic_file.hpp>
 #include <roel/render/svg.hpp>
 #include <roel/render/walker.hpp>
+#include <roel/rl/episodes.hpp>
 #ifdef ROEL_HAVE_CAIRO
 #include <roel/render/png.hpp>
 #endif
@@ -50,46 +53,68 @@ struct SkillRollout {
 inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, const TerrainEncoding& encoding,
                                    std::uint64_t terrain_seed, const RolloutDrawing& drawing,
                                    const std::string& label) {
-  const Vector z = eval::one_hot_skill(k, skills);
+  if (drawing.steps <= 0) throw Error::invalid("roll_out_skill", "steps", drawing.steps, "a positive number of steps");
   BipedalWalker walker(encoding, terrain_seed);
-  Rng rng = Rng::stream(terrain_seed, {static_cast<std::uint64_t>(k)}, Purpose::evaluation);
-  walker.reset(rng);
-  nn::Mlp<float>::Workspace ws;
-  Matrix input, action;
-  SkillRollout out;
-  const auto record = [&] {
-    out.observations.insert(out.observations.end(), walker.observation().data(),
-                            walker.observation().data() + BipedalWalker::observation_dim);
-  };
-  record();
   const render::Color color = render::skill_color(k);
-  int drawn = 0;
-  auto snapshot = [&] {
-    render::Frame f = render::walker_frame(walker, color, drawing.width_px, drawing.height_px);
-    if (drawn == 0) {
-      const auto& v = f.viewport.world;
-      f.shapes.push_back(render::Text{{v.x_min + 0.3, v.y_max - 0.8}, label, render::black, 14.0f});
+  // The drawing's part of the episode: the reset, then after every step its observation, every
+  // second step's frame for the animation and every stride-th a filmstrip panel.
+  struct Drawing {
+    const WalkerAgent& agent;
+    const RolloutDrawing& drawing;
+    const BipedalWalker& walker;
+    const Vector z;
+    const std::string& label;
+    render::Color color;
+    Rng rng;
+    SkillRollout out{};
+    int drawn = 0;
+    nn::Mlp<float>::Workspace ws{};
+    Matrix input{};
+
+    void record() {
+      out.observations.insert(out.observations.end(), walker.observation().data(),
+                              walker.observation().data() + BipedalWalker::observation_dim);
     }
-    ++drawn;
-    return f;
-  };
-  out.panels.push_back(snapshot());
-  if (drawing.animate) out.animation.push_back(out.panels.back());
-  const int stride = std::max(1, drawing.steps / drawing.frames);
-  int t = 1;
-  for (; t <= drawing.steps && !out.ended; ++t) {
-    agent.agent().sac().act_deterministic(walker.observation(), z, ws, input, action);
-    const StepResult r = walker.step(action.col(0));
-    out.episode_return += r.reward;
-    record();
-    out.ended = r.terminated || r.truncated;
-    if (drawing.animate && t % 2 == 0)
-      out.animation.push_back(render::walker_frame(walker, color, drawing.width_px, drawing.height_px));
-    if (t % stride == 0 && drawn < drawing.frames) out.panels.push_back(snapshot());
-  }
-  while (drawn < drawing.frames) out.panels.push_back(snapshot());  // an episode that ended early: hold the last pose
-  out.steps = t - 1;
-  return out;
+    render::Frame snapshot() {
+      render::Frame f = render::walker_frame(walker, color, drawing.width_px, drawing.height_px);
+      if (drawn == 0) {
+        const auto& v = f.viewport.world;
+        f.shapes.push_back(render::Text{{v.x_min + 0.3, v.y_max - 0.8}, label, render::black, 14.0f});
+      }
+      ++drawn;
+      return f;
+    }
+    void begin(int, BipedalWalker& w, Eigen::Ref<Vector> skill) {
+      w.reset(rng);
+      skill = z;
+      record();
+      out.panels.push_back(snapshot());
+      if (drawing.animate) out.animation.push_back(out.panels.back());
+    }
+    void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions, std::span<const int>) {
+      agent.agent().sac().act_deterministic(observations, skills, ws, input, actions);
+    }
+    void transition(const rl::CopyStep& step) {
+      const int t = ++out.steps;
+      out.episode_return += step.result.reward;
+      record();
+      if (drawing.animate && t % 2 == 0)
+        out.animation.push_back(render::walker_frame(walker, color, drawing.width_px, drawing.height_px));
+      if (t % std::max(1, drawing.steps / drawing.frames) == 0 && drawn < drawing.frames)
+        out.panels.push_back(snapshot());
+    }
+    void ended(int, const rl::EpisodeState&, rl::EpisodeEnd why) { out.ended = why != rl::EpisodeEnd::step_limit; }
+  } d{agent,
+      drawing,
+      walker,
+      eval::one_hot_skill(k, skills),
+      label,
+      color,
+      Rng::stream(terrain_seed, {static_cast<std::uint64_t>(k)}, Purpose::evaluation)};
+  rl::EpisodeBatch<BipedalWalker> batch({&walker}, skills);
+  rl::play_to_end(batch, d, drawing.steps);
+  while (d.drawn < drawing.frames) d.out.panels.push_back(d.snapshot());  // ended early: hold the last pose
+  return std::move(d.out);
 }
 
 class RenderCommand {

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -193,6 +194,50 @@ concept SkillPrior = ResamplingSkillSource<P> && requires(const P prior, Matrix&
 } && (!P::enumerable || requires(const P prior) {
   { prior.template enumerate<float>() } -> std::convertible_to<Matrix>;
 });
+
+namespace rl {
+struct CopyStep;      // rl/episodes.hpp
+struct EpisodeState;  // rl/episodes.hpp
+enum class EpisodeEnd;  // rl/episodes.hpp
+}  // namespace rl
+
+/// What a loop tells the episode engine (rl/episodes.hpp), which runs every episode in roel:
+/// the loop's part of playing a batch of environment copies, one round at a time.
+///
+/// Required:
+/// - `void begin(int copy, Env& env, Eigen::Ref<Vector> skill)` — start an episode on copy
+///   `copy`: reset `env` from the stream the loop keeps for that copy, write the episode's skill
+///   (sized skill_dim; left as it was when the loop has no skills);
+/// - `void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions,
+///   std::span<const int> copies)` — the round's actions: column i of `actions` (resized to
+///   action_dim × copies.size()) for copy `copies[i]`, whose observation and skill are column i
+///   of the inputs; one batched forward, not one per copy;
+/// - `void transition(const rl::CopyStep&)` — a used step of one copy (finite reward and next
+///   observation), in copy order: store it, add its reward, draw it.
+template <class D, class Env>
+concept EpisodeDriver = Environment<Env> && requires(D& driver, int copy, Env& env, Eigen::Ref<Vector> skill,
+                                                     ConstMatrixRef inputs, Matrix& actions,
+                                                     std::span<const int> copies, const rl::CopyStep& step) {
+  driver.begin(copy, env, skill);
+  driver.act(inputs, inputs, actions, copies);
+  driver.transition(step);
+};
+
+/// Optional hook of an episode driver: a skill that may change within an episode (a prior's
+/// resampling, a planner): `void choose(int copy, std::int64_t step, ConstVectorRef observation,
+/// Eigen::Ref<Vector> skill)` before each step of a running episode, `step` counting its steps.
+template <class D>
+concept SchedulesSkills = requires(D& driver, int copy, std::int64_t step, ConstVectorRef observation,
+                                   Eigen::Ref<Vector> skill) {
+  driver.choose(copy, step, observation, skill);
+};
+
+/// Optional hook of an episode driver: hears every episode's end and why (a fault included):
+/// `void ended(int copy, const rl::EpisodeState&, rl::EpisodeEnd)`.
+template <class D>
+concept HearsEpisodeEnds = requires(D& driver, int copy, const rl::EpisodeState& state, rl::EpisodeEnd why) {
+  driver.ended(copy, state, why);
+};
 
 template <class Env, class Agent>
 struct PoetJob;  // exec/jobs.hpp

@@ -15,6 +15,8 @@
 /// mean episode return).
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -32,6 +34,7 @@
 #include "roel/dads/skill_prior.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/nn/mlp_io.hpp"
+#include "roel/rl/episodes.hpp"
 #include "roel/rl/sac_learner.hpp"
 
 namespace roel::dads {
@@ -205,45 +208,11 @@ class DadsLearner {
   /// policy over `evaluation_episodes`, each with one skill from the prior, rewards from the
   /// current (frozen) skill dynamics. Const with local buffers: safe to run concurrently.
   double score(Env& env, Rng& rng) const {
-    const auto& sac = agent_.sac();
-    nn::Mlp<float>::Workspace ws;
-    Matrix input, action;
-    Vector skill = Vector::Zero(prior_.skill_dim());
-    std::vector<float> observations, next_observations, skills;
-    DadsRewardWorkspace<float> reward_ws;
-    Vector rewards;
-    double total = 0.0;
-    std::int64_t steps = 0;
-    for (int e = 0; e < config_.agent.evaluation_episodes; ++e) {
-      env.reset(rng);
-      prior_.sample(rng, skill);
-      observations.clear();
-      next_observations.clear();
-      skills.clear();
-      for (;;) {
-        const Vector s = env.observation();
-        if (!s.allFinite()) break;  // a simulator fault ends the episode (training logs these)
-        sac.act_deterministic(s, skill, ws, input, action);
-        const StepResult result = env.step(action.col(0));
-        if (!env.observation().allFinite()) break;
-        observations.insert(observations.end(), s.data(), s.data() + s.size());
-        const auto& next = env.observation();
-        for (int i = 0; i < Env::observation_dim; ++i) next_observations.push_back(next[i]);
-        skills.insert(skills.end(), skill.data(), skill.data() + skill.size());
-        if (result.terminated || result.truncated) break;
-      }
-      const Eigen::Index n = static_cast<Eigen::Index>(observations.size() / Env::observation_dim);
-      const Eigen::Map<const Matrix> s(observations.data(), Env::observation_dim, n);
-      const Eigen::Map<const Matrix> s_next(next_observations.data(), Env::observation_dim, n);
-      const Eigen::Map<const Matrix> z(skills.data(), prior_.skill_dim(), n);
-      rewards.resize(n);
-      dads_reward(dynamics_, prior_, s, s_next, z, config_.alternatives, rng, rewards, reward_ws);
-      total += rewards.cast<double>().sum();
-      steps += n;
-    }
+    Scorer scorer{*this, rng};
+    rl::play_episodes(env, prior_.skill_dim(), config_.agent.evaluation_episodes, scorer);
     if (config_.score == DadsLearnerConfig::Score::episode_return)
-      return total / static_cast<double>(config_.agent.evaluation_episodes);
-    return steps > 0 ? total / static_cast<double>(steps) : 0.0;
+      return scorer.total / static_cast<double>(config_.agent.evaluation_episodes);
+    return scorer.steps > 0 ? scorer.total / static_cast<double>(scorer.steps) : 0.0;
   }
 
   void save(io::TensorFile& file, const std::string& prefix) const {
@@ -316,6 +285,49 @@ class DadsLearner {
     return config;
   }
   void rebind() { agent_.sac().reward().rebind(dynamics_); }
+
+  /// score's part of its episodes: the deterministic policy, each episode's transitions kept
+  /// until it ends (a fault ends it too: scored as far as it got), then scored by the intrinsic
+  /// reward of the current skill dynamics, before the next episode draws its reset.
+  struct Scorer {
+    const DadsLearner& learner;
+    Rng& rng;
+    double total = 0.0;
+    std::int64_t steps = 0;
+    nn::Mlp<float>::Workspace ws{};
+    Matrix input{};
+    std::vector<float> observations{}, next_observations{}, skills{};
+    DadsRewardWorkspace<float> reward_ws{};
+    Vector rewards{};
+
+    void begin(int, Env& env, Eigen::Ref<Vector> skill) {
+      env.reset(rng);
+      learner.prior_.sample(rng, skill);
+      observations.clear();
+      next_observations.clear();
+      skills.clear();
+    }
+    void act(ConstMatrixRef s, ConstMatrixRef z, Matrix& actions, std::span<const int>) {
+      learner.agent_.sac().act_deterministic(s, z, ws, input, actions);
+    }
+    void transition(const rl::CopyStep& step) {
+      observations.insert(observations.end(), step.observation.data(), step.observation.data() + step.observation.size());
+      next_observations.insert(next_observations.end(), step.next_observation.data(),
+                               step.next_observation.data() + step.next_observation.size());
+      skills.insert(skills.end(), step.skill.data(), step.skill.data() + step.skill.size());
+    }
+    void ended(int, const rl::EpisodeState&, rl::EpisodeEnd) {
+      const Eigen::Index n = static_cast<Eigen::Index>(observations.size() / Env::observation_dim);
+      const Eigen::Map<const Matrix> s(observations.data(), Env::observation_dim, n);
+      const Eigen::Map<const Matrix> s_next(next_observations.data(), Env::observation_dim, n);
+      const Eigen::Map<const Matrix> z(skills.data(), learner.prior_.skill_dim(), n);
+      rewards.resize(n);
+      dads_reward(learner.dynamics_, learner.prior_, s, s_next, z, learner.config_.alternatives, rng, rewards,
+                  reward_ws);
+      total += rewards.cast<double>().sum();
+      steps += n;
+    }
+  };
 
   /// The skill-dynamics steps of one training step, checked as SAC's updates are: a non-finite
   /// loss or parameter rolls the dynamics back to its last good state (before these steps, or

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <concepts>
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/nn/mlp.hpp"
+#include "roel/rl/episodes.hpp"
 
 namespace roel::eval {
 
@@ -57,61 +59,74 @@ SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env
   constexpr int obs_dim = Env::observation_dim;
   std::vector<Env> envs;
   envs.reserve(static_cast<std::size_t>(episodes));
-  SkillEpisodes out;
-  out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
-  out.lengths.assign(static_cast<std::size_t>(episodes), 0);
-  std::vector<std::vector<float>> trace(keep_observations ? episodes : 0);
-  std::vector<double> start, farthest;
-  for (int e = 0; e < episodes; ++e) {
-    envs.push_back(make_env(e));
-    Rng episode_rng(rng.next());
-    envs.back().reset(episode_rng);
-    if constexpr (CourseEnvironment<Env>) {
-      start.push_back(envs.back().course_position());
-      farthest.push_back(start.back());
-    }
-    if (keep_observations) {
-      const ConstVectorRef o = envs.back().observation();
-      trace[e].assign(o.data(), o.data() + obs_dim);
-    }
-  }
-  std::vector<int> running(static_cast<std::size_t>(episodes));
-  for (int e = 0; e < episodes; ++e) running[e] = e;
-  Matrix observations(obs_dim, episodes), skills, input, actions;
-  nn::Mlp<float>::Workspace ws;
-  for (int t = 0; !running.empty() && (max_steps <= 0 || t < max_steps); ++t) {
-    const auto n = static_cast<Eigen::Index>(running.size());
-    observations.resize(obs_dim, n);
-    skills.resize(sac.skill_dim(), n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      observations.col(i) = envs[running[i]].observation();
-      schedule(running[i], t, ConstVectorRef(observations.col(i)), Eigen::Ref<Vector>(skills.col(i)));
-    }
-    sac.act_deterministic(observations, skills, ws, input, actions);
-    std::vector<int> still;
-    still.reserve(running.size());
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const int e = running[i];
-      const StepResult r = envs[e].step(actions.col(i));
-      out.returns[e] += r.reward;
-      ++out.lengths[e];
-      if constexpr (CourseEnvironment<Env>) farthest[e] = std::max(farthest[e], envs[e].course_position());
-      if (keep_observations) {
-        const ConstVectorRef o = envs[e].observation();
-        trace[e].insert(trace[e].end(), o.data(), o.data() + obs_dim);
+  for (int e = 0; e < episodes; ++e) envs.push_back(make_env(e));
+  std::vector<Env*> copies;
+  for (auto& env : envs) copies.push_back(&env);
+
+  // The rollouts' part of the episodes: episode e is copy e, reset from its own stream of
+  // `rng` (drawn in episode order), its skill the schedule's at every step.
+  struct Rollouts {
+    const Policy& sac;
+    Rng& rng;
+    Schedule& schedule;
+    bool keep_observations;
+    SkillEpisodes out{};
+    std::vector<std::vector<float>> trace{};
+    std::vector<double> start{}, farthest{};
+    nn::Mlp<float>::Workspace ws{};
+    Matrix input{};
+
+    void begin(int e, Env& env, Eigen::Ref<Vector>) {
+      Rng episode_rng(rng.next());
+      env.reset(episode_rng);
+      if constexpr (CourseEnvironment<Env>) {
+        start[e] = env.course_position();
+        farthest[e] = start[e];
       }
-      if (!(r.terminated || r.truncated)) still.push_back(e);
+      if (keep_observations) {
+        const ConstVectorRef o = env.observation();
+        trace[e].assign(o.data(), o.data() + obs_dim);
+      }
     }
-    running = std::move(still);
-  }
+    void choose(int e, std::int64_t t, ConstVectorRef observation, Eigen::Ref<Vector> skill) {
+      schedule(e, static_cast<int>(t), observation, skill);
+    }
+    void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions, std::span<const int>) {
+      sac.act_deterministic(observations, skills, ws, input, actions);
+    }
+    void transition(const rl::CopyStep& step) {
+      const auto e = static_cast<std::size_t>(step.copy);
+      out.returns[e] += step.result.reward;
+      ++out.lengths[e];
+      if (keep_observations) trace[e].insert(trace[e].end(), step.next_observation.data(),
+                                             step.next_observation.data() + obs_dim);
+    }
+  } rollouts{sac, rng, schedule, keep_observations};
+  rollouts.out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
+  rollouts.out.lengths.assign(static_cast<std::size_t>(episodes), 0);
+  rollouts.trace.resize(keep_observations ? static_cast<std::size_t>(episodes) : 0);
+  rollouts.start.resize(static_cast<std::size_t>(episodes));
+  rollouts.farthest.resize(static_cast<std::size_t>(episodes));
+  // The farthest point is read after every round: an episode's position only changes when it steps.
+  rl::EpisodeBatch<Env> batch(std::move(copies), sac.skill_dim());
+  auto round = [&](bool begin) {
+    batch.round(rollouts, episodes, begin, max_steps);
+    if constexpr (CourseEnvironment<Env>)
+      for (int e = 0; e < episodes; ++e)
+        rollouts.farthest[e] = std::max(rollouts.farthest[e], envs[e].course_position());
+  };
+  round(true);
+  while (batch.any_running()) round(false);
+  SkillEpisodes out = std::move(rollouts.out);
   if constexpr (CourseEnvironment<Env>)
     for (int e = 0; e < episodes; ++e) {
-      out.displacements.push_back(envs[e].course_position() - start[e]);
-      out.reached_first_obstacle.push_back(farthest[e] >= envs[e].first_obstacle_position());
+      out.displacements.push_back(envs[e].course_position() - rollouts.start[e]);
+      out.reached_first_obstacle.push_back(rollouts.farthest[e] >= envs[e].first_obstacle_position());
     }
   if (keep_observations)
     for (int e = 0; e < episodes; ++e)
-      out.observations.push_back(Eigen::Map<const Matrix>(trace[e].data(), obs_dim, out.lengths[e] + 1));
+      out.observations.push_back(
+          Eigen::Map<const Matrix>(rollouts.trace[e].data(), obs_dim, out.lengths[e] + 1));
   return out;
 }
 

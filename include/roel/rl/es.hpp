@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@
 #include "roel/nn/mlp.hpp"
 #include "roel/nn/mlp_io.hpp"
 #include "roel/poet/novelty.hpp"
+#include "roel/rl/episodes.hpp"
 
 namespace roel::rl {
 
@@ -195,16 +197,22 @@ class EsLearner {
     return buffer;
   }
 
+  /// One rollout of `policy` (a deterministic tanh policy, no skills), at most
+  /// max_episode_steps: its undiscounted return.
   double episode_return(const Policy& policy, Env& env, Rng& rng, typename Policy::Workspace& ws) const {
-    env.reset(rng);
-    double total = 0;
-    for (int t = 0; t < config_.max_episode_steps; ++t) {
-      const auto& action = policy.forward(env.observation(), ws);
-      const StepResult r = env.step(action.col(0));
-      total += r.reward;
-      if (r.terminated || r.truncated) break;
-    }
-    return total;
+    struct Rollout {
+      const Policy& policy;
+      Rng& rng;
+      typename Policy::Workspace& ws;
+      double total = 0.0;
+      void begin(int, Env& e, Eigen::Ref<Vector>) { e.reset(rng); }
+      void act(ConstMatrixRef observations, ConstMatrixRef, Matrix& actions, std::span<const int>) {
+        actions = policy.forward(observations, ws);
+      }
+      void transition(const CopyStep& step) { total += step.result.reward; }
+    } rollout{policy, rng, ws};
+    play_episodes(env, 0, 1, rollout, config_.max_episode_steps);
+    return rollout.total;
   }
 
   EsConfig config_;

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/exec/lanes.hpp"
+#include "roel/rl/episodes.hpp"
 #include "roel/rl/replay_buffer.hpp"
 #include "roel/rl/reward.hpp"
 #include "roel/rl/sac.hpp"
@@ -130,10 +132,7 @@ class SacLearner {
         sac_(Env::observation_dim, skill_dim_checked(skills_), Env::action_dim, config_.sac, init_rng,
              std::move(reward)),
         replay_(config_.replay_capacity, Env::observation_dim, skills_.skill_dim(), Env::action_dim),
-        batch_(replay_.make_batch(config_.sac.batch_size)),
-        observation_(Env::observation_dim),
-        skill_(Vector::Zero(skills_.skill_dim())),
-        action_(Env::action_dim) {}
+        batch_(replay_.make_batch(config_.sac.batch_size)) {}
 
   /// Collects `collect_steps` transitions on `env` (continuing the current episode), then makes
   /// `gradient_steps` SAC updates. Resets, skills, exploration and replay sampling draw from `rng`.
@@ -146,50 +145,20 @@ class SacLearner {
   /// Adds `steps` transitions from `env` to the replay buffer, continuing the current episode
   /// (random actions during the warm-up, then the stochastic policy).
   TrainStepReport collect(Env& env, int steps, Rng& rng) {
-    if (config_.environment_copies > 1) return collect_with_copies(env, steps, rng);
+    bind_collection(env, rng);
     TrainStepReport report;
-    double finished_return_sum = 0.0;
-    if (training_env_ != &env) {
-      // A checkpoint taken mid-episode continues that episode in this (freshly built) env.
-      if (episode_journaled_)
-        replay_episode(env);
-      else
-        episode_active_ = false;
-    }
-    training_env_ = &env;
-    for (int t = 0; t < steps; ++t) {
-      if (!episode_active_) begin_episode(env, rng);
-      if constexpr (ResamplingSkillSource<Skills>)
-        if (skills_.resample_now(episode_step_, rng)) skills_.sample(rng, skill_);
-      observation_ = env.observation();
-      if (!observation_.allFinite()) {  // a simulator fault: never act on it or store it
-        drop_episode("observation after reset");
-        continue;
-      }
-      if (environment_steps_ < config_.warmup_steps) {
-        for (Eigen::Index i = 0; i < action_.size(); ++i) action_[i] = static_cast<float>(rng.uniform(-1.0, 1.0));
-      } else {
-        action_ = sac_.act(observation_, skill_, rng, /*deterministic=*/false).col(0);
-      }
-      const StepResult result = env.step(action_);
-      episode_actions_.insert(episode_actions_.end(), action_.data(), action_.data() + action_.size());
-      if (!env.observation().allFinite() || !std::isfinite(result.reward)) {
-        ++environment_steps_;
-        drop_episode(std::isfinite(result.reward) ? "observation" : "reward");
-        continue;
-      }
-      replay_.add(observation_, skill_, action_, result.reward, env.observation(), result.terminated);
-      episode_return_ += result.reward;
-      ++environment_steps_;
-      ++episode_step_;
-      if (result.terminated || result.truncated) {
-        finished_return_sum += episode_return_;
-        ++report.episodes_finished;
-        episode_active_ = false;
-      }
+    Collector collector{*this, rng, report};
+    // environment_copies > 1: each round steps every copy once (the last round only as many as
+    // `steps` leaves), with one batched policy forward for all of them.
+    const int k = collection_.batch.copies();
+    for (int collected = 0; collected < steps;) {
+      const int m = std::min(k, steps - collected);
+      collection_.batch.round(collector, m, /*begin_episodes=*/true);
+      collected += m;
     }
     report.environment_steps = environment_steps_;
-    if (report.episodes_finished > 0) report.mean_episode_return = finished_return_sum / report.episodes_finished;
+    if (report.episodes_finished > 0)
+      report.mean_episode_return = collector.finished_return_sum / report.episodes_finished;
     return report;
   }
 
@@ -233,18 +202,22 @@ class SacLearner {
   /// is the training environment, the next train_step starts a fresh episode.
   double evaluate(Env& env, int episodes, Rng& rng) {
     if (episodes <= 0) throw Error::invalid("SacLearner::evaluate", "episodes", episodes, "a positive count");
-    if (&env == training_env_) episode_active_ = false;
-    double total = 0.0;
-    for (int e = 0; e < episodes; ++e) {
-      env.reset(rng);
-      skills_.sample(rng, skill_);
-      for (;;) {
-        const StepResult result = env.step(sac_.act(env.observation(), skill_, rng, true).col(0));
-        total += result.reward;
-        if (result.terminated || result.truncated) break;
+    if (collection_.batch.plays_on(env)) collection_.batch.stop(0);
+    struct Evaluator {
+      SacLearner& learner;
+      Rng& rng;
+      double total = 0.0;
+      void begin(int, Env& e, Eigen::Ref<Vector> skill) {
+        e.reset(rng);
+        learner.skills_.sample(rng, skill);
       }
-    }
-    return total / episodes;
+      void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions, std::span<const int>) {
+        actions = learner.sac_.act(observations, skills, rng, /*deterministic=*/true);
+      }
+      void transition(const CopyStep& step) { total += step.result.reward; }
+    } evaluator{*this, rng};
+    play_episodes(env, skills_.skill_dim(), episodes, evaluator);
+    return evaluator.total / episodes;
   }
 
   // --- The Learner seam (POET) -------------------------------------------------------------
@@ -258,28 +231,26 @@ class SacLearner {
 
   /// Forgets the running episode: the next collection resets its environment first.
   void end_episode() noexcept {
-    episode_active_ = false;
-    episode_journaled_ = false;
-    training_env_ = nullptr;
-    copies_.clear();
+    collection_.clear();
+    journal_.pending = false;
   }
 
   /// POET's score: mean extrinsic return of the deterministic policy over
   /// `evaluation_episodes`, skills drawn per episode. Const and free of shared buffers, so one
   /// agent can be scored in many environments at once.
   double score(Env& env, Rng& rng) const {
-    double total = 0.0;  // one sum over every step of every episode (the order POET's scores were made in)
-    for (int e = 0; e < config_.evaluation_episodes; ++e) add_episode_return(env, rng, total);
-    return total / config_.evaluation_episodes;
+    Scorer scorer{*this, rng};  // one sum over every step of every episode (the order POET's scores were made in)
+    play_episodes(env, skills_.skill_dim(), config_.evaluation_episodes, scorer);
+    return scorer.total / config_.evaluation_episodes;
   }
 
   /// One episode of the deterministic policy on `env` (reset from `rng`, a skill drawn from
   /// it): the undiscounted extrinsic return. Const, so episodes can run in parallel, each on
   /// its own environment and stream (a learning curve's evaluation).
   double episode_return(Env& env, Rng& rng) const {
-    double total = 0.0;
-    add_episode_return(env, rng, total);
-    return total;
+    Scorer scorer{*this, rng};
+    play_episodes(env, skills_.skill_dim(), 1, scorer);
+    return scorer.total;
   }
 
   /// Complete learner state under `prefix`: SAC, replay buffer, counters, and the training
@@ -290,14 +261,23 @@ class SacLearner {
     sac_.save(file, prefix + ".sac");
     replay_.save(file, prefix + ".replay");
     file.metadata[prefix + ".environment_steps"] = std::to_string(environment_steps_);
-    if (episode_active_ && config_.environment_copies == 1) {
-      file.metadata[prefix + ".episode"] = nlohmann::json{
-          {"reset_rng", to_json(episode_reset_rng_.state())},
-          {"skill", std::vector<float>(skill_.data(), skill_.data() + skill_.size())},
-          {"step", episode_step_},
-          {"return", episode_return_}}.dump();
-      const auto n = static_cast<std::int64_t>(episode_actions_.size()) / Env::action_dim;
-      file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, episode_actions_});
+    // One environment only: the episode running, or the loaded one not yet rebuilt.
+    const bool running = collection_.streams.empty() && !collection_.batch.empty() && collection_.batch.state(0).running;
+    if (running || journal_.pending) {
+      Vector skill = journal_.skill;
+      std::int64_t step = journal_.step;
+      double episode_return = journal_.episode_return;
+      if (running) {
+        skill = collection_.batch.skill(0);
+        step = collection_.batch.state(0).step;
+        episode_return = collection_.batch.state(0).episode_return;
+      }
+      file.metadata[prefix + ".episode"] = nlohmann::json{{"reset_rng", to_json(journal_.reset_rng.state())},
+                                                          {"skill", std::vector<float>(skill.data(), skill.data() + skill.size())},
+                                                          {"step", step},
+                                                          {"return", episode_return}}.dump();
+      const auto n = static_cast<std::int64_t>(journal_.actions.size()) / Env::action_dim;
+      file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, journal_.actions});
     }
     // Faults not yet reported travel with the agent (e.g. between processes).
     if (!faults_.empty()) file.metadata[prefix + ".numerical_faults"] = faults_.dump();
@@ -359,15 +339,8 @@ class SacLearner {
     environment_steps_ = count;
     faults_ = std::move(faults);
     good_.clear();
-    episode_active_ = false;
-    training_env_ = nullptr;
-    copies_.clear();
-    episode_journaled_ = journaled;
-    episode_reset_rng_ = reset_rng;
-    skill_ = skill;
-    episode_step_ = step;
-    episode_return_ = episode_return;
-    episode_actions_ = std::move(actions);
+    collection_.clear();
+    journal_ = {reset_rng, std::move(actions), std::move(skill), step, episode_return, journaled};
   }
 
   /// Drops what only training needs (the replay buffer's storage, the update buffers, the
@@ -386,37 +359,102 @@ class SacLearner {
   const SacLearnerConfig& config() const noexcept { return config_; }
   Skills& skills() noexcept { return skills_; }
   std::int64_t environment_steps() const noexcept { return environment_steps_; }
-  /// The skill of the current training episode.
-  const Vector& skill() const noexcept { return skill_; }
 
  private:
-  /// Plays one deterministic episode, adding each step's reward to `total`.
-  void add_episode_return(Env& env, Rng& rng, double& total) const {
-    nn::Mlp<float>::Workspace ws;
-    Matrix input, action;
-    Vector skill = Vector::Zero(skills_.skill_dim());
-    env.reset(rng);
-    Skills skills = skills_;
-    skills.sample(rng, skill);
-    for (;;) {
-      if (!env.observation().allFinite()) break;  // a simulator fault ends the episode
-      sac_.act_deterministic(env.observation(), skill, ws, input, action);
-      const StepResult result = env.step(action.col(0));
-      total += result.reward;
-      if (result.terminated || result.truncated) break;
+  /// The deterministic policy's episodes summed step by step (score, episode_return): const,
+  /// with its own buffers and its own copy of the skill source per episode.
+  struct Scorer {
+    const SacLearner& learner;
+    Rng& rng;
+    double total = 0.0;
+    nn::Mlp<float>::Workspace ws{};
+    Matrix input{};
+    void begin(int, Env& e, Eigen::Ref<Vector> skill) {
+      e.reset(rng);
+      Skills skills = learner.skills_;
+      skills.sample(rng, skill);
     }
-  }
+    void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions, std::span<const int>) {
+      learner.sac_.act_deterministic(observations, skills, ws, input, actions);
+    }
+    void transition(const CopyStep& step) { total += step.result.reward; }
+  };
+
+  /// Collection's part of its episodes: resets, skills and warm-up actions from the loop's
+  /// stream (one environment) or each copy's own (environment copies), the stochastic policy
+  /// after the warm-up; used steps go to the replay buffer, faults to the log. With one
+  /// environment the episode is journaled (its reset stream and actions) for checkpoints.
+  struct Collector {
+    SacLearner& learner;
+    Rng& rng;
+    TrainStepReport& report;
+    double finished_return_sum = 0.0;
+
+    bool journaled() const noexcept { return learner.collection_.streams.empty(); }
+    Rng& stream(int c) { return journaled() ? rng : learner.collection_.streams[static_cast<std::size_t>(c)]; }
+    void begin(int c, Env& e, Eigen::Ref<Vector> skill) {
+      if (journaled()) {
+        learner.journal_.reset_rng = rng;
+        learner.journal_.actions.clear();
+      }
+      e.reset(stream(c));
+      learner.skills_.sample(stream(c), skill);
+    }
+    void choose(int c, std::int64_t step, ConstVectorRef, Eigen::Ref<Vector> skill) {
+      if constexpr (ResamplingSkillSource<Skills>)
+        if (learner.skills_.resample_now(step, stream(c))) learner.skills_.sample(stream(c), skill);
+    }
+    /// The policy for the round (one batched forward, if any copy is past the warm-up), then
+    /// uniform actions for the copies still in it, each from its copy's stream.
+    void act(ConstMatrixRef observations, ConstMatrixRef skills, Matrix& actions, std::span<const int> copies) {
+      const auto n = static_cast<std::int64_t>(copies.size());
+      const int warmup = learner.config_.warmup_steps;
+      std::int64_t steps = learner.environment_steps_;  // as each copy's step will count it
+      if (steps + n > warmup)
+        actions = learner.sac_.act(observations, skills, rng, /*deterministic=*/false);
+      else
+        actions.resize(Env::action_dim, n);
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (steps++ < warmup)
+          for (Eigen::Index r = 0; r < actions.rows(); ++r)
+            actions(r, i) = static_cast<float>(stream(copies[static_cast<std::size_t>(i)]).uniform(-1.0, 1.0));
+    }
+    void transition(const CopyStep& step) {
+      if (journaled()) learner.journal_.actions.insert(learner.journal_.actions.end(), step.action.data(),
+                                                       step.action.data() + step.action.size());
+      learner.replay_.add(step.observation, step.skill, step.action, step.result.reward, step.next_observation,
+                          step.result.terminated);
+      ++learner.environment_steps_;
+    }
+    /// A non-finite observation or reward (a simulator fault): the transition is not stored and
+    /// the copy's episode restarts at its next step.
+    void ended(int, const EpisodeState& state, EpisodeEnd why) {
+      switch (why) {
+        case EpisodeEnd::terminated:
+        case EpisodeEnd::truncated:
+          finished_return_sum += state.episode_return;
+          ++report.episodes_finished;
+          break;
+        case EpisodeEnd::step_limit: break;
+        case EpisodeEnd::non_finite_observation_before_step:
+          learner.record_environment_fault("observation after reset");
+          break;
+        case EpisodeEnd::non_finite_observation:
+          ++learner.environment_steps_;
+          learner.record_environment_fault("observation");
+          break;
+        case EpisodeEnd::non_finite_reward:
+          ++learner.environment_steps_;
+          learner.record_environment_fault("reward");
+          break;
+      }
+    }
+  };
 
   static int skill_dim_checked(Skills& skills) {
     const int d = skills.skill_dim();
     if (d < 0) throw Error::invalid("SacLearner", "skill_dim", d, "0 or more");
     return d;
-  }
-  /// A non-finite observation or reward from the environment: the transition is not stored
-  /// and the episode restarts at the next step.
-  void drop_episode(const char* what) {
-    record_environment_fault(what);
-    episode_active_ = false;
   }
   void record_environment_fault(const char* what) {
     faults_.record({"environment", std::string("non-finite ") + what, "transition dropped, episode restarted",
@@ -432,24 +470,42 @@ class SacLearner {
                     environment_steps_});
   }
 
-  void begin_episode(Env& env, Rng& rng) {
-    episode_reset_rng_ = rng;
-    episode_actions_.clear();
-    env.reset(rng);
-    skills_.sample(rng, skill_);
-    episode_return_ = 0.0;
-    episode_step_ = 0;
-    episode_active_ = true;
+  /// Binds the collection to `env` when it comes in (copy 0; the run's environment): with
+  /// environment copies, the replicas and each copy's stream; with one environment, the
+  /// checkpointed episode rebuilt in it, if one was loaded.
+  void bind_collection(Env& env, Rng& rng) {
+    const int k = config_.environment_copies;
+    if (collection_.batch.plays_on(env) && collection_.batch.copies() == k) return;
+    collection_.clear();
+    if (k == 1) {
+      collection_.batch = EpisodeBatch<Env>({&env}, skills_.skill_dim());
+      if (journal_.pending) replay_episode(env);
+      return;
+    }
+    if constexpr (!ReplicableEnvironment<Env>) {
+      throw Error::invalid("SacLearnerConfig", "environment_copies", k,
+                           "1 for an environment that is neither copyable nor has replica()");
+    } else {
+      collection_.replicas.reserve(static_cast<std::size_t>(k - 1));
+      for (int c = 1; c < k; ++c) collection_.replicas.push_back(replicate(env));
+      // Each copy's resets, skills and warm-up actions come from its own stream.
+      for (int c = 0; c < k; ++c)
+        collection_.streams.push_back(Rng(mix64(rng.next() ^ (0xC0B1E5ull + static_cast<std::uint64_t>(c)))));
+      std::vector<Env*> environments{&env};
+      for (auto& e : collection_.replicas) environments.push_back(&e);
+      collection_.batch = EpisodeBatch<Env>(std::move(environments), skills_.skill_dim());
+    }
   }
 
   /// Rebuilds the journaled episode in `env`: the same reset, then the same actions. The last
   /// observation must be the one the replay buffer holds for the episode's last transition.
   void replay_episode(Env& env) {
-    Rng rng = episode_reset_rng_;
+    Rng rng = journal_.reset_rng;
     env.reset(rng);
-    const Eigen::Index steps = static_cast<Eigen::Index>(episode_actions_.size()) / Env::action_dim;
+    const auto& actions = journal_.actions;
+    const Eigen::Index steps = static_cast<Eigen::Index>(actions.size()) / Env::action_dim;
     for (Eigen::Index t = 0; t < steps; ++t)
-      env.step(Eigen::Map<const Vector>(episode_actions_.data() + t * Env::action_dim, Env::action_dim));
+      env.step(Eigen::Map<const Vector>(actions.data() + t * Env::action_dim, Env::action_dim));
     if (steps > 0 && replay_.size() > 0) {
       const auto last = static_cast<Eigen::Index>((replay_.added() - 1) % replay_.capacity());
       if (!(env.observation() == replay_.storage().next_observations.col(last)))
@@ -457,160 +513,51 @@ class SacLearner {
             "SacLearner: the episode in progress could not be rebuilt: the environment is not the one "
             "checkpointed, or not deterministic (its last observation differs)");
     }
-    episode_active_ = true;
-    episode_journaled_ = false;
+    collection_.batch.continue_episode(0, {true, journal_.step, journal_.episode_return}, journal_.skill);
+    journal_.pending = false;
   }
 
-  /// `collect` over `environment_copies` environments in lockstep: copy 0 is `env`, the others
-  /// are replicas made when `env` first comes in. Each round steps every copy once (the last
-  /// round only as many as `steps` leaves), with one batched policy forward for all of them.
-  TrainStepReport collect_with_copies(Env& env, int steps, Rng& rng) {
-    const int k = config_.environment_copies;
-    if constexpr (!ReplicableEnvironment<Env>) {
-      throw Error::invalid("SacLearnerConfig", "environment_copies", k,
-                           "1 for an environment that is neither copyable nor has replica()");
-    } else {
-      TrainStepReport report;
-      double finished_return_sum = 0.0;
-      if (training_env_ != &env || copies_.states.size() != static_cast<std::size_t>(k)) {
-        copies_.clear();
-        for (int c = 1; c < k; ++c) copies_.environments.push_back(replicate(env));
-        // Each copy's resets, skills and warm-up actions come from its own stream.
-        for (int c = 0; c < k; ++c)
-          copies_.states.push_back({Vector::Zero(skills_.skill_dim()), 0.0, 0, false,
-                                    Rng(mix64(rng.next() ^ (0xC0B1E5ull + static_cast<std::uint64_t>(c))))});
-        copies_.observations.resize(Env::observation_dim, k);
-        copies_.skills.resize(skills_.skill_dim(), k);
-        copies_.actions.resize(Env::action_dim, k);
-      }
-      training_env_ = &env;
-      Matrix& observations = copies_.observations;
-      Matrix& skills = copies_.skills;
-      Matrix& actions = copies_.actions;
-      for (int collected = 0; collected < steps;) {
-        const int m = std::min(k, steps - collected);
-        for (int c = 0; c < m; ++c) {
-          Env& e = c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
-          auto& copy = copies_.states[static_cast<std::size_t>(c)];
-          if (!copy.episode_active) {
-            e.reset(copy.rng);
-            skills_.sample(copy.rng, copy.skill);
-            copy.episode_return = 0.0;
-            copy.episode_step = 0;
-            copy.episode_active = true;
-          }
-          if constexpr (ResamplingSkillSource<Skills>)
-            if (skills_.resample_now(copy.episode_step, copy.rng)) skills_.sample(copy.rng, copy.skill);
-          observations.col(c) = e.observation();
-          skills.col(c) = copy.skill;
-        }
-        // A non-finite observation (a simulator fault) is never acted on or stored: that copy
-        // sits the round out and restarts its episode. Columns of the batched forward are
-        // independent, so its NaNs reach no other copy's action.
-        if (environment_steps_ + m > config_.warmup_steps)
-          actions.leftCols(m) = sac_.act(observations.leftCols(m), skills.leftCols(m), rng, /*deterministic=*/false);
-        auto copy_env = [&](int c) -> Env& {
-          return c == 0 ? env : copies_.environments[static_cast<std::size_t>(c - 1)];
-        };
-        auto& stepped = copies_.stepped;
-        stepped.assign(static_cast<std::size_t>(m), 0);
-        std::int64_t steps_so_far = environment_steps_;  // as each copy's step will count it
-        for (int c = 0; c < m; ++c) {
-          auto& copy = copies_.states[static_cast<std::size_t>(c)];
-          if (!observations.col(c).allFinite()) {
-            record_environment_fault("observation after reset");
-            copy.episode_active = false;
-            continue;
-          }
-          if (steps_so_far++ < config_.warmup_steps)
-            for (Eigen::Index i = 0; i < actions.rows(); ++i)
-              actions(i, c) = static_cast<float>(copy.rng.uniform(-1.0, 1.0));
-          stepped[static_cast<std::size_t>(c)] = 1;
-        }
-        // The copies step side by side on the job's lanes (each copy is its own task and touches
-        // only its own environment); what they return is recorded in copy order below.
-        copies_.results.resize(static_cast<std::size_t>(m));
-        exec::for_each_task(static_cast<std::size_t>(m), [&](std::size_t c, std::size_t) {
-          if (stepped[c])
-            copies_.results[c] = copy_env(static_cast<int>(c)).step(actions.col(static_cast<Eigen::Index>(c)));
-        });
-        for (int c = 0; c < m; ++c) {
-          if (!stepped[static_cast<std::size_t>(c)]) continue;
-          Env& e = copy_env(c);
-          auto& copy = copies_.states[static_cast<std::size_t>(c)];
-          const StepResult result = copies_.results[static_cast<std::size_t>(c)];
-          if (!e.observation().allFinite() || !std::isfinite(result.reward)) {
-            ++environment_steps_;
-            record_environment_fault(std::isfinite(result.reward) ? "observation" : "reward");
-            copy.episode_active = false;
-            continue;
-          }
-          replay_.add(observations.col(c), skills.col(c), actions.col(c), result.reward, e.observation(),
-                      result.terminated);
-          copy.episode_return += result.reward;
-          ++environment_steps_;
-          ++copy.episode_step;
-          if (result.terminated || result.truncated) {
-            finished_return_sum += copy.episode_return;
-            ++report.episodes_finished;
-            copy.episode_active = false;
-          }
-        }
-        collected += m;
-      }
-      skill_ = copies_.states.front().skill;
-      report.environment_steps = environment_steps_;
-      if (report.episodes_finished > 0) report.mean_episode_return = finished_return_sum / report.episodes_finished;
-      return report;
-    }
-  }
-
-  /// Collection state of the environment copies (environment_copies > 1). Transient like the
-  /// running episode: a copied learner starts without it, as after end_episode().
-  struct CopyState {
-    Vector skill;
-    double episode_return = 0.0;
-    std::int64_t episode_step = 0;
-    bool episode_active = false;
-    Rng rng;
-  };
-  struct Copies {
-    std::vector<Env> environments;  ///< copies 1 … k−1 (copy 0 is the training environment)
-    std::vector<CopyState> states;
-    Matrix observations, skills, actions;  ///< features × copies
-    std::vector<char> stepped;             ///< per copy of a round: acts this round
-    std::vector<StepResult> results;       ///< per copy of a round: what its step returned
-    Copies() = default;
-    Copies(const Copies&) {}
-    Copies(Copies&&) noexcept = default;
-    Copies& operator=(const Copies&) {
+  /// The collection's episodes: a lockstep batch over the training environment (copy 0) and,
+  /// with environment copies, its replicas. Transient: a copied learner starts without it, as
+  /// after end_episode().
+  struct Collection {
+    EpisodeBatch<Env> batch;
+    std::vector<Env> replicas;  ///< copies 1 … k−1 (copy 0 is the training environment)
+    std::vector<Rng> streams;   ///< each copy's stream with copies; empty: the loop's own stream
+    Collection() = default;
+    Collection(const Collection&) {}
+    Collection(Collection&&) noexcept = default;
+    Collection& operator=(const Collection&) {
       clear();
       return *this;
     }
-    Copies& operator=(Copies&&) noexcept = default;
+    Collection& operator=(Collection&&) noexcept = default;
     void clear() noexcept {
-      environments.clear();
-      states.clear();
+      batch = EpisodeBatch<Env>();
+      replicas.clear();
+      streams.clear();
     }
   };
-  Copies copies_;
+  /// The one-environment training episode as a checkpoint keeps it: the stream its reset drew
+  /// from and its actions since, so that a run checkpointed mid-episode continues it in a freshly
+  /// built environment (replay_episode); `pending` once loaded, until rebuilt.
+  struct Journal {
+    Rng reset_rng;
+    std::vector<float> actions;
+    Vector skill;
+    std::int64_t step = 0;
+    double episode_return = 0.0;
+    bool pending = false;
+  };
+  Collection collection_;
+  Journal journal_;
 
   SacLearnerConfig config_;
   Skills skills_;
   Sac<R> sac_;
   ReplayBuffer replay_;
   TransitionBatch batch_;
-  Vector observation_, skill_, action_;
   std::int64_t environment_steps_ = 0;
-  double episode_return_ = 0.0;
-  std::int64_t episode_step_ = 0;
-  bool episode_active_ = false;
-  // The training episode's journal: the stream its reset drew from and its actions, so a
-  // checkpoint taken mid-episode continues it (replay_episode).
-  Rng episode_reset_rng_;
-  std::vector<float> episode_actions_;
-  bool episode_journaled_ = false;  ///< loaded from a checkpoint, not yet replayed
-  const Env* training_env_ = nullptr;
   LastGood<typename Sac<R>::TrainingState> good_;
   NumericalFaultLog faults_;
 };
