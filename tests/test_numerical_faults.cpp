@@ -235,17 +235,16 @@ TEST_CASE("scoring ends an episode at a non-finite observation instead of acting
   Dads dads(dads_config, roel::dads::DiscreteUniformPrior(4), init);
   roel::rl::SacLearner<PoisonedPointMass> sac(sac_config, init);
   // Oracle: the same episodes on a twin environment that truncates where the fault strikes — the
-  // first episode cut short, the other two whole. The SAC score keeps the reward of the step
-  // that produced the NaN observation (it was earned; only acting on the NaN is refused), so
-  // its twin ends after step 3; a DADS transition into a NaN observation has no reward, so its
-  // twin ends after step 2.
+  // first episode cut short, the other two whole. One rule for both scores (the episode engine,
+  // rl/episodes.hpp): the step into the NaN observation is not used, its reward counted nowhere,
+  // so each twin ends after step 2.
   auto twin = [](int end) {
     PoisonedPointMass env(roel::PointMassEncoding{}, 0, end);
     env.truncate_instead = true;
     return env;
   };
   PoisonedPointMass a(roel::PointMassEncoding{}, 0, 3), b(roel::PointMassEncoding{}, 0, 3);
-  auto a_twin = twin(2), b_twin = twin(3);
+  auto a_twin = twin(2), b_twin = twin(2);
   roel::Rng r1(15), r2(15), r3(15), r4(15);
   const double dads_score = dads.score(a, r1), sac_score = sac.score(b, r3);
   CHECK(dads_score == dads.score(a_twin, r2));

@@ -311,7 +311,8 @@ class DadsLearner {
       learner.agent_.sac().act_deterministic(s, z, ws, input, actions);
     }
     void transition(const rl::CopyStep& step) {
-      observations.insert(observations.end(), step.observation.data(), step.observation.data() + step.observation.size());
+      observations.insert(observations.end(), step.observation.data(),
+                          step.observation.data() + step.observation.size());
       next_observations.insert(next_observations.end(), step.next_observation.data(),
                                step.next_observation.data() + step.next_observation.size());
       skills.insert(skills.end(), step.skill.data(), step.skill.data() + step.skill.size());

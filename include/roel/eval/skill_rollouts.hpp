@@ -98,8 +98,8 @@ SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env
       const auto e = static_cast<std::size_t>(step.copy);
       out.returns[e] += step.result.reward;
       ++out.lengths[e];
-      if (keep_observations) trace[e].insert(trace[e].end(), step.next_observation.data(),
-                                             step.next_observation.data() + obs_dim);
+      if (keep_observations)
+        trace[e].insert(trace[e].end(), step.next_observation.data(), step.next_observation.data() + obs_dim);
     }
   } rollouts{sac, rng, schedule, keep_observations};
   rollouts.out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
@@ -125,8 +125,7 @@ SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env
     }
   if (keep_observations)
     for (int e = 0; e < episodes; ++e)
-      out.observations.push_back(
-          Eigen::Map<const Matrix>(rollouts.trace[e].data(), obs_dim, out.lengths[e] + 1));
+      out.observations.push_back(Eigen::Map<const Matrix>(rollouts.trace[e].data(), obs_dim, out.lengths[e] + 1));
   return out;
 }
 

@@ -64,6 +64,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/exec/jobs.hpp"
 #include "roel/exec/lanes.hpp"
+#include "roel/exec/serial.hpp"
 #include "roel/io/safetensors.hpp"
 
 #ifdef EIGEN_USE_BLAS
@@ -264,10 +265,7 @@ class MpiExecutor {
   /// rank, in order. The POET loop sends its jobs through `run_jobs` instead.
   template <class F>
   auto map(std::size_t count, F&& job) -> std::vector<std::invoke_result_t<F&, std::size_t>> {
-    std::vector<std::invoke_result_t<F&, std::size_t>> results;
-    results.reserve(count);
-    for (std::size_t i = 0; i < count; ++i) results.push_back(job(i));
-    return results;
+    return SerialExecutor{}.map(count, std::forward<F>(job));
   }
 
   /// Rank 0's `text` on every rank (the others' argument is ignored): for settings only rank 0

@@ -37,12 +37,12 @@ namespace roel::rl {
 
 /// Why a copy's episode ended.
 enum class EpisodeEnd {
-  terminated,                 ///< the environment ended it (a fall, the goal)
-  truncated,                  ///< the environment's time limit
-  step_limit,                 ///< the loop's own cap on episode steps
+  terminated,                          ///< the environment ended it (a fall, the goal)
+  truncated,                           ///< the environment's time limit
+  step_limit,                          ///< the loop's own cap on episode steps
   non_finite_observation_before_step,  ///< the observation to act on (after a reset) is not finite
-  non_finite_observation,     ///< a step's next observation is not finite (the step is not used)
-  non_finite_reward,          ///< a step's reward is not finite (the step is not used)
+  non_finite_observation,              ///< a step's next observation is not finite (the step is not used)
+  non_finite_reward,                   ///< a step's reward is not finite (the step is not used)
 };
 
 /// True for the ends that are simulator faults.
@@ -62,10 +62,10 @@ struct EpisodeState {
 /// during the call only.
 struct CopyStep {
   int copy;
-  ConstVectorRef observation;  ///< s, acted on
-  ConstVectorRef skill;        ///< z, acted with
-  ConstVectorRef action;       ///< a
-  StepResult result;           ///< r and how the step ended
+  ConstVectorRef observation;       ///< s, acted on
+  ConstVectorRef skill;             ///< z, acted with
+  ConstVectorRef action;            ///< a
+  StepResult result;                ///< r and how the step ended
   ConstVectorRef next_observation;  ///< s'
 };
 
@@ -115,7 +115,7 @@ class EpisodeBatch {
   /// step. An episode also ends after `step_limit` steps (> 0). Returns the copies that stepped
   /// (used or faulted steps; a copy refused before acting does not step).
   template <class Driver>
-    requires EpisodeDriver<Driver, Env>
+  requires EpisodeDriver<Driver, Env>
   int round(Driver& driver, int m, bool begin_episodes, std::int64_t step_limit = 0) {
     m = std::clamp(m, 0, copies());
     // Begin every episode first, then schedule every skill: a loop that draws both from one
@@ -152,8 +152,8 @@ class EpisodeBatch {
     if (n == 0) return 0;
     driver.act(observations_.leftCols(n), round_skills_.leftCols(n), actions_, std::span<const int>(stepping_));
     if (actions_.rows() != Env::action_dim || actions_.cols() != n)
-      throw Error::invalid("EpisodeBatch", "actions", std::to_string(actions_.rows()) + "×" +
-                                                          std::to_string(actions_.cols()),
+      throw Error::invalid("EpisodeBatch", "actions",
+                           std::to_string(actions_.rows()) + "×" + std::to_string(actions_.cols()),
                            "the driver's actions, action_dim × stepping copies");
     results_.resize(static_cast<std::size_t>(n));
     exec::for_each_task(static_cast<std::size_t>(n), [&](std::size_t i, std::size_t) {
@@ -205,7 +205,7 @@ class EpisodeBatch {
 /// One episode on every copy of `batch`, in lockstep, until each has ended (at most
 /// `step_limit` steps each, when > 0).
 template <Environment Env, class Driver>
-  requires EpisodeDriver<Driver, Env>
+requires EpisodeDriver<Driver, Env>
 void play_to_end(EpisodeBatch<Env>& batch, Driver& driver, std::int64_t step_limit = 0) {
   batch.round(driver, batch.copies(), /*begin_episodes=*/true, step_limit);
   while (batch.any_running()) batch.round(driver, batch.copies(), /*begin_episodes=*/false, step_limit);
@@ -214,7 +214,7 @@ void play_to_end(EpisodeBatch<Env>& batch, Driver& driver, std::int64_t step_lim
 /// `episodes` episodes one after another on `env` (a batch of one copy), each at most
 /// `step_limit` steps when > 0.
 template <Environment Env, class Driver>
-  requires EpisodeDriver<Driver, Env>
+requires EpisodeDriver<Driver, Env>
 void play_episodes(Env& env, int skill_dim, int episodes, Driver& driver, std::int64_t step_limit = 0) {
   EpisodeBatch<Env> batch({&env}, skill_dim);
   for (int e = 0; e < episodes; ++e) play_to_end(batch, driver, step_limit);

@@ -262,7 +262,8 @@ class SacLearner {
     replay_.save(file, prefix + ".replay");
     file.metadata[prefix + ".environment_steps"] = std::to_string(environment_steps_);
     // One environment only: the episode running, or the loaded one not yet rebuilt.
-    const bool running = collection_.streams.empty() && !collection_.batch.empty() && collection_.batch.state(0).running;
+    const bool running =
+        collection_.streams.empty() && !collection_.batch.empty() && collection_.batch.state(0).running;
     if (running || journal_.pending) {
       Vector skill = journal_.skill;
       std::int64_t step = journal_.step;
@@ -272,10 +273,11 @@ class SacLearner {
         step = collection_.batch.state(0).step;
         episode_return = collection_.batch.state(0).episode_return;
       }
-      file.metadata[prefix + ".episode"] = nlohmann::json{{"reset_rng", to_json(journal_.reset_rng.state())},
-                                                          {"skill", std::vector<float>(skill.data(), skill.data() + skill.size())},
-                                                          {"step", step},
-                                                          {"return", episode_return}}.dump();
+      file.metadata[prefix + ".episode"] = nlohmann::json{
+          {"reset_rng", to_json(journal_.reset_rng.state())},
+          {"skill", std::vector<float>(skill.data(), skill.data() + skill.size())},
+          {"step", step},
+          {"return", episode_return}}.dump();
       const auto n = static_cast<std::int64_t>(journal_.actions.size()) / Env::action_dim;
       file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, journal_.actions});
     }
@@ -420,8 +422,9 @@ class SacLearner {
             actions(r, i) = static_cast<float>(stream(copies[static_cast<std::size_t>(i)]).uniform(-1.0, 1.0));
     }
     void transition(const CopyStep& step) {
-      if (journaled()) learner.journal_.actions.insert(learner.journal_.actions.end(), step.action.data(),
-                                                       step.action.data() + step.action.size());
+      if (journaled())
+        learner.journal_.actions.insert(learner.journal_.actions.end(), step.action.data(),
+                                        step.action.data() + step.action.size());
       learner.replay_.add(step.observation, step.skill, step.action, step.result.reward, step.next_observation,
                           step.result.terminated);
       ++learner.environment_steps_;
