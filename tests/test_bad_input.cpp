@@ -1,5 +1,5 @@
 // Bad input at the library level: JSON configurations (POET, SAC), environment encodings
-// (BipedalWalker terrain, PointMass) and tensor files. Every bad input in the table is refused
+// (BipedalWalker terrain, PointMass, a DADS-DR region) and tensor files. Every bad input in the table is refused
 // with one roel::Error whose single-line message names the source, the key and what was
 // expected; none crashes, none is silently replaced by a default. (Checkpoints: see
 // test_checkpoints.cpp; the `roel` command's own keys and exit code 2: the command's tests.)
@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <roel/core/suggest.hpp>
+#include <roel/envs/domain_randomization.hpp>
 #include <roel/envs/point_mass.hpp>
 #include <roel/envs/terrain_encoding.hpp>
 #include <roel/io/safetensors.hpp>
@@ -43,6 +44,11 @@ void terrain(std::vector<BadInput>& cases, const std::string& json, std::vector<
 void point_mass(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "PointMassEncoding");
   cases.push_back({"PointMassEncoding " + json, [json] { roel::PointMassEncoding::from_json(json); }, mentions});
+}
+void region(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
+  mentions.insert(mentions.begin(), "config.json");
+  cases.push_back({"EncodingRegion " + json,
+                   [json] { roel::EncodingRegion::from_json(nlohmann::json::parse(json), "config.json"); }, mentions});
 }
 void tensors(std::vector<BadInput>& cases, const std::string& name, const std::string& bytes,
              std::vector<std::string> mentions) {
@@ -115,6 +121,28 @@ std::vector<BadInput> bad_inputs() {
              {"color"});
   point_mass(c, R"({"box_size": 3, "friction": 0, "walls": []})", {"goal"});
   point_mass(c, "{\"box_size\": \xff}", {"not valid JSON"});
+  point_mass(c, R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "radius": 0.1}, "walls": []})",
+             {"'goal.y'", "(missing)"});
+  point_mass(c,
+             R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 0.1},
+                 "walls": [{"orientation": "vertical", "position": 0, "from": 0, "to": 1}, {"position": 0, "from": 0, "to": 1}]})",
+             {"'walls[1].orientation'", "(missing)"});
+  point_mass(c,
+             R"({"box_size": 3, "friction": 0, "goal": {"x": 0, "y": 0, "radius": 0.1},
+                 "walls": [{"orientation": "diagonal", "position": 0, "from": 0, "to": 1}]})",
+             {"'walls[0].orientation'", "horizontal or vertical"});
+  // A DADS-DR region (a run's config.json "region"): every key, shares in [0, 1].
+  const std::string low = R"({"ground_roughness": 0})", high = R"({"ground_roughness": 1, "pit_gap": [0, 2]})";
+  auto region_json = [&](const std::string& extra) {
+    return R"({"low": )" + low + R"(, "high": )" + high + R"(, "pit_fraction": 0.5, "stump_fraction": 0)" + extra + "}";
+  };
+  region(c, region_json(R"(, "stair_fraction": 0, "stairs_fraction": 0)"),
+         {"'stairs_fraction'", "a known encoding region setting", "stair_fraction"});
+  region(c, region_json(""), {"'stair_fraction'", "(missing)"});
+  region(c, region_json(R"(, "stair_fraction": 1.5)"), {"'stair_fraction'", "1.5", "[0, 1]"});
+  region(c, region_json(R"(, "stair_fraction": "none")"), {"'stair_fraction'", "a number"});
+  region(c, R"({"low": 1, "high": {}, "pit_fraction": 0, "stump_fraction": 0, "stair_fraction": 0})",
+         {"'low'", "a terrain encoding"});
   // Tensor files (more in test_io.cpp: every truncation, corrupted headers, wrong shapes).
   tensors(c, "empty", "", {"truncated"});
   tensors(c, "huge header length", std::string("\xff\xff\xff\xff\xff\xff\xff\x7f", 8) + "{}",

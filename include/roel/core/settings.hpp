@@ -3,10 +3,11 @@
 ///   `template <class F> static void for_each_setting(F&& f)` calling f(key, &S::member, help)
 ///   `void validate(const std::string& where) const`
 /// and optionally `static constexpr const char* settings_name` (what error messages call its
-/// settings, e.g. "POET"). Its JSON (here) and the roel command's options and TOML keys
-/// (examples/roel/settings.hpp) all come from that table, so a new setting is one line.
-/// Reading is strict: an unknown key is refused with the closest known one, a value of the
-/// wrong type (or an integer that does not fit) names key, value and the type expected.
+/// settings, e.g. "POET") and `static constexpr bool settings_complete = true` (every key must
+/// be present: an encoding, which names one environment, rather than a config over defaults). Its JSON (here) and the
+/// roel command's options and TOML keys (examples/roel/settings.hpp) all come from that table, so a new setting is one
+/// line. Reading is strict: an unknown key is refused with the closest known one, a value of the wrong type (or an
+/// integer that does not fit) names key, value and the type expected.
 #include <algorithm>
 #include <concepts>
 #include <cstdint>
@@ -23,6 +24,20 @@
 #include "roel/core/suggest.hpp"
 
 namespace roel {
+
+namespace detail {
+struct IgnoreSetting {
+  template <class Member>
+  void operator()(const char*, Member, const char*) const {}
+};
+}  // namespace detail
+
+/// A type that declares its settings as a table (see the file comment).
+template <class S>
+concept SettingsTable = requires(const S& s, const std::string& where) {
+  S::for_each_setting(detail::IgnoreSetting{});
+  s.validate(where);
+};
 
 /// How a setting of type T is written to JSON and read back: `to_json(value)` and
 /// `from_json(v, where, key)`, which refuses a value of the wrong kind with an Error naming
@@ -101,7 +116,11 @@ struct SettingCodec<std::vector<T>> {
   static std::vector<T> from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (!v.is_array()) throw Error::invalid(where, key, v.dump(), "a list, e.g. [512, 512]");
     std::vector<T> out;
-    for (const auto& x : v) out.push_back(SettingCodec<T>::from_json(x, where, key));
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      // A list of tables names the element (walls[0].to); a list of numbers the list.
+      const std::string element = SettingsTable<T> ? key + "[" + std::to_string(i) + "]" : key;
+      out.push_back(SettingCodec<T>::from_json(v[i], where, element));
+    }
     return out;
   }
 };
@@ -150,20 +169,6 @@ struct SettingCodec<E> {
   }
 };
 
-namespace detail {
-struct IgnoreSetting {
-  template <class Member>
-  void operator()(const char*, Member, const char*) const {}
-};
-}  // namespace detail
-
-/// A type that declares its settings as a table (see the file comment).
-template <class S>
-concept SettingsTable = requires(const S& s, const std::string& where) {
-  S::for_each_setting(detail::IgnoreSetting{});
-  s.validate(where);
-};
-
 /// The type of the setting a member pointer names.
 template <class S, class T>
 T setting_type_of(T S::*);
@@ -195,12 +200,28 @@ S settings_from_json(const nlohmann::json& j, const std::string& where, const st
       throw Error::invalid(where, path + it.key(), it.value().dump(),
                            "a known " + name + " setting" + did_you_mean(it.key(), names));
   S::for_each_setting([&](const char* key, auto member, const char*) {
-    if (!j.contains(key)) return;
+    if (!j.contains(key)) {
+      if constexpr (requires { S::settings_complete; })
+        if (S::settings_complete)
+          throw Error::invalid(where, path + key, "(missing)", "a value: every " + name + " setting is required");
+      return;
+    }
     using T = decltype(setting_type_of(member));
     s.*member = SettingCodec<T>::from_json(j.at(key), where, path + key);
   });
   s.validate(where);
   return s;
 }
+
+/// A setting that is itself a settings table (PointMass' goal and walls, a region's
+/// encodings): a JSON object read by the same rules, its keys named under the setting's
+/// (`goal.x`, `walls[0].to`). A type with a reader of its own specializes SettingCodec instead.
+template <SettingsTable T>
+struct SettingCodec<T> {
+  static nlohmann::json to_json(const T& v) { return settings_to_json(v); }
+  static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    return settings_from_json<T>(v, where, key);
+  }
+};
 
 }  // namespace roel

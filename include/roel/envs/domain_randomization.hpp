@@ -109,25 +109,28 @@ struct EncodingRegion {
     return e;
   }
 
-  nlohmann::json to_json() const {
-    return {{"low", low.to_json_object()},
-            {"high", high.to_json_object()},
-            {"pit_fraction", pit_fraction},
-            {"stump_fraction", stump_fraction},
-            {"stair_fraction", stair_fraction}};
+  /// The region as a settings table (core/settings.hpp): its JSON (a DADS-DR run's
+  /// config.json "region"), every key required.
+  static constexpr const char* settings_name = "encoding region";
+  static constexpr bool settings_complete = true;
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("low", &EncodingRegion::low, "per field the smallest value visited");
+    f("high", &EncodingRegion::high, "per field the largest value visited");
+    f("pit_fraction", &EncodingRegion::pit_fraction, "share of visited encodings with pits");
+    f("stump_fraction", &EncodingRegion::stump_fraction, "share of visited encodings with stumps");
+    f("stair_fraction", &EncodingRegion::stair_fraction, "share of visited encodings with stairs");
   }
+  /// Throws roel::Error naming a share outside [0, 1].
+  void validate(const std::string& where) const {
+    for (const auto& [key, value] :
+         {std::pair{"pit_fraction", pit_fraction}, std::pair{"stump_fraction", stump_fraction},
+          std::pair{"stair_fraction", stair_fraction}})
+      if (!(value >= 0.0 && value <= 1.0)) throw Error::invalid(where, key, value, "a share in [0, 1]");
+  }
+  nlohmann::json to_json() const { return settings_to_json(*this); }
   static EncodingRegion from_json(const nlohmann::json& j, const std::string& where) {
-    try {
-      EncodingRegion r;
-      r.low = TerrainEncoding::from_json_object(j.at("low"));
-      r.high = TerrainEncoding::from_json_object(j.at("high"));
-      r.pit_fraction = j.at("pit_fraction").get<double>();
-      r.stump_fraction = j.at("stump_fraction").get<double>();
-      r.stair_fraction = j.at("stair_fraction").get<double>();
-      return r;
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(where + ": malformed encoding region: " + e.what());
-    }
+    return settings_from_json<EncodingRegion>(j, where);
   }
 };
 

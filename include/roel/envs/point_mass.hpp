@@ -20,8 +20,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,6 +32,7 @@
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
+#include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 
 namespace roel {
@@ -45,7 +48,30 @@ struct PointMassWall {
   double to = 0.5;
 
   bool operator==(const PointMassWall&) const = default;
+
+  static constexpr const char* settings_name = "PointMass wall";
+  static constexpr bool settings_complete = true;
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("orientation", &PointMassWall::orientation, "horizontal (y = position) or vertical (x = position)");
+    f("position", &PointMassWall::position, "box-relative coordinate of the line");
+    f("from", &PointMassWall::from, "box-relative start along the line");
+    f("to", &PointMassWall::to, "box-relative end along the line");
+  }
+  /// The ranges are PointMassEncoding's to check: it names the wall (walls[i]).
+  void validate(const std::string&) const {}
 };
+
+}  // namespace roel
+
+template <>
+struct roel::SettingChoices<roel::PointMassWall::Orientation> {
+  using Orientation = PointMassWall::Orientation;
+  static constexpr std::array<std::pair<Orientation, const char*>, 2> values{
+      {{Orientation::horizontal, "horizontal"}, {Orientation::vertical, "vertical"}}};
+};
+
+namespace roel {
 
 /// The goal region: a disc, centre and radius box-relative like the walls. Extrinsic learners
 /// (SAC on `ExtrinsicReward`, ES) are rewarded for reaching it; DADS ignores it.
@@ -55,6 +81,17 @@ struct PointMassGoal {
   double radius = 0.15;
 
   bool operator==(const PointMassGoal&) const = default;
+
+  static constexpr const char* settings_name = "PointMass goal";
+  static constexpr bool settings_complete = true;
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("x", &PointMassGoal::x, "box-relative centre x");
+    f("y", &PointMassGoal::y, "box-relative centre y");
+    f("radius", &PointMassGoal::radius, "box-relative radius");
+  }
+  /// The ranges are PointMassEncoding's to check (goal.x, ...).
+  void validate(const std::string&) const {}
 };
 
 /// The PointMass environment encoding (POET's EE): box size, friction, walls and goal.
@@ -85,6 +122,18 @@ struct PointMassEncoding {
   PointMassGoal goal;
 
   bool operator==(const PointMassEncoding&) const = default;
+
+  /// The encoding as a settings table (core/settings.hpp): its JSON. Every key is required (an
+  /// encoding names one environment; a missing field must not become a default), except that
+  /// an absent wall list is no walls.
+  static constexpr const char* settings_name = "PointMassEncoding";
+  template <class F>
+  static void for_each_setting(F&& f) {
+    f("box_size", &PointMassEncoding::box_size, "side length of the square box in world units");
+    f("friction", &PointMassEncoding::friction, "share of the commanded velocity lost");
+    f("goal", &PointMassEncoding::goal, "the goal disc {x, y, radius}");
+    f("walls", &PointMassEncoding::walls, "walls [{orientation, position, from, to}]");
+  }
 
   /// Throws `roel::Error` naming the first field outside its domain (`where` prefixes it).
   void validate(std::string_view where = "PointMassEncoding") const {
@@ -145,77 +194,21 @@ struct PointMassEncoding {
   }
 
   /// Canonical JSON: sorted keys, shortest round-trip numbers (from_json(to_json()) == *this).
-  std::string to_json() const {
-    nlohmann::json walls_json = nlohmann::json::array();
-    for (const auto& wall : walls)
-      walls_json.push_back(
-          {{"orientation", wall.orientation == PointMassWall::Orientation::horizontal ? "horizontal" : "vertical"},
-           {"position", wall.position},
-           {"from", wall.from},
-           {"to", wall.to}});
-    const nlohmann::json json = {
-        {"box_size", box_size},
-        {"friction", friction},
-        {"goal", {{"x", goal.x}, {"y", goal.y}, {"radius", goal.radius}}},
-        {"walls", walls_json},
-    };
-    return json.dump();
-  }
+  std::string to_json() const { return settings_to_json(*this).dump(); }
 
   /// Parses and validates; unknown keys are refused too (a typo must not silently become a
   /// default). Throws `roel::Error` naming the key, the value found and what was expected.
   static PointMassEncoding from_json(const std::string& text) {
-    constexpr std::string_view where = "PointMassEncoding";
     nlohmann::json json;
     try {
       json = nlohmann::json::parse(text);
     } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range for a number overflow
-      throw Error(std::string(where) + ": not valid JSON: " + error.what());
+      throw Error(std::string(settings_name) + ": not valid JSON: " + error.what());
     }
-    auto object = [&](const nlohmann::json& j, const std::string& key,
-                      std::initializer_list<std::string_view> allowed) -> const nlohmann::json& {
-      if (!j.is_object()) throw Error::invalid(where, key, j.dump(), "a JSON object");
-      for (const auto& item : j.items())
-        if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end())
-          throw Error::invalid(where, key.empty() ? item.key() : key + "." + item.key(), item.value().dump(),
-                               "no such key");
-      return j;
-    };
-    auto number = [&](const nlohmann::json& j, const std::string& key, const std::string& path) {
-      if (!j.contains(key)) throw Error::invalid(where, path, "(missing)", "a number");
-      if (!j.at(key).is_number()) throw Error::invalid(where, path, j.at(key).dump(), "a number");
-      return j.at(key).get<double>();
-    };
-    object(json, "", {"box_size", "friction", "goal", "walls"});
-    PointMassEncoding enc;
-    enc.box_size = number(json, "box_size", "box_size");
-    enc.friction = number(json, "friction", "friction");
-    if (!json.contains("goal")) throw Error::invalid(where, "goal", "(missing)", "an object {x, y, radius}");
-    const auto& goal = object(json.at("goal"), "goal", {"x", "y", "radius"});
-    enc.goal = {number(goal, "x", "goal.x"), number(goal, "y", "goal.y"), number(goal, "radius", "goal.radius")};
-    if (json.contains("walls")) {
-      const auto& walls = json.at("walls");
-      if (!walls.is_array()) throw Error::invalid(where, "walls", walls.dump(), "an array of walls");
-      for (std::size_t i = 0; i < walls.size(); ++i) {
-        const std::string key = "walls[" + std::to_string(i) + "]";
-        const auto& w = object(walls[i], key, {"orientation", "position", "from", "to"});
-        PointMassWall wall;
-        const auto orientation = w.value("orientation", nlohmann::json());
-        if (orientation == "horizontal")
-          wall.orientation = PointMassWall::Orientation::horizontal;
-        else if (orientation == "vertical")
-          wall.orientation = PointMassWall::Orientation::vertical;
-        else
-          throw Error::invalid(where, key + ".orientation", orientation.is_null() ? "(missing)" : orientation.dump(),
-                               "\"horizontal\" or \"vertical\"");
-        wall.position = number(w, "position", key + ".position");
-        wall.from = number(w, "from", key + ".from");
-        wall.to = number(w, "to", key + ".to");
-        enc.walls.push_back(wall);
-      }
-    }
-    enc.validate(where);
-    return enc;
+    if (!json.is_object()) throw Error::invalid(settings_name, "<root>", json.dump(), "a JSON object");
+    for (const char* key : {"box_size", "friction", "goal"})
+      if (!json.contains(key)) throw Error::invalid(settings_name, key, "(missing)", "a value");
+    return settings_from_json<PointMassEncoding>(json, settings_name);
   }
 
   /// Rounds to the 0.01 grid mutation works on. x·100 then ÷100 (not ×0.01) so that grid

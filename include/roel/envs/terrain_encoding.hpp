@@ -352,6 +352,7 @@ struct TerrainEncoding {
                                  double increment, double max) {
     if (!range.configured()) return defaults;
     std::array<TerrainRange, 8> choices{};
+
     int count = 0;
     const double changes[3] = {increment, 0.0, -increment};
     for (double change_low : changes) {
@@ -407,3 +408,14 @@ inline double distance(const TerrainEncoding& a, const TerrainEncoding& b) {
 }
 
 }  // namespace roel
+
+/// A terrain encoding inside another table (a DADS-DR region's bounds): read as the encoding
+/// reads itself (its "name" ignored, −0 roughness as 0).
+template <>
+struct roel::SettingCodec<roel::TerrainEncoding> {
+  static nlohmann::json to_json(const TerrainEncoding& e) { return e.to_json_object(); }
+  static TerrainEncoding from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_object()) throw Error::invalid(where, key, v.dump(), "a terrain encoding, a JSON object");
+    return TerrainEncoding::from_json_object(v);
+  }
+};
