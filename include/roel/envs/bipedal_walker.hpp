@@ -130,23 +130,17 @@ class BipedalWalker {
 
     // Terrain first, in gym's creation order: obstacle polygons as generated, then the edges.
     // One static body per piece, as gym does (body and proxy order shape Box2D's solve order).
-    for (const b2PolygonShape& shape : shapes_.polygons) {
+    const auto add_static = [&](const b2Shape& shape) {
       b2BodyDef body_def;
       b2Body* body = world.CreateBody(&body_def);
       b2FixtureDef fixture;
       fixture.shape = &shape;
       fixture.friction = static_cast<float>(friction);
+      fixture.filter.categoryBits = 0x0001;  // b2FixtureDef's default; gym sets it on the edges
       body->CreateFixture(&fixture);
-    }
-    for (const b2EdgeShape& shape : shapes_.edges) {
-      b2BodyDef body_def;
-      b2Body* body = world.CreateBody(&body_def);
-      b2FixtureDef fixture;
-      fixture.shape = &shape;
-      fixture.friction = static_cast<float>(friction);
-      fixture.filter.categoryBits = 0x0001;
-      body->CreateFixture(&fixture);
-    }
+    };
+    for (const b2PolygonShape& shape : shapes_.polygons) add_static(shape);
+    for (const b2EdgeShape& shape : shapes_.edges) add_static(shape);
 
     double init_x = terrain_step * terrain_startpad / 2;
     double init_y = terrain_height + 2 * leg_h;
