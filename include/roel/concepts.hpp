@@ -8,6 +8,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "roel/core/rng.hpp"
@@ -276,6 +277,59 @@ concept Novelty = requires(const N novelty, const NoveltyInput<Enc>& in) {
   { N::name } -> std::convertible_to<const char*>;
   { N::evaluations } -> std::convertible_to<NoveltyEvaluations>;
   { novelty(in) } -> std::same_as<std::vector<double>>;
+};
+
+/// An environment whose episodes travel along a course (BipedalWalker): `course_position()` (the
+/// hull's x) and `first_obstacle_position()`. The §5.2 rollouts then report how far each episode
+/// went and whether it got to the first obstacle (eval/skill_rollouts.hpp).
+template <class E>
+concept CourseEnvironment = requires(const E& e) {
+  { e.course_position() } -> std::convertible_to<double>;
+  { e.first_obstacle_position() } -> std::convertible_to<double>;
+};
+
+/// What a skill dynamics model must offer the planner (eval/skill_planning.hpp): widths, which
+/// observation entries it predicts (empty: all), and its mean prediction of the next observation
+/// on them.
+template <class D>
+concept PlanningDynamics = requires(const D& d, const Matrix& s, const Matrix& z) {
+  { d.config().observation_dim } -> std::convertible_to<int>;
+  { d.config().skill_dim } -> std::convertible_to<int>;
+  { d.config().predicted_dimensions } -> std::convertible_to<std::vector<int>>;
+  { d.predict_next(s, z) } -> std::convertible_to<Matrix>;
+};
+
+// --- Settings (core/settings.hpp) ------------------------------------------------------------
+
+/// An enum's names, for settings of that type (core/settings.hpp): specialize with
+///   static constexpr std::array<std::pair<E, const char*>, N> values{{{E::a, "a"}, ...}};
+template <class E>
+struct SettingChoices;
+
+namespace detail {
+struct IgnoreSetting {
+  template <class Member>
+  void operator()(const char*, Member, const char*) const {}
+};
+}  // namespace detail
+
+/// A type that declares its settings as a table: `for_each_setting(f)` calling f(key, &S::member,
+/// help) once per setting, and `validate(where)` (core/settings.hpp: its JSON, the command's
+/// options and TOML keys all come from that table).
+template <class S>
+concept SettingsTable = requires(const S& s, const std::string& where) {
+  S::for_each_setting(detail::IgnoreSetting{});
+  s.validate(where);
+};
+
+/// Integers other than bool (which a setting reads as true or false).
+template <class T>
+concept SettingInteger = std::integral<T> && !std::same_as<T, bool>;
+
+/// An enum whose names SettingChoices declares.
+template <class E>
+concept NamedEnum = std::is_enum_v<E> && requires {
+  SettingChoices<E>::values;
 };
 
 }  // namespace roel

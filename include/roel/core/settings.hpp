@@ -1,5 +1,6 @@
 #pragma once
-/// Settings tables: each setting declared once. A settings aggregate S declares
+/// Settings tables: each setting declared once (the concepts — SettingsTable, NamedEnum with its
+/// SettingChoices — are in concepts.hpp). A settings aggregate S declares
 ///   `template <class F> static void for_each_setting(F&& f)` calling f(key, &S::member, help)
 ///   `void validate(const std::string& where) const`
 /// and optionally `static constexpr const char* settings_name` (what error messages call its
@@ -20,24 +21,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/suggest.hpp"
 
 namespace roel {
-
-namespace detail {
-struct IgnoreSetting {
-  template <class Member>
-  void operator()(const char*, Member, const char*) const {}
-};
-}  // namespace detail
-
-/// A type that declares its settings as a table (see the file comment).
-template <class S>
-concept SettingsTable = requires(const S& s, const std::string& where) {
-  S::for_each_setting(detail::IgnoreSetting{});
-  s.validate(where);
-};
 
 /// How a setting of type T is written to JSON and read back: `to_json(value)` and
 /// `from_json(v, where, key)`, which refuses a value of the wrong kind with an Error naming
@@ -49,11 +37,6 @@ template <class T>
 struct SettingCodec {
   static_assert(!sizeof(T), "a setting of this type has no JSON form: specialize roel::SettingCodec for it");
 };
-
-/// An enum's names, for settings of that type: specialize with
-///   static constexpr std::array<std::pair<E, const char*>, N> values{{{E::a, "a"}, ...}};
-template <class E>
-struct SettingChoices;
 
 template <>
 struct SettingCodec<bool> {
@@ -81,10 +64,6 @@ struct SettingCodec<T> {
     return v.get<T>();
   }
 };
-
-/// Integers other than bool (which reads as true or false).
-template <class T>
-concept SettingInteger = std::integral<T> && !std::same_as<T, bool>;
 
 template <SettingInteger T>
 struct SettingCodec<T> {
@@ -134,12 +113,6 @@ struct SettingCodec<std::optional<T>> {
     if (v.is_null()) return std::nullopt;
     return SettingCodec<T>::from_json(v, where, key);
   }
-};
-
-/// An enum whose names SettingChoices declares.
-template <class E>
-concept NamedEnum = std::is_enum_v<E> && requires {
-  SettingChoices<E>::values;
 };
 
 template <NamedEnum E>

@@ -32,6 +32,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
@@ -77,16 +78,6 @@ struct SkillPlannerConfig {
       "keep predicted states within this many sigma of the dynamics' training states (0: unbounded)");
   }
   nlohmann::json to_json() const { return settings_to_json(*this); }
-};
-
-/// What a skill dynamics model must offer the planner: widths, which observation entries it
-/// predicts (empty: all), and its mean prediction of the next observation on them.
-template <class D>
-concept PlanningDynamics = requires(const D& d, const Matrix& s, const Matrix& z) {
-  { d.config().observation_dim } -> std::convertible_to<int>;
-  { d.config().skill_dim } -> std::convertible_to<int>;
-  { d.config().predicted_dimensions } -> std::convertible_to<std::vector<int>>;
-  { d.predict_next(s, z) } -> std::convertible_to<Matrix>;
 };
 
 /// The MPPI planner over one-hot skills for one episode (it keeps the plan between replans).

@@ -36,13 +36,6 @@ struct SkillEpisodes {
   std::vector<bool> reached_first_obstacle;
 };
 
-/// An environment whose episodes travel along a course (BipedalWalker).
-template <class E>
-concept CourseEnvironment = requires(const E& e) {
-  { e.course_position() } -> std::convertible_to<double>;
-  { e.first_obstacle_position() } -> std::convertible_to<double>;
-};
-
 /// `episodes` episodes of the deterministic policy of `sac`, the skill of episode e at step t
 /// chosen by `schedule(e, t, observation, skill)` (it writes `skill`, sized skill_dim). Episode
 /// e runs on `make_env(e)` (a freshly built environment, e.g. a new terrain seed) reset from
