@@ -13,14 +13,14 @@
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::BipedalWalker>;
+using Learner = roel::dads::DadsLearner<roel::envs::BipedalWalker>;
 
 Learner warmed_up_learner(roel::nn::Precision precision = roel::nn::Precision::fp32) {
   roel::Rng init(1);
   roel::dads::DadsLearnerConfig config;
   config.agent.sac.precision = config.dynamics.precision = precision;
   Learner learner(config, roel::dads::DiscreteUniformPrior(20), init);
-  roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
+  roel::envs::BipedalWalker env(roel::envs::TerrainEncoding::flat(), 1);
   roel::Rng rng(2);
   learner.train(env, 2, rng);  // replay past one batch, so every step does all its updates
   return learner;
@@ -30,7 +30,7 @@ void training_step(benchmark::State& state, roel::nn::Precision precision) {
   roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));
   const roel::exec::LaneScope scope(&lanes);
   Learner learner = warmed_up_learner(precision);
-  roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
+  roel::envs::BipedalWalker env(roel::envs::TerrainEncoding::flat(), 1);
   roel::Rng rng(3);
   for (auto _ : state) benchmark::DoNotOptimize(learner.train_step(env, rng).updates);
   state.counters["env_steps/s"] = benchmark::Counter(500, benchmark::Counter::kIsIterationInvariantRate);
@@ -54,7 +54,7 @@ void dads_score_walker(benchmark::State& state) {
   roel::exec::LanePool lanes(static_cast<std::size_t>(state.range(0)));
   const roel::exec::LaneScope scope(&lanes);
   const Learner learner = warmed_up_learner();
-  roel::BipedalWalker env(roel::TerrainEncoding::flat(), 1);
+  roel::envs::BipedalWalker env(roel::envs::TerrainEncoding::flat(), 1);
   roel::Rng rng(4);
   for (auto _ : state) benchmark::DoNotOptimize(learner.score(env, rng));
 }

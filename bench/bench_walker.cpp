@@ -1,6 +1,6 @@
 // BipedalWalker step throughput beside the raw Box2D world step it is built on.
 //
-// BM_WalkerStep: roel::BipedalWalker::step with uniform random actions in [-1, 1]^4, resetting
+// BM_WalkerStep: roel::envs::BipedalWalker::step with uniform random actions in [-1, 1]^4, resetting
 // (a new b2World each time) whenever an episode terminates or is truncated — what POET's
 // rollouts do — on flat and on hardcore terrain.
 // BM_RawBox2DStep: the same bodies, fixtures and 4 motorized revolute joints on the same flat
@@ -21,9 +21,9 @@
 
 namespace {
 
-using roel::BipedalWalker;
+using roel::envs::BipedalWalker;
 using roel::Rng;
-using roel::TerrainEncoding;
+using roel::envs::TerrainEncoding;
 
 void random_action(Rng& rng, Eigen::Vector4f& action) {
   for (int k = 0; k < 4; ++k) action[k] = static_cast<float>(rng.uniform(-1.0, 1.0));
@@ -184,7 +184,7 @@ struct RawWorld {
     world.Step(1.0f / 50.0f, 180, 60);
     ++steps;
     const float x = hull->GetPosition().x;
-    return contact.touched || x < 0.0f || x > roel::walker::finish_x || steps >= 2000;
+    return contact.touched || x < 0.0f || x > roel::envs::walker::finish_x || steps >= 2000;
   }
 };
 

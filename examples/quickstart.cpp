@@ -10,9 +10,9 @@ int main() try {
   config.training_steps_per_iteration = 2;
 
   roel::Rng init(config.seed);
-  roel::dads::DadsLearner<roel::BipedalWalker> agent({}, roel::dads::DiscreteUniformPrior(20), init);
+  roel::dads::DadsLearner<roel::envs::BipedalWalker> agent({}, roel::dads::DiscreteUniformPrior(20), init);
   roel::ThreadExecutor executor;  // one job per ea-pair / evaluation, all cores
-  roel::ROEL<> roel_run(config, roel::TerrainEncoding::flat(), agent, executor);
+  roel::ROEL<> roel_run(config, roel::envs::TerrainEncoding::flat(), agent, executor);
   roel_run.run("runs/quickstart");  // config.json, metrics.jsonl, checkpoints/
 } catch (const roel::Error& e) {    // bad input or I/O: one clear line, exit code 2
   std::fprintf(stderr, "error: %s\n", e.what());

@@ -50,8 +50,8 @@ namespace roel::python {
 using Observations = py::array_t<float, py::array::c_style>;
 using FloatInput = py::array_t<float, py::array::c_style | py::array::forcecast>;
 
-constexpr int obs_dim = BipedalWalker::observation_dim;
-constexpr int act_dim = BipedalWalker::action_dim;
+constexpr int obs_dim = envs::BipedalWalker::observation_dim;
+constexpr int act_dim = envs::BipedalWalker::action_dim;
 
 /// The stream a walker's resets draw from (the initial push): Gymnasium's `reset(seed=s)`.
 inline Rng reset_stream(std::uint64_t seed) { return Rng::stream(seed, {}, Purpose::environment); }
@@ -70,12 +70,12 @@ inline nlohmann::json python_to_json(const py::handle& object, const std::string
 
 /// An encoding from a preset name ("flat", "normal", "hardcore", "out_of_sample"), a JSON
 /// text, a dict of TerrainEncoding fields, or an Encoding: the command's `--encoding` rules.
-inline TerrainEncoding to_encoding(const py::handle& spec) {
-  if (py::isinstance<TerrainEncoding>(spec)) return spec.cast<TerrainEncoding>();
+inline envs::TerrainEncoding to_encoding(const py::handle& spec) {
+  if (py::isinstance<envs::TerrainEncoding>(spec)) return spec.cast<envs::TerrainEncoding>();
   if (py::isinstance<py::str>(spec)) return cli::parse_encoding(spec.cast<std::string>(), "roel.Encoding");
   if (py::isinstance<py::dict>(spec)) {
     try {
-      return TerrainEncoding::from_json_object(python_to_json(spec, "roel.Encoding"));
+      return envs::TerrainEncoding::from_json_object(python_to_json(spec, "roel.Encoding"));
     } catch (const Error& e) {
       throw Error(std::string("roel.Encoding: ") + e.what());
     }
@@ -85,7 +85,7 @@ inline TerrainEncoding to_encoding(const py::handle& spec) {
       "flat, normal, hardcore, out_of_sample, a JSON text, a dict of encoding fields or a roel.Encoding");
 }
 
-inline py::array_t<float> observation_array(const BipedalWalker::Observation& o) {
+inline py::array_t<float> observation_array(const envs::BipedalWalker::Observation& o) {
   py::array_t<float> out(obs_dim);
   std::memcpy(out.mutable_data(), o.data(), sizeof(float) * obs_dim);
   return out;
@@ -93,7 +93,7 @@ inline py::array_t<float> observation_array(const BipedalWalker::Observation& o)
 
 /// The walker's current frame as gym draws it (a window following the hull), as an RGB array
 /// (height, width, 3) of uint8.
-inline py::array_t<std::uint8_t> render_rgb(const BipedalWalker& walker, int width_px, int height_px) {
+inline py::array_t<std::uint8_t> render_rgb(const envs::BipedalWalker& walker, int width_px, int height_px) {
 #ifdef ROEL_HAVE_CAIRO
   const render::Frame frame = render::walker_frame(walker, render::skill_color(0), width_px, height_px);
   const render::RgbImage image = render::rasterize(frame);
@@ -111,8 +111,8 @@ inline py::array_t<std::uint8_t> render_rgb(const BipedalWalker& walker, int wid
 /// np_random is reseeded, and otherwise continues.
 class Walker {
  public:
-  Walker(const TerrainEncoding& encoding, std::uint64_t seed, int episode_steps)
-      : walker_(encoding, seed, BipedalWalkerOptions{episode_steps, std::nullopt}),
+  Walker(const envs::TerrainEncoding& encoding, std::uint64_t seed, int episode_steps)
+      : walker_(encoding, seed, envs::BipedalWalkerOptions{episode_steps, std::nullopt}),
         rng_(reset_stream(seed)),
         seed_(seed) {}
 
@@ -140,11 +140,11 @@ class Walker {
     return render_rgb(walker_, width_px, height_px);
   }
 
-  const BipedalWalker& walker() const { return walker_; }
+  const envs::BipedalWalker& walker() const { return walker_; }
   std::uint64_t seed() const { return seed_; }
 
  private:
-  BipedalWalker walker_;
+  envs::BipedalWalker walker_;
   Rng rng_;
   std::uint64_t seed_;
   bool reset_done_ = false;
@@ -160,7 +160,7 @@ class Walker {
 /// observation; the last one goes to final_observations).
 class VectorWalker {
  public:
-  VectorWalker(int count, const TerrainEncoding& encoding, std::uint64_t seed, int episode_steps, std::string autoreset,
+  VectorWalker(int count, const envs::TerrainEncoding& encoding, std::uint64_t seed, int episode_steps, std::string autoreset,
                std::size_t threads)
       : autoreset_(std::move(autoreset)), lanes_(std::max<std::size_t>(1, threads)) {
     if (count < 1) throw Error::invalid("roel.VectorBipedalWalker", "num_envs", count, "at least 1");
@@ -168,7 +168,7 @@ class VectorWalker {
       throw Error::invalid("roel.VectorBipedalWalker", "autoreset_mode", autoreset_, "'next_step' or 'same_step'");
     for (int i = 0; i < count; ++i) {
       walkers_.emplace_back(encoding, seed + static_cast<std::uint64_t>(i),
-                            BipedalWalkerOptions{episode_steps, std::nullopt});
+                            envs::BipedalWalkerOptions{episode_steps, std::nullopt});
       rngs_.push_back(reset_stream(seed + static_cast<std::uint64_t>(i)));
     }
     pending_reset_.assign(walkers_.size(), 0);
@@ -270,7 +270,7 @@ class VectorWalker {
     return s + (a.ndim() == 1 ? ",)" : ")");
   }
 
-  std::vector<BipedalWalker> walkers_;
+  std::vector<envs::BipedalWalker> walkers_;
   std::vector<Rng> rngs_;
   std::vector<char> pending_reset_;
   std::string autoreset_;
@@ -402,28 +402,28 @@ PYBIND11_MODULE(_roel, m) {
   });
 
   m.attr("observation_low") =
-      std::vector<float>(BipedalWalker::observation_low.begin(), BipedalWalker::observation_low.end());
+      std::vector<float>(envs::BipedalWalker::observation_low.begin(), envs::BipedalWalker::observation_low.end());
   m.attr("observation_high") =
-      std::vector<float>(BipedalWalker::observation_high.begin(), BipedalWalker::observation_high.end());
+      std::vector<float>(envs::BipedalWalker::observation_high.begin(), envs::BipedalWalker::observation_high.end());
 
-  py::class_<TerrainEncoding>(m, "Encoding", "POET's terrain encoding (TerrainEncoding)")
+  py::class_<envs::TerrainEncoding>(m, "Encoding", "POET's terrain encoding (TerrainEncoding)")
       .def(py::init([](const py::object& spec) { return to_encoding(spec); }), py::arg("spec") = "flat",
            "From a preset name, a JSON text or a dict of fields (missing fields: flat ground's)")
-      .def_static("flat", &TerrainEncoding::flat)
-      .def_static("normal", &TerrainEncoding::normal, "gym's BipedalWalker-v3 terrain as an encoding")
-      .def_static("hardcore", &TerrainEncoding::hardcore, "gym's hardcore terrain as POET ranges")
-      .def_static("out_of_sample", &TerrainEncoding::out_of_sample_test, "the paper's out-of-sample test terrain")
-      .def_static("from_json", &TerrainEncoding::from_json, py::arg("text"))
-      .def("to_json", &TerrainEncoding::to_json)
-      .def("to_dict", [](const TerrainEncoding& e) { return json_to_python(e.to_json_object()); })
-      .def_property_readonly("name", &TerrainEncoding::name)
+      .def_static("flat", &envs::TerrainEncoding::flat)
+      .def_static("normal", &envs::TerrainEncoding::normal, "gym's BipedalWalker-v3 terrain as an encoding")
+      .def_static("hardcore", &envs::TerrainEncoding::hardcore, "gym's hardcore terrain as POET ranges")
+      .def_static("out_of_sample", &envs::TerrainEncoding::out_of_sample_test, "the paper's out-of-sample test terrain")
+      .def_static("from_json", &envs::TerrainEncoding::from_json, py::arg("text"))
+      .def("to_json", &envs::TerrainEncoding::to_json)
+      .def("to_dict", [](const envs::TerrainEncoding& e) { return json_to_python(e.to_json_object()); })
+      .def_property_readonly("name", &envs::TerrainEncoding::name)
       .def(
           "mutate",
-          [](const TerrainEncoding& e, std::uint64_t seed, const py::object& mutation) {
-            TerrainMutation bounds;
+          [](const envs::TerrainEncoding& e, std::uint64_t seed, const py::object& mutation) {
+            envs::TerrainMutation bounds;
             if (!mutation.is_none())
               bounds =
-                  TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"), "roel.Encoding.mutate");
+                  envs::TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"), "roel.Encoding.mutate");
             Rng rng = Rng::stream(seed, {}, Purpose::mutation);
             return e.mutate(rng, bounds);
           },
@@ -431,10 +431,10 @@ PYBIND11_MODULE(_roel, m) {
           "A child encoding (always different), drawn from the stream of `seed`; `mutation` bounds it as "
           "--terrain.* does (max_ground_roughness, max_pit_gap, max_stump_height, stair, ...)")
       .def(
-          "distance", [](const TerrainEncoding& a, const TerrainEncoding& b) { return distance(a, b); },
+          "distance", [](const envs::TerrainEncoding& a, const envs::TerrainEncoding& b) { return distance(a, b); },
           py::arg("other"), "original POET's encoding distance")
       .def(py::self == py::self)
-      .def("__repr__", [](const TerrainEncoding& e) { return "roel.Encoding(" + e.to_json() + ")"; });
+      .def("__repr__", [](const envs::TerrainEncoding& e) { return "roel.Encoding(" + e.to_json() + ")"; });
 
   py::class_<Walker>(m, "Walker")
       .def(py::init([](const py::object& encoding, std::uint64_t seed, int episode_steps) {

@@ -39,16 +39,16 @@ void sac(std::vector<BadInput>& cases, const std::string& json, std::vector<std:
 }
 void terrain(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "TerrainEncoding");
-  cases.push_back({"TerrainEncoding " + json, [json] { roel::TerrainEncoding::from_json(json); }, mentions});
+  cases.push_back({"TerrainEncoding " + json, [json] { roel::envs::TerrainEncoding::from_json(json); }, mentions});
 }
 void point_mass(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "PointMassEncoding");
-  cases.push_back({"PointMassEncoding " + json, [json] { roel::PointMassEncoding::from_json(json); }, mentions});
+  cases.push_back({"PointMassEncoding " + json, [json] { roel::envs::PointMassEncoding::from_json(json); }, mentions});
 }
 void region(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "config.json");
   cases.push_back({"EncodingRegion " + json,
-                   [json] { roel::EncodingRegion::from_json(nlohmann::json::parse(json), "config.json"); }, mentions});
+                   [json] { roel::envs::EncodingRegion::from_json(nlohmann::json::parse(json), "config.json"); }, mentions});
 }
 void tensors(std::vector<BadInput>& cases, const std::string& name, const std::string& bytes,
              std::vector<std::string> mentions) {
@@ -203,7 +203,7 @@ TEST_CASE("good inputs next to the bad ones load") {
   CHECK(
       roel::rl::SacConfig::from_json(nlohmann::json::parse(R"({"actor_hidden": [8, 8]})"), "agent.json").actor_hidden ==
       std::vector<int>{8, 8});
-  CHECK(roel::TerrainEncoding::from_json(R"({"pit_gap": [0.5, 1]})").pit_gap.low == 0.5);
+  CHECK(roel::envs::TerrainEncoding::from_json(R"({"pit_gap": [0.5, 1]})").pit_gap.low == 0.5);
 }
 
 TEST_CASE("the suggestion is the nearest known key, and only when it is near") {

@@ -31,8 +31,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Learner = roel::rl::SacLearner<roel::PointMass>;
-using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Learner = roel::rl::SacLearner<roel::envs::PointMass>;
+using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
 fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_checkpoints", name); }
 
@@ -83,7 +83,7 @@ fs::path latest_checkpoint(const fs::path& run) {
 fs::path finished_run(const std::string& name, int iterations = 3) {
   roel::SerialExecutor serial;
   const fs::path dir = fresh_dir(name);
-  Poet poet(tiny_config(iterations), roel::PointMassEncoding{}, tiny_learner(), serial);
+  Poet poet(tiny_config(iterations), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
   poet.run(dir);
   return dir;
 }
@@ -207,7 +207,7 @@ TEST_CASE("a checkpoint of another configuration is refused, naming the differin
   const fs::path b = fresh_dir("config_b");
   auto other = tiny_config(3);
   other.seed = 4;
-  Poet(other, roel::PointMassEncoding{}, tiny_learner(), serial).run(b);
+  Poet(other, roel::envs::PointMassEncoding{}, tiny_learner(), serial).run(b);
   fs::remove_all(latest_checkpoint(a));
   fs::copy(latest_checkpoint(b), latest_checkpoint(a), fs::copy_options::recursive);
   check_refused(a, "another configuration");
@@ -338,13 +338,13 @@ namespace {
 
 /// PointMass that stops the process's work (throws) after a given number of steps: a kill in
 /// the middle of a DADS training step, as far as the run directory can tell.
-struct StoppingPointMass : roel::PointMass {
-  using roel::PointMass::PointMass;
+struct StoppingPointMass : roel::envs::PointMass {
+  using roel::envs::PointMass::PointMass;
   long steps_left = -1;  ///< < 0: never stop
   roel::StepResult step(roel::ConstVectorRef action) {
     if (steps_left == 0) throw std::runtime_error("stopped");
     if (steps_left > 0) --steps_left;
-    return roel::PointMass::step(action);
+    return roel::envs::PointMass::step(action);
   }
 };
 
@@ -366,7 +366,7 @@ TEST_CASE("a single-learner run stopped in the middle of a step resumes to the u
   const auto straight_dir = fresh_dir("learner_run_straight");
   {
     auto run = DadsRun::create(straight_dir, config, tiny_dads_learner());
-    StoppingPointMass env(roel::PointMassEncoding{}, 0);
+    StoppingPointMass env(roel::envs::PointMassEncoding{}, 0);
     run.run(env);
     CHECK(run.steps_done() == 7);
   }
@@ -376,7 +376,7 @@ TEST_CASE("a single-learner run stopped in the middle of a step resumes to the u
   for (long after : {150L, 200L, 190L, 1000L}) {  // environment steps until the stop, per session
     auto run = DadsRun::resume(parts_dir, tiny_dads_learner());
     const int before = run.steps_done();
-    StoppingPointMass env(roel::PointMassEncoding{}, 0);
+    StoppingPointMass env(roel::envs::PointMassEncoding{}, 0);
     env.steps_left = after;
     try {
       run.run(env);
@@ -436,7 +436,7 @@ TEST_CASE("a second writer of a run directory is refused at once and changes not
   CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(), serial, 4), doctest::Contains(message.c_str()), roel::Error);
   CHECK(snapshot(dir) == before);
   // A new run there, and a single-learner run, meet the same lock.
-  Poet fresh(tiny_config(2), roel::PointMassEncoding{}, tiny_learner(), serial);
+  Poet fresh(tiny_config(2), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
   CHECK_THROWS_WITH_AS(fresh.run(dir), doctest::Contains(message.c_str()), roel::Error);
   CHECK_THROWS_WITH_AS(DadsRun::create(dir, {9, 2, 1}, tiny_dads_learner()), doctest::Contains(message.c_str()),
                        roel::Error);
@@ -461,7 +461,7 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
     const fs::path file = fresh_dir("not_a_dir");
     write_bytes(file, "a file");
     roel::SerialExecutor serial;
-    Poet poet(tiny_config(1), roel::PointMassEncoding{}, tiny_learner(), serial);
+    Poet poet(tiny_config(1), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
     CHECK_THROWS_WITH_AS(poet.run(file / "run"), doctest::Contains("cannot create the run directory"), roel::Error);
     fs::remove(file);
     return;
@@ -470,7 +470,7 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
   fs::create_directories(dir);
   fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
   roel::SerialExecutor serial;
-  Poet poet(tiny_config(1), roel::PointMassEncoding{}, tiny_learner(), serial);
+  Poet poet(tiny_config(1), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
   CHECK_THROWS_WITH_AS(poet.run(dir), doctest::Contains("cannot write here"), roel::Error);
   fs::permissions(dir, fs::perms::owner_all);
 }

@@ -120,8 +120,8 @@ TEST_CASE("the command's default DADS settings make the library's default DADS l
   // unset by both and filled in when a learner is made for an environment.
   CHECK_FALSE(library.agent.sac.target_entropy.has_value());
   CHECK_FALSE(made.agent.sac.target_entropy.has_value());
-  const auto learner = roel::cli::DadsSettings{}.make_learner<roel::BipedalWalker>(0);
-  CHECK(*learner.config().agent.sac.target_entropy == -0.5 * roel::BipedalWalker::action_dim);
+  const auto learner = roel::cli::DadsSettings{}.make_learner<roel::envs::BipedalWalker>(0);
+  CHECK(*learner.config().agent.sac.target_entropy == -0.5 * roel::envs::BipedalWalker::action_dim);
   // And they round-trip through config.json.
   const roel::cli::DadsSettings s;
   CHECK(roel::settings_to_json(roel::cli::DadsSettings::from_json(s.to_json(), "t")) == s.to_json());

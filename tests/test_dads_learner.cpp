@@ -22,8 +22,8 @@
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::PointMass>;
-static_assert(roel::Learner<Learner, roel::PointMass>);
+using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
+static_assert(roel::Learner<Learner, roel::envs::PointMass>);
 
 roel::dads::DadsLearnerConfig small_config() {
   roel::dads::DadsLearnerConfig c;
@@ -53,8 +53,8 @@ roel::dads::DadsLearnerConfig small_config() {
   return c;
 }
 
-roel::PointMassEncoding wide_box() {
-  roel::PointMassEncoding e;
+roel::envs::PointMassEncoding wide_box() {
+  roel::envs::PointMassEncoding e;
   e.box_size = 6.0;  // skills keep moving for ~60 of their 100 steps before meeting a wall
   return e;
 }
@@ -63,7 +63,7 @@ roel::PointMassEncoding wide_box() {
 std::vector<std::vector<roel::render::Point>> skill_trajectories(const Learner& learner, int skills, int rollouts,
                                                                  std::vector<int>& skill_of) {
   std::vector<std::vector<roel::render::Point>> paths;
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   roel::nn::Mlp<float>::Workspace ws;
   roel::Matrix input, action;
   for (int k = 0; k < skills; ++k)
@@ -108,7 +108,7 @@ Discovery discover(const roel::dads::DadsLearnerConfig& config, std::uint64_t se
   const int skills = 8;
   roel::Rng init(seed);
   Learner learner(config, roel::dads::DiscreteUniformPrior(skills), init);
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   roel::Rng rng(seed + 1);
   Discovery d;
   roel::Rng eval0(seed + 2);
@@ -221,7 +221,7 @@ TEST_CASE("DadsLearner save then load continues exactly, and copies keep their o
   const auto config = short_steps_config();
   roel::Rng init(1);
   Learner learner(config, roel::dads::DiscreteUniformPrior(4), init);
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   roel::Rng rng(2);
   learner.train(env, 3, rng);
 
@@ -235,7 +235,7 @@ TEST_CASE("DadsLearner save then load continues exactly, and copies keep their o
   roel::Rng other(5);
   Learner restored(config, roel::dads::DiscreteUniformPrior(4), other);
   restored.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair1");
-  roel::PointMass a(wide_box(), 0), b(wide_box(), 0);
+  roel::envs::PointMass a(wide_box(), 0), b(wide_box(), 0);
   roel::Rng ra(3), rb(3);
   learner.train(a, 2, ra);
   restored.train(b, 2, rb);
@@ -258,7 +258,7 @@ TEST_CASE("a retired agent frees its training buffers, scores as before, and cou
   const auto config = short_steps_config();
   roel::Rng init(1);
   Learner learner(config, roel::dads::DiscreteUniformPrior(4), init);
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   roel::Rng rng(2);
   learner.train(env, 4, rng);
   Learner kept = learner;  // the same agent, buffers intact
@@ -266,7 +266,7 @@ TEST_CASE("a retired agent frees its training buffers, scores as before, and cou
   CHECK(learner.agent().replay().storage().size() == 0);  // the ring's storage is gone, its capacity stays
   CHECK(learner.agent().replay().capacity() == config.agent.replay_capacity);
   // Scores (what an archived pair is used for) are those of the agent before.
-  roel::PointMass a(wide_box(), 0), b(wide_box(), 0);
+  roel::envs::PointMass a(wide_box(), 0), b(wide_box(), 0);
   roel::Rng sa(4), sb(4);
   CHECK(learner.score(a, sa) == kept.score(b, sb));
   // A checkpoint of it loads, and stays unallocated.
@@ -305,9 +305,9 @@ TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = s
   roel::Rng init_a(1), init_b(1);
   roel::SerialExecutor serial;
   roel::ThreadExecutor threads(2);
-  roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor> a(
+  roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor> a(
       poet, wide_box(), Learner(config, roel::dads::DiscreteUniformPrior(4), init_a), serial);
-  roel::POET<roel::PointMass, Learner, roel::PataEc, roel::ThreadExecutor> b(
+  roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::ThreadExecutor> b(
       poet, wide_box(), Learner(config, roel::dads::DiscreteUniformPrior(4), init_b), threads);
   for (int i = 0; i < poet.iterations; ++i) {
     auto la = a.step(), lb = b.step();
@@ -331,7 +331,7 @@ TEST_CASE("a DADS training step gives the same bits on 1, 2 and 3 lanes; ThreadE
   auto train = [&] {
     roel::Rng init(1), rng(2), eval(3);
     Learner learner(config, roel::dads::DiscreteUniformPrior(20), init);
-    roel::PointMass env(wide_box(), 0);
+    roel::envs::PointMass env(wide_box(), 0);
     learner.train(env, 3, rng);
     return std::pair{std::vector<roel::Vector>{learner.agent().sac().actor().parameters(),
                                                learner.agent().sac().critic2().parameters(),
@@ -370,7 +370,7 @@ TEST_CASE("the prior's optional resampling redraws the skill inside an episode")
   every_10.interval_steps = 10;
   roel::Rng init(1);
   Learner learner(config, roel::dads::DiscreteUniformPrior(8, every_10), init);
-  roel::PointMass env(wide_box(), 0);  // 100-step episodes: one episode per collection
+  roel::envs::PointMass env(wide_box(), 0);  // 100-step episodes: one episode per collection
   roel::Rng rng(2);
   learner.agent().collect(env, 100, rng);
   const auto& skills = learner.agent().replay().storage().skills;
@@ -382,7 +382,7 @@ TEST_CASE("the prior's optional resampling redraws the skill inside an episode")
 }
 
 TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agents") {
-  using WalkerLearner = roel::dads::DadsLearner<roel::BipedalWalker>;
+  using WalkerLearner = roel::dads::DadsLearner<roel::envs::BipedalWalker>;
   const auto config = roel::testing::tiny_dads_config(
       {.hidden = {32, 32}, .batch_size = 64, .collect_steps = 100, .gradient_steps = 2, .replay_capacity = 1000});
   roel::PoetConfig poet;
@@ -396,8 +396,8 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   poet.log_pata_ec_scores = true;
   roel::Rng init(3);
   roel::ThreadExecutor threads(2);
-  roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
-      poet, roel::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init), threads);
+  roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
+      poet, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init), threads);
   const auto dir = roel::testing::scratch_dir("test_roel_walker", "");
   run.run(dir);
   CHECK(run.iteration() == 3);
@@ -427,8 +427,8 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   bounded.mc_upper = 0.5 * (scores[scores.size() - 2] + scores[scores.size() - 1]);  // and the highest
   bounded.log_pata_ec_scores = false;  // the default: the same decisions, no matrix in the log
   roel::Rng init_again(3);
-  roel::POET<roel::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
-      bounded, roel::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again),
+  roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
+      bounded, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again),
       threads);
   const auto dir_again = roel::testing::scratch_dir("test_roel_walker_bounded", "");
   again.run(dir_again);
@@ -476,7 +476,7 @@ TEST_CASE("the POET score: reward per step (paper reading) or episode return, th
   Learner per_step(config, roel::dads::DiscreteUniformPrior(4), init_a);
   config.score = roel::dads::DadsLearnerConfig::Score::episode_return;
   Learner per_episode(config, roel::dads::DiscreteUniformPrior(4), init_b);
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   roel::Rng ra(6), rb(6);
   const double step_mean = per_step.score(env, ra);
   const double episode_return = per_episode.score(env, rb);

@@ -36,8 +36,8 @@ TEST_CASE("ES improves a PointMass policy's score towards the goal") {
   config.learning_rate = 0.05;
   config.learning_rate_min = 0.01;
   roel::Rng init(1);
-  roel::rl::EsLearner<roel::PointMass> es(config, init);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng eval(2);
   const double before = es.score(env, eval);
   roel::Rng train(3);
@@ -57,8 +57,8 @@ TEST_CASE("an ES step gives the same bits on 1 and 3 lanes (mirrored pairs as ta
     roel::exec::LanePool pool(lanes);
     const roel::exec::LaneScope scope(&pool);
     roel::Rng init(1), rng(2);
-    roel::rl::EsLearner<roel::PointMass> es(config, init);
-    roel::PointMass env(roel::PointMassEncoding{}, 0);
+    roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+    roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
     for (int s = 0; s < 3; ++s) es.train_step(env, rng);
     return roel::Vector(es.policy().parameters());
   };
@@ -70,15 +70,15 @@ TEST_CASE("EsLearner save then load restores the learner exactly") {
   roel::rl::EsConfig config;
   config.perturbation_pairs = 4;
   roel::Rng init(1);
-  roel::rl::EsLearner<roel::PointMass> es(config, init);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(2);
   es.train_step(env, rng);
   roel::io::TensorFile file;
   es.save(file, "pair3");
   const auto bytes = roel::io::serialize_safetensors(file);
   roel::Rng other(9);
-  roel::rl::EsLearner<roel::PointMass> back(config, other);
+  roel::rl::EsLearner<roel::envs::PointMass> back(config, other);
   back.load(roel::io::parse_safetensors(bytes, "mem"), "pair3");
   CHECK(back.policy().parameters() == es.policy().parameters());
   CHECK(back.sigma() == es.sigma());
@@ -114,9 +114,9 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   config.mc_lower = -60;
   config.mc_upper = 100;
   roel::ThreadExecutor threads(2);
-  const roel::rl::EsLearner<roel::PointMass> first(es, init);
-  roel::POET<roel::PointMass, roel::rl::EsLearner<roel::PointMass>, roel::EncodingDistance, roel::ThreadExecutor> poet(
-      config, roel::PointMassEncoding{}, first, threads);
+  const roel::rl::EsLearner<roel::envs::PointMass> first(es, init);
+  roel::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::EncodingDistance, roel::ThreadExecutor> poet(
+      config, roel::envs::PointMassEncoding{}, first, threads);
   const auto dir = roel::testing::scratch_dir("test_es_original_poet", "");
   poet.run(dir);
   CHECK(poet.iteration() == 4);

@@ -27,10 +27,10 @@
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::PointMass>;
+using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
 
-roel::PointMassEncoding wide_box() {
-  roel::PointMassEncoding e;
+roel::envs::PointMassEncoding wide_box() {
+  roel::envs::PointMassEncoding e;
   e.box_size = 6.0;
   return e;
 }
@@ -54,7 +54,7 @@ const Learner& trained_learner() {
     c.initial_collect_steps = 0;
     roel::Rng init(7);
     Learner l(c, roel::dads::DiscreteUniformPrior(8), init);
-    roel::PointMass env(wide_box(), 0);
+    roel::envs::PointMass env(wide_box(), 0);
     roel::Rng rng(8);
     for (int step = 0; step < 150; ++step) l.train_step(env, rng);
     return l;
@@ -71,10 +71,10 @@ TEST_CASE("lockstep rollouts of a skill equal episodes run one at a time") {
   const roel::Vector z = roel::eval::one_hot_skill(3, 8);
   roel::Rng rng(11);
   const auto batch = roel::eval::rollout_skill(
-      learner.agent().sac(), z, 5, [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+      learner.agent().sac(), z, 5, [](int) { return roel::envs::PointMass(wide_box(), 0); }, rng, true);
   roel::Rng again(11);
   for (int e = 0; e < 5; ++e) {
-    roel::PointMass env(wide_box(), 0);
+    roel::envs::PointMass env(wide_box(), 0);
     roel::Rng episode(again.next());
     env.reset(episode);
     roel::nn::Mlp<float>::Workspace ws;
@@ -103,7 +103,7 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
   for (int k = 0; k < 8; ++k) {
     roel::Rng rng(200 + k);
     const auto demo = roel::eval::rollout_skill(
-        learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1, [](int) { return roel::PointMass(wide_box(), 0); },
+        learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1, [](int) { return roel::envs::PointMass(wide_box(), 0); },
         rng, true);
     const auto ll = roel::eval::demonstration_log_likelihoods(learner.skill_dynamics(), 8, demo.observations[0]);
     recovered += roel::eval::best_index(ll) == k;
@@ -125,15 +125,15 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   config.sac.actor_hidden = config.sac.critic_hidden = {64, 64};
   config.warmup_steps = 1000;  // a fine-tuning learner acts from the skill at once: no random warm-up
   roel::Rng init(21);
-  auto tuned = roel::eval::fine_tuning_learner<roel::PointMass>(source, roel::eval::one_hot_skill(k, 8), config, init);
+  auto tuned = roel::eval::fine_tuning_learner<roel::envs::PointMass>(source, roel::eval::one_hot_skill(k, 8), config, init);
   CHECK(tuned.config().warmup_steps == 0);
   CHECK(tuned.skills().skill_dim() == 8);
   // Its episodes (SacLearner::evaluate) are the skill's episodes (rollout_skill), step for step.
   roel::Rng a(5);
-  roel::PointMass env(wide_box(), 0);
+  roel::envs::PointMass env(wide_box(), 0);
   const double tuned_return = tuned.evaluate(env, 1, a);
   roel::Rng c(5);  // evaluate resets from its stream: the same reset
-  roel::PointMass replay(wide_box(), 0);
+  roel::envs::PointMass replay(wide_box(), 0);
   replay.reset(c);
   roel::nn::Mlp<float>::Workspace ws;
   roel::Matrix input, action;
@@ -157,10 +157,10 @@ TEST_CASE(
   // the choice needs — the oracle is each skill's mean return computed on its own.
   const int skills = 4;
   roel::Rng made(3);
-  const roel::dads::DadsLearner<roel::BipedalWalker> agent(roel::testing::tiny_dads_config(),
+  const roel::dads::DadsLearner<roel::envs::BipedalWalker> agent(roel::testing::tiny_dads_config(),
                                                            roel::dads::DiscreteUniformPrior(skills), made);
   const auto& sac = agent.agent().sac();
-  const auto encoding = roel::TerrainEncoding::normal();
+  const auto encoding = roel::envs::TerrainEncoding::normal();
   std::vector<double> alone;
   for (int k = 0; k < skills; ++k) alone.push_back(roel::eval::mean_skill_return(sac, k, skills, encoding, 2, 9, 0));
   roel::ThreadExecutor two(2);
@@ -184,8 +184,8 @@ TEST_CASE(
   CHECK(tuned.learner.sac().actor().parameters() != sac.actor().parameters());
   roel::Rng init(1);
   auto untouched =
-      roel::eval::fine_tuning_learner<roel::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
-  roel::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
+      roel::eval::fine_tuning_learner<roel::envs::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
+  roel::envs::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
   roel::Rng before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
   CHECK(tuned.return_before == untouched.evaluate(env, 1, before));
   CHECK(std::isfinite(tuned.return_after));
@@ -196,7 +196,7 @@ TEST_CASE("the skill dynamics predicts a skill's own episodes better than anothe
   roel::Rng rng(5);
   const roel::Vector z0 = roel::eval::one_hot_skill(0, 8), z4 = roel::eval::one_hot_skill(4, 8);
   const auto episodes = roel::eval::rollout_skill(
-      learner.agent().sac(), z0, 4, [](int) { return roel::PointMass(wide_box(), 0); }, rng, true);
+      learner.agent().sac(), z0, 4, [](int) { return roel::envs::PointMass(wide_box(), 0); }, rng, true);
   std::vector<int> counts;
   const auto own = roel::eval::skill_prediction_error(learner.skill_dynamics(), z0, episodes, {0, 1}, &counts);
   const auto other = roel::eval::skill_prediction_error(learner.skill_dynamics(), z4, episodes, {0, 1});
@@ -262,16 +262,16 @@ TEST_CASE("a demonstration file of the wrong width or with a non-number is refus
 }
 
 TEST_CASE("the DADS-DR region spans the visited encodings and every draw lies inside it") {
-  roel::TerrainEncoding a = roel::TerrainEncoding::flat(), b;
+  roel::envs::TerrainEncoding a = roel::envs::TerrainEncoding::flat(), b;
   b.ground_roughness = 2.4;
   b.pit_gap = {0.4, 1.6};
-  roel::TerrainEncoding c = b;
+  roel::envs::TerrainEncoding c = b;
   c.ground_roughness = 1.0;
   c.stump_width = {1.0, 2.0};
   c.stump_height = {0.2, 0.6};
   c.stump_float = {0.0, 1.0};
-  const std::vector<roel::TerrainEncoding> visited{a, b, c};
-  const auto region = roel::EncodingRegion::spanned_by(visited);
+  const std::vector<roel::envs::TerrainEncoding> visited{a, b, c};
+  const auto region = roel::envs::EncodingRegion::spanned_by(visited);
   CHECK(region.low.ground_roughness == 0.0);
   CHECK(region.high.ground_roughness == 2.4);
   CHECK(region.pit_fraction == doctest::Approx(2.0 / 3.0));
@@ -297,17 +297,17 @@ TEST_CASE("the DADS-DR region spans the visited encodings and every draw lies in
   CHECK(pits == doctest::Approx(200).epsilon(0.2));
   CHECK(stumps == doctest::Approx(100).epsilon(0.3));
   // One encoding spans itself: DADS on gym's walker is the region of {normal}.
-  const auto normal = roel::TerrainEncoding::normal();
-  const auto single = roel::EncodingRegion::spanned_by(std::span<const roel::TerrainEncoding>(&normal, 1));
+  const auto normal = roel::envs::TerrainEncoding::normal();
+  const auto single = roel::envs::EncodingRegion::spanned_by(std::span<const roel::envs::TerrainEncoding>(&normal, 1));
   CHECK(single.sample(rng) == normal);
-  CHECK(roel::EncodingRegion::from_json(region.to_json(), "test").high == region.high);
+  CHECK(roel::envs::EncodingRegion::from_json(region.to_json(), "test").high == region.high);
 }
 
 TEST_CASE("the DomainRandomizedWalker draws a new encoding from its region at every reset") {
-  roel::TerrainEncoding rough = roel::TerrainEncoding::normal();
+  roel::envs::TerrainEncoding rough = roel::envs::TerrainEncoding::normal();
   rough.ground_roughness = 3.0;
-  const std::vector<roel::TerrainEncoding> visited{roel::TerrainEncoding::flat(), rough};
-  roel::DomainRandomizedWalker env(roel::EncodingRegion::spanned_by(visited));
+  const std::vector<roel::envs::TerrainEncoding> visited{roel::envs::TerrainEncoding::flat(), rough};
+  roel::envs::DomainRandomizedWalker env(roel::envs::EncodingRegion::spanned_by(visited));
   CHECK_THROWS_AS(env.observation(), roel::Error);
   roel::Rng rng(1);
   std::vector<double> seen;
@@ -484,10 +484,10 @@ TEST_CASE("the skill planner refuses settings out of range, naming them") {
 
 TEST_CASE("the walker's first obstacle: none on flat terrain, past the start pad on the out-of-sample terrain") {
   roel::Rng rng(1);
-  roel::BipedalWalker flat(roel::TerrainEncoding::flat(), 2);
+  roel::envs::BipedalWalker flat(roel::envs::TerrainEncoding::flat(), 2);
   flat.reset(rng);
   CHECK(std::isinf(flat.first_obstacle_position()));
-  roel::BipedalWalker oos(roel::TerrainEncoding::out_of_sample_test(), 2);
+  roel::envs::BipedalWalker oos(roel::envs::TerrainEncoding::out_of_sample_test(), 2);
   oos.reset(rng);
   const double start = oos.course_position();
   CHECK(std::isfinite(oos.first_obstacle_position()));

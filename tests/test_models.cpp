@@ -127,9 +127,9 @@ TEST_CASE("the shipped agents reproduce their committed check evaluation, whatev
   const auto summary = check_summary();
   const auto& settings = summary.at("settings");
   const auto options = check_options(settings);
-  const std::pair<std::string, roel::TerrainEncoding> encodings[] = {
-      {"in_sample", roel::TerrainEncoding::from_json(settings.at("in_sample").dump())},
-      {"out_of_sample", roel::TerrainEncoding::from_json(settings.at("out_of_sample").dump())}};
+  const std::pair<std::string, roel::envs::TerrainEncoding> encodings[] = {
+      {"in_sample", roel::envs::TerrainEncoding::from_json(settings.at("in_sample").dump())},
+      {"out_of_sample", roel::envs::TerrainEncoding::from_json(settings.at("out_of_sample").dump())}};
   REQUIRE(!summary.at("runs").empty());
   roel::ThreadExecutor two(2), one(1);
   for (const auto& label_json : summary.at("runs")) {

@@ -36,9 +36,9 @@ struct PoisonedReward {
 /// PointMass whose observation is NaN after step `poison_step` of its life (counted across
 /// episodes), as a simulator fault would make it; the next reset clears it.
 struct PoisonedPointMass {
-  using Encoding = roel::PointMassEncoding;
-  static constexpr int observation_dim = roel::PointMass::observation_dim;
-  static constexpr int action_dim = roel::PointMass::action_dim;
+  using Encoding = roel::envs::PointMassEncoding;
+  static constexpr int observation_dim = roel::envs::PointMass::observation_dim;
+  static constexpr int action_dim = roel::envs::PointMass::action_dim;
   PoisonedPointMass(const Encoding& e, std::uint64_t seed, int poison_step = 5)
       : env(e, seed), poison_step(poison_step) {}
   void reset(roel::Rng& rng) {
@@ -54,15 +54,15 @@ struct PoisonedPointMass {
     }
     return result;
   }
-  const roel::PointMass::Observation& observation() const { return poisoned ? nan_observation : env.observation(); }
+  const roel::envs::PointMass::Observation& observation() const { return poisoned ? nan_observation : env.observation(); }
   const Encoding& encoding() const { return env.encoding(); }
 
-  roel::PointMass env;
+  roel::envs::PointMass env;
   int poison_step;
   bool truncate_instead = false;
   int steps = 0;
   bool poisoned = false;
-  roel::PointMass::Observation nan_observation = roel::PointMass::Observation::Constant(not_a_number);
+  roel::envs::PointMass::Observation nan_observation = roel::envs::PointMass::Observation::Constant(not_a_number);
 };
 static_assert(roel::EvolvableEnvironment<PoisonedPointMass>);
 
@@ -89,10 +89,10 @@ roel::dads::DadsLearnerConfig tiny_dads() {
   return c;
 }
 
-using PoisonableSac = roel::rl::SacLearner<roel::PointMass, PoisonedReward>;
+using PoisonableSac = roel::rl::SacLearner<roel::envs::PointMass, PoisonedReward>;
 
 /// A learner with one clean round of updates behind it.
-PoisonableSac trained_sac(roel::PointMass& env, roel::Rng& rng) {
+PoisonableSac trained_sac(roel::envs::PointMass& env, roel::Rng& rng) {
   roel::Rng init(1);
   PoisonableSac learner(tiny_sac(), init);
   learner.collect(env, 60, rng);
@@ -104,7 +104,7 @@ PoisonableSac trained_sac(roel::PointMass& env, roel::Rng& rng) {
 }  // namespace
 
 TEST_CASE("a NaN reward stops the SAC update; the learner rolls back, records it, and trains on") {
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(2);
   auto learner = trained_sac(env, rng);
   const roel::Vector actor = learner.sac().actor().parameters();
@@ -130,7 +130,7 @@ TEST_CASE("a NaN reward stops the SAC update; the learner rolls back, records it
 }
 
 TEST_CASE("an overflowing loss is caught before it reaches the parameters") {
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(3);
   auto learner = trained_sac(env, rng);
   const roel::Vector critic = learner.sac().critic1().parameters();
@@ -144,7 +144,7 @@ TEST_CASE("an overflowing loss is caught before it reaches the parameters") {
 }
 
 TEST_CASE("NaN parameters found at the next round are rolled back to the last good round") {
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(4);
   auto learner = trained_sac(env, rng);
   const roel::Vector actor = learner.sac().actor().parameters();
@@ -165,7 +165,7 @@ TEST_CASE("NaN parameters found at the next round are rolled back to the last go
 TEST_CASE("a non-finite observation is neither acted on nor stored; the episode restarts") {
   roel::Rng init(5), rng(6);
   roel::rl::SacLearner<PoisonedPointMass> learner(tiny_sac(), init);
-  PoisonedPointMass env(roel::PointMassEncoding{}, 0, /*poison_step=*/7);
+  PoisonedPointMass env(roel::envs::PointMassEncoding{}, 0, /*poison_step=*/7);
   learner.collect(env, 40, rng);
   CHECK(learner.environment_steps() == 40);
   CHECK(learner.replay().size() == 39);  // the poisoned transition was dropped
@@ -180,10 +180,10 @@ TEST_CASE("a non-finite observation is neither acted on nor stored; the episode 
 }
 
 TEST_CASE("NaN skill dynamics are rolled back and the DADS step goes on") {
-  using Dads = roel::dads::DadsLearner<roel::PointMass>;
+  using Dads = roel::dads::DadsLearner<roel::envs::PointMass>;
   roel::Rng init(7), rng(8);
   Dads learner(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   learner.train_step(env, rng);
   REQUIRE(learner.take_numerical_faults().empty());
   learner.skill_dynamics().network().parameters()[0] = not_a_number;
@@ -199,7 +199,7 @@ TEST_CASE("NaN skill dynamics are rolled back and the DADS step goes on") {
 }
 
 TEST_CASE("a checkpoint holding NaN parameters is refused on load") {
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(9);
   auto learner = trained_sac(env, rng);
   roel::io::TensorFile file;
@@ -212,7 +212,7 @@ TEST_CASE("a checkpoint holding NaN parameters is refused on load") {
 TEST_CASE("unreported faults travel with a saved agent") {
   roel::Rng init(10), rng(11);
   roel::rl::SacLearner<PoisonedPointMass> learner(tiny_sac(), init);
-  PoisonedPointMass env(roel::PointMassEncoding{}, 0);
+  PoisonedPointMass env(roel::envs::PointMassEncoding{}, 0);
   learner.collect(env, 20, rng);
   roel::io::TensorFile file;
   learner.save(file, "a");
@@ -239,11 +239,11 @@ TEST_CASE("scoring ends an episode at a non-finite observation instead of acting
   // rl/episodes.hpp): the step into the NaN observation is not used, its reward counted nowhere,
   // so each twin ends after step 2.
   auto twin = [](int end) {
-    PoisonedPointMass env(roel::PointMassEncoding{}, 0, end);
+    PoisonedPointMass env(roel::envs::PointMassEncoding{}, 0, end);
     env.truncate_instead = true;
     return env;
   };
-  PoisonedPointMass a(roel::PointMassEncoding{}, 0, 3), b(roel::PointMassEncoding{}, 0, 3);
+  PoisonedPointMass a(roel::envs::PointMassEncoding{}, 0, 3), b(roel::envs::PointMassEncoding{}, 0, 3);
   auto a_twin = twin(2), b_twin = twin(2);
   roel::Rng r1(15), r2(15), r3(15), r4(15);
   const double dads_score = dads.score(a, r1), sac_score = sac.score(b, r3);
@@ -264,7 +264,7 @@ TEST_CASE("a POET run whose environments emit NaN observations goes on and logs 
   roel::Rng init(13);
   roel::SerialExecutor serial;
   roel::POET<PoisonedPointMass, Dads, roel::PataEc, roel::SerialExecutor> poet(
-      config, roel::PointMassEncoding{}, Dads(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init), serial);
+      config, roel::envs::PointMassEncoding{}, Dads(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init), serial);
   const fs::path dir = fs::temp_directory_path() / ("roel_test_numerical_faults_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   poet.run(dir);

@@ -125,7 +125,7 @@ struct QualityAgent {
   void load(const roel::io::TensorFile& f, const std::string& p) { quality = f.find(p + ".quality")->data[0]; }
 };
 
-using PointMassPoet = roel::POET<roel::PointMass, HillClimber<roel::PointMass>, roel::PataEc, roel::SerialExecutor>;
+using PointMassPoet = roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::SerialExecutor>;
 
 roel::PoetConfig small_config() {
   return roel::testing::tiny_poet_config({.seed = 5,
@@ -218,7 +218,7 @@ TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, re
   // some candidates and admit others.
   config.mc_lower = -0.18;
   config.mc_upper = 0.48;
-  PointMassPoet poet(config, roel::PointMassEncoding{}, {}, serial);
+  PointMassPoet poet(config, roel::envs::PointMassEncoding{}, {}, serial);
   std::vector<nlohmann::json> lines;
   for (int i = 0; i < config.iterations; ++i) lines.push_back(poet.step());
   CHECK(static_cast<int>(poet.active().size()) <= config.capacity);
@@ -437,9 +437,9 @@ TEST_CASE("a run with 2 threads equals the serial run bit for bit") {
   roel::SerialExecutor serial;
   roel::ThreadExecutor threads(2);
   const auto config = small_config();
-  PointMassPoet a(config, roel::PointMassEncoding{}, {}, serial);
-  roel::POET<roel::PointMass, HillClimber<roel::PointMass>, roel::PataEc, roel::ThreadExecutor> b(
-      config, roel::PointMassEncoding{}, {}, threads);
+  PointMassPoet a(config, roel::envs::PointMassEncoding{}, {}, serial);
+  roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::ThreadExecutor> b(
+      config, roel::envs::PointMassEncoding{}, {}, threads);
   for (int i = 0; i < config.iterations; ++i) {
     auto la = a.step(), lb = b.step();
     la.erase("timings_seconds");
@@ -454,13 +454,13 @@ TEST_CASE("resume continues exactly: 4 iterations straight equal 2 + resume + 2"
   auto config = small_config();
   config.iterations = 4;
   const fs::path straight_dir = fresh_dir("straight"), split_dir = fresh_dir("split");
-  PointMassPoet straight(config, roel::PointMassEncoding{}, {}, serial);
+  PointMassPoet straight(config, roel::envs::PointMassEncoding{}, {}, serial);
   straight.run(straight_dir);
 
   auto half = config;
   half.iterations = 2;
   {
-    PointMassPoet first(half, roel::PointMassEncoding{}, {}, serial);
+    PointMassPoet first(half, roel::envs::PointMassEncoding{}, {}, serial);
     first.run(split_dir);
   }
   auto resumed = PointMassPoet::resume(split_dir, {}, serial, /*iterations=*/4);
@@ -485,10 +485,10 @@ TEST_CASE("a new run refuses a directory that already holds a run") {
   auto config = small_config();
   config.iterations = 1;
   const fs::path dir = fresh_dir("occupied");
-  PointMassPoet a(config, roel::PointMassEncoding{}, {}, serial);
+  PointMassPoet a(config, roel::envs::PointMassEncoding{}, {}, serial);
   a.run(dir);
   const auto before = roel::io::read_file(dir / "metrics.jsonl");
-  PointMassPoet b(config, roel::PointMassEncoding{}, {}, serial);
+  PointMassPoet b(config, roel::envs::PointMassEncoding{}, {}, serial);
   CHECK_THROWS_WITH_AS(b.run(dir), doctest::Contains("already holds a run"), roel::Error);
   CHECK(roel::io::read_file(dir / "metrics.jsonl") == before);
 }

@@ -17,13 +17,13 @@ using roel::testing::allocations;
 
 namespace {
 
-using roel::PointMass;
-using roel::PointMassEncoding;
-using roel::PointMassWall;
+using roel::envs::PointMass;
+using roel::envs::PointMassEncoding;
+using roel::envs::PointMassWall;
 using Vec2 = Eigen::Vector2f;
 
 // A PointMass already reset, started exactly at the centre (no noise) unless options say otherwise.
-PointMass centred(const PointMassEncoding& encoding = {}, roel::PointMassOptions options = {}) {
+PointMass centred(const PointMassEncoding& encoding = {}, roel::envs::PointMassOptions options = {}) {
   options.start_noise = 0.0;
   PointMass env(encoding, 0, options);
   roel::Rng rng(1);

@@ -371,11 +371,11 @@ TEST_CASE("append_rays draws one segment per ray from the origin") {
 }
 
 TEST_CASE("the PointMass drawing shows the box, the goal and every wall where they are") {
-  roel::PointMassEncoding enc;
+  roel::envs::PointMassEncoding enc;
   enc.box_size = 4.0;
   enc.goal = {0.5, -0.5, 0.1};
-  enc.walls = {{roel::PointMassWall::Orientation::vertical, 0.25, -0.5, 0.5},
-               {roel::PointMassWall::Orientation::horizontal, -0.75, -1.0, 0.0}};
+  enc.walls = {{roel::envs::PointMassWall::Orientation::vertical, 0.25, -0.5, 0.5},
+               {roel::envs::PointMassWall::Orientation::horizontal, -0.75, -1.0, 0.0}};
   Frame frame;
   frame.viewport = render::point_mass_viewport(enc, 200);
   render::append_point_mass(frame, enc);
@@ -415,17 +415,17 @@ TEST_CASE("append_trajectory draws the path with a start ring and an end dot") {
 TEST_CASE("point_mass_frame colors trajectories by their skill") {
   const std::vector<std::vector<Point>> paths{{{0, 0}, {0.5, 0}}, {{0, 0}, {0, 0.5}}};
   const std::vector<int> skills{7, 3};
-  const Frame frame = render::point_mass_frame(roel::PointMassEncoding{}, paths, skills);
+  const Frame frame = render::point_mass_frame(roel::envs::PointMassEncoding{}, paths, skills);
   const auto lines = shapes_of<render::Polyline>(frame);
   REQUIRE(lines.size() == 2);
   CHECK(lines[0].stroke == render::skill_color(7));
   CHECK(lines[1].stroke == render::skill_color(3));
   const std::vector<int> wrong{1};
-  CHECK_THROWS_AS(render::point_mass_frame(roel::PointMassEncoding{}, paths, wrong), roel::Error);
+  CHECK_THROWS_AS(render::point_mass_frame(roel::envs::PointMassEncoding{}, paths, wrong), roel::Error);
 }
 
-roel::TerrainEncoding rough_pitted_stumped() {
-  roel::TerrainEncoding e;
+roel::envs::TerrainEncoding rough_pitted_stumped() {
+  roel::envs::TerrainEncoding e;
   e.ground_roughness = 3.0;
   e.pit_gap = {1.0, 2.5};
   e.stump_width = {1.0, 2.0};
@@ -435,7 +435,7 @@ roel::TerrainEncoding rough_pitted_stumped() {
 }
 
 TEST_CASE("walker_frame draws the hull where the hull body is, in the skill's color") {
-  roel::BipedalWalker walker(rough_pitted_stumped(), 3);
+  roel::envs::BipedalWalker walker(rough_pitted_stumped(), 3);
   roel::Rng rng(1);
   walker.reset(rng);
   const Frame frame = render::walker_frame(walker, render::skill_color(4));
@@ -452,7 +452,7 @@ TEST_CASE("walker_frame draws the hull where the hull body is, in the skill's co
 }
 
 TEST_CASE("walker_frame draws the ten lidar rays from the hull to their hits") {
-  roel::BipedalWalker walker(rough_pitted_stumped(), 3);
+  roel::envs::BipedalWalker walker(rough_pitted_stumped(), 3);
   roel::Rng rng(1);
   walker.reset(rng);
   const Frame frame = render::walker_frame(walker, render::skill_color(0));
@@ -467,7 +467,7 @@ TEST_CASE("walker_frame draws the ten lidar rays from the hull to their hits") {
 }
 
 TEST_CASE("the walker viewport follows the hull, a fifth from the left edge") {
-  roel::BipedalWalker walker(roel::TerrainEncoding::normal(), 3);
+  roel::envs::BipedalWalker walker(roel::envs::TerrainEncoding::normal(), 3);
   roel::Rng rng(1);
   walker.reset(rng);
   const auto v = render::walker_viewport(walker, 600, 400);
@@ -477,12 +477,12 @@ TEST_CASE("the walker viewport follows the hull, a fifth from the left edge") {
   CHECK(zoomed.world.width() == doctest::Approx(9.0));
   CHECK(zoomed.world.height() == doctest::Approx(6.0));
   // The ground (flat at TERRAIN_HEIGHT on the start pad) sits a third of the way up.
-  CHECK(zoomed.to_pixels({walker.hull_position().x, roel::walker::terrain_height}).y ==
+  CHECK(zoomed.to_pixels({walker.hull_position().x, roel::envs::walker::terrain_height}).y ==
         doctest::Approx(200.0 * 2 / 3).epsilon(0.02));
 }
 
 TEST_CASE("append_walker_terrain fills the ground and draws every obstacle polygon") {
-  const roel::Terrain terrain = roel::generate_terrain(rough_pitted_stumped(), 8);
+  const roel::envs::Terrain terrain = roel::envs::generate_terrain(rough_pitted_stumped(), 8);
   Frame frame;
   render::append_walker_terrain(frame, terrain);
   const auto polygons = shapes_of<render::Polygon>(frame);
@@ -554,7 +554,7 @@ TEST_CASE("PNG clipping hides what lies outside the clip rectangle") {
 }
 
 TEST_CASE("a walker frame's PNG shows the hull in the skill's colour, ground below the surface, sky above") {
-  roel::BipedalWalker walker(roel::TerrainEncoding::normal(), 3);
+  roel::envs::BipedalWalker walker(roel::envs::TerrainEncoding::normal(), 3);
   roel::Rng rng(1);
   walker.reset(rng);
   const Color skill = render::skill_color(4);
@@ -581,7 +581,7 @@ TEST_CASE("a walker frame's PNG shows the hull in the skill's colour, ground bel
   CHECK(pixel_at(hull.x, hull.y) == rgba(skill));  // the hull is drawn last, over its lidar
   // The start pad is flat at TERRAIN_HEIGHT: a metre under it is ground; a metre over the hull
   // and three metres ahead (above every lidar ray, which point down) is sky.
-  CHECK(pixel_at(hull.x, roel::walker::terrain_height - 1.0) == rgba(palette.ground));
+  CHECK(pixel_at(hull.x, roel::envs::walker::terrain_height - 1.0) == rgba(palette.ground));
   CHECK(pixel_at(hull.x + 3.0, hull.y + 1.0) == rgba(palette.sky));
   CHECK(image.pixel(0, 0) == rgba(palette.sky));
 }
@@ -663,13 +663,13 @@ TEST_CASE("the documentation pictures render: PointMass skills and a Box2D scene
 
   // PointMass: eight "skills", each a fixed heading plus noise, two rollouts each, in a box
   // with walls — what a DADS skill plot looks like.
-  roel::PointMassEncoding enc;
+  roel::envs::PointMassEncoding enc;
   enc.box_size = 2.0;
-  enc.walls = {{roel::PointMassWall::Orientation::vertical, 0.45, -0.2, 0.8},
-               {roel::PointMassWall::Orientation::horizontal, -0.4, -0.9, -0.1},
-               {roel::PointMassWall::Orientation::horizontal, 0.5, -0.6, 0.2}};
+  enc.walls = {{roel::envs::PointMassWall::Orientation::vertical, 0.45, -0.2, 0.8},
+               {roel::envs::PointMassWall::Orientation::horizontal, -0.4, -0.9, -0.1},
+               {roel::envs::PointMassWall::Orientation::horizontal, 0.5, -0.6, 0.2}};
   enc.goal = {0.7, -0.7, 0.15};
-  roel::PointMass env(enc, 0, {.episode_steps = 60, .max_step_distance = 0.03});
+  roel::envs::PointMass env(enc, 0, {.episode_steps = 60, .max_step_distance = 0.03});
   roel::Rng rng(5);
   std::vector<std::vector<Point>> paths;
   std::vector<int> skills;
@@ -746,9 +746,9 @@ TEST_CASE("the documentation pictures render: PointMass skills and a Box2D scene
   save(render::overlay(ground, moving, 0.15f), "box2d_overlay");
   // BipedalWalker: a random-action episode on a rough, pitted, stumped terrain — a filmstrip
   // following the walker, the poses overlaid on the course, and a GIF.
-  roel::BipedalWalker::Options short_episode;
+  roel::envs::BipedalWalker::Options short_episode;
   short_episode.episode_steps = 400;
-  roel::BipedalWalker walker(rough_pitted_stumped(), 11, short_episode);
+  roel::envs::BipedalWalker walker(rough_pitted_stumped(), 11, short_episode);
   roel::Rng walker_rng(2), actions(3);
   walker.reset(walker_rng);
   std::vector<Frame> panels, poses, clip;

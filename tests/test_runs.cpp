@@ -21,8 +21,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::PointMass>;
-using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
+using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
 /// A tiny DADS learner as flat settings: what a program stores under "dads".
 roel::dads::DadsSettings tiny_settings() {
@@ -52,7 +52,7 @@ std::vector<float> dynamics_of(const Learner& l) {
 Learner reload(const roel::run::TrainedRun& run, std::optional<std::uint64_t> pair = std::nullopt,
                std::uint64_t* chosen = nullptr) {
   const auto settings = roel::dads::DadsSettings::of_run_config(run.config, run.where());
-  return roel::run::load_agent(run, settings.make_learner<roel::PointMass>(run.seed), pair, chosen);
+  return roel::run::load_agent(run, settings.make_learner<roel::envs::PointMass>(run.seed), pair, chosen);
 }
 
 }  // namespace
@@ -62,7 +62,7 @@ TEST_CASE("a POET run made through the library loads each active pair's agent as
   const auto settings = tiny_settings();
   auto config = roel::testing::tiny_poet_config({.seed = 5, .iterations = 3, .capacity = 3, .reproduce_every = 1});
   roel::SerialExecutor serial;
-  Poet poet(config, roel::PointMassEncoding{}, settings.make_learner<roel::PointMass>(config.seed), serial);
+  Poet poet(config, roel::envs::PointMassEncoding{}, settings.make_learner<roel::envs::PointMass>(config.seed), serial);
   poet.run(dir, {{"dads", settings.to_json()}});
   REQUIRE(poet.active().size() >= 2);  // a child was admitted: the choice of pair matters
 
@@ -87,9 +87,9 @@ TEST_CASE("a POET run made through the library loads each active pair's agent as
 TEST_CASE("a single-learner run loads its one agent; exported weights load like the run") {
   const fs::path dir = roel::testing::scratch_dir("test_runs", "learner");
   const auto settings = tiny_settings();
-  using Run = roel::run::LearnerRun<roel::PointMass, Learner>;
-  auto made = Run::create(dir, {7, 2, 1}, settings.make_learner<roel::PointMass>(7), {{"dads", settings.to_json()}});
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  using Run = roel::run::LearnerRun<roel::envs::PointMass, Learner>;
+  auto made = Run::create(dir, {7, 2, 1}, settings.make_learner<roel::envs::PointMass>(7), {{"dads", settings.to_json()}});
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   made.run(env);
 
   const auto run = roel::run::open_trained_run(dir);
@@ -122,12 +122,12 @@ TEST_CASE("what a run directory lacks is named: no config, no learner settings, 
                        roel::Error);
 
   const fs::path bare = roel::testing::scratch_dir("test_runs", "bare");
-  using Run = roel::run::LearnerRun<roel::PointMass, Learner>;
-  (void)Run::create(bare, {1, 2, 1}, tiny_settings().make_learner<roel::PointMass>(1));  // no "dads" stored
+  using Run = roel::run::LearnerRun<roel::envs::PointMass, Learner>;
+  (void)Run::create(bare, {1, 2, 1}, tiny_settings().make_learner<roel::envs::PointMass>(1));  // no "dads" stored
   const auto run = roel::run::open_trained_run(bare);
   CHECK_THROWS_WITH_AS(roel::dads::DadsSettings::of_run_config(run.config, run.where()),
                        doctest::Contains("no 'dads' learner settings"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::run::load_agent(run, tiny_settings().make_learner<roel::PointMass>(1)),
+  CHECK_THROWS_WITH_AS(roel::run::load_agent(run, tiny_settings().make_learner<roel::envs::PointMass>(1)),
                        doctest::Contains("no checkpoint yet"), roel::Error);
 
   const fs::path neither = roel::testing::scratch_dir("test_runs", "neither");

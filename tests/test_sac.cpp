@@ -751,8 +751,8 @@ TEST_CASE("SAC in bf16 learns Pendulum swing-up too: mean return above -200 over
 }
 
 TEST_CASE("SacLearner is a POET Learner: save then load continues training exactly") {
-  using Learner = roel::rl::SacLearner<roel::PointMass>;
-  static_assert(roel::Learner<Learner, roel::PointMass>);
+  using Learner = roel::rl::SacLearner<roel::envs::PointMass>;
+  static_assert(roel::Learner<Learner, roel::envs::PointMass>);
   roel::rl::SacLearnerConfig config;
   config.sac.actor_hidden = {16};
   config.sac.critic_hidden = {16};
@@ -765,7 +765,7 @@ TEST_CASE("SacLearner is a POET Learner: save then load continues training exact
   roel::Rng init(1);
   Learner learner(config, init);
   {
-    roel::PointMass env(roel::PointMassEncoding{}, 0);
+    roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
     roel::Rng rng(2);
     learner.train(env, 3, rng);
   }
@@ -778,7 +778,7 @@ TEST_CASE("SacLearner is a POET Learner: save then load continues training exact
   CHECK(restored.replay().size() == learner.replay().size());
   CHECK(restored.environment_steps() == learner.environment_steps());
 
-  roel::PointMass env_a(roel::PointMassEncoding{}, 0), env_b(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env_a(roel::envs::PointMassEncoding{}, 0), env_b(roel::envs::PointMassEncoding{}, 0);
   roel::Rng a(3), b(3);
   learner.train(env_a, 2, a);
   restored.train(env_b, 2, b);

@@ -12,12 +12,12 @@
 #include <roel/envs/terrain_encoding.hpp>
 #include <roel/envs/terrain_generation.hpp>
 
-using roel::ObstacleKind;
+using roel::envs::ObstacleKind;
 using roel::Rng;
-using roel::Terrain;
-using roel::TerrainEncoding;
-using roel::TerrainMutation;
-using roel::TerrainRange;
+using roel::envs::Terrain;
+using roel::envs::TerrainEncoding;
+using roel::envs::TerrainMutation;
+using roel::envs::TerrainRange;
 namespace walker = roel::walker;
 
 namespace {
@@ -319,7 +319,7 @@ TEST_CASE("mutation with no category enabled is refused") {
 // Generation
 
 TEST_CASE("the flat encoding generates level ground at TERRAIN_HEIGHT and no obstacles") {
-  const Terrain t = roel::generate_terrain(TerrainEncoding::flat(), 12);
+  const Terrain t = roel::envs::generate_terrain(TerrainEncoding::flat(), 12);
   REQUIRE(t.ground.size() == static_cast<std::size_t>(walker::terrain_length));
   for (std::size_t i = 0; i < t.ground.size(); ++i) {
     CHECK(t.ground[i].y == walker::terrain_height);
@@ -330,7 +330,7 @@ TEST_CASE("the flat encoding generates level ground at TERRAIN_HEIGHT and no obs
 }
 
 TEST_CASE("roughness 1 is gym's grass: a flat start pad, then bumps, no obstacles") {
-  const Terrain t = roel::generate_terrain(TerrainEncoding::normal(), 12);
+  const Terrain t = roel::envs::generate_terrain(TerrainEncoding::normal(), 12);
   for (int i = 0; i <= walker::terrain_startpad; ++i)
     CHECK(t.ground[static_cast<std::size_t>(i)].y == walker::terrain_height);
   double max_deviation = 0.0;
@@ -345,9 +345,9 @@ TEST_CASE("higher roughness makes the ground rise and fall more") {
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
     TerrainEncoding e;
     e.ground_roughness = 1.0;
-    for (const auto& p : roel::generate_terrain(e, seed).ground) spread1 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::envs::generate_terrain(e, seed).ground) spread1 += std::abs(p.y - walker::terrain_height);
     e.ground_roughness = 5.0;
-    for (const auto& p : roel::generate_terrain(e, seed).ground) spread5 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::envs::generate_terrain(e, seed).ground) spread5 += std::abs(p.y - walker::terrain_height);
   }
   CHECK(spread5 > 2.0 * spread1);
 }
@@ -356,7 +356,7 @@ TEST_CASE("pits are 1 + U(pit_gap) steps wide and 4 steps deep, and nothing else
   const TerrainEncoding e = pits_only(0.5, 2.0);
   double narrowest = 10.0, widest = 0.0;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
-    const Terrain t = roel::generate_terrain(e, seed);
+    const Terrain t = roel::envs::generate_terrain(e, seed);
     REQUIRE(!t.placements.empty());
     CHECK(t.polygons.size() == 2 * t.placements.size());
     for (std::size_t k = 0; k < t.placements.size(); ++k) {
@@ -387,7 +387,7 @@ TEST_CASE("stumps take randint widths and floats and U heights from their ranges
   e.stump_float = {0.0, 2.0};   // randint: 0 or 1
   std::set<double> widths, floats;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
-    const Terrain t = roel::generate_terrain(e, seed);
+    const Terrain t = roel::envs::generate_terrain(e, seed);
     REQUIRE(!t.placements.empty());
     CHECK(t.polygons.size() == t.placements.size());
     for (std::size_t k = 0; k < t.placements.size(); ++k) {
@@ -416,7 +416,7 @@ TEST_CASE("stairs take their height, width, count and a random direction from th
   std::set<double> widths;
   std::set<int> steps, slopes;
   for (std::uint64_t seed = 0; seed < 20; ++seed) {
-    const Terrain t = roel::generate_terrain(e, seed);
+    const Terrain t = roel::envs::generate_terrain(e, seed);
     REQUIRE(!t.placements.empty());
     std::size_t polygons = 0;
     for (const auto& p : t.placements) {
@@ -445,11 +445,11 @@ TEST_CASE("stairs take their height, width, count and a random direction from th
 TEST_CASE("every configured obstacle type appears and unconfigured types never do") {
   int pits = 0, stumps = 0, stairs = 0;
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
-    const Terrain t = roel::generate_terrain(TerrainEncoding::hardcore(), seed);
+    const Terrain t = roel::envs::generate_terrain(TerrainEncoding::hardcore(), seed);
     pits += count_kind(t, ObstacleKind::pit);
     stumps += count_kind(t, ObstacleKind::stump);
     stairs += count_kind(t, ObstacleKind::stairs);
-    const Terrain p = roel::generate_terrain(TerrainEncoding::out_of_sample_test(), seed);
+    const Terrain p = roel::envs::generate_terrain(TerrainEncoding::out_of_sample_test(), seed);
     CHECK(count_kind(p, ObstacleKind::pit) > 0);
     CHECK(count_kind(p, ObstacleKind::stump) == 0);
     CHECK(count_kind(p, ObstacleKind::stairs) == 0);
@@ -461,7 +461,7 @@ TEST_CASE("every configured obstacle type appears and unconfigured types never d
 
 TEST_CASE("the first obstacle comes right after the 20-step start pad") {
   for (std::uint64_t seed = 0; seed < 5; ++seed) {
-    const Terrain t = roel::generate_terrain(TerrainEncoding::hardcore(), seed);
+    const Terrain t = roel::envs::generate_terrain(TerrainEncoding::hardcore(), seed);
     REQUIRE(!t.placements.empty());
     CHECK(t.placements.front().ground_index == walker::terrain_startpad);
   }
@@ -474,7 +474,7 @@ TEST_CASE("obstacles are separated by grass runs of 5 to 9 steps") {
   e.stump_float = {0.0, 1.0};
   std::set<int> gaps;
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
-    const Terrain t = roel::generate_terrain(e, seed);
+    const Terrain t = roel::envs::generate_terrain(e, seed);
     for (std::size_t k = 1; k < t.placements.size(); ++k)
       gaps.insert(t.placements[k].ground_index - t.placements[k - 1].ground_index - 1);
   }
@@ -483,20 +483,20 @@ TEST_CASE("obstacles are separated by grass runs of 5 to 9 steps") {
 
 TEST_CASE("the same seed gives the same terrain and different seeds differ") {
   const TerrainEncoding e = TerrainEncoding::hardcore();
-  const Terrain a = roel::generate_terrain(e, 42);
-  const Terrain b = roel::generate_terrain(e, 42);
-  const Terrain c = roel::generate_terrain(e, 43);
+  const Terrain a = roel::envs::generate_terrain(e, 42);
+  const Terrain b = roel::envs::generate_terrain(e, 42);
+  const Terrain c = roel::envs::generate_terrain(e, 43);
   CHECK(a.ground == b.ground);
   CHECK(a.polygons == b.polygons);
   CHECK(a.placements == b.placements);
   CHECK_FALSE(a.ground == c.ground);
-  const Terrain n1 = roel::generate_terrain(TerrainEncoding::normal(), 1);
-  const Terrain n2 = roel::generate_terrain(TerrainEncoding::normal(), 2);
+  const Terrain n1 = roel::envs::generate_terrain(TerrainEncoding::normal(), 1);
+  const Terrain n2 = roel::envs::generate_terrain(TerrainEncoding::normal(), 2);
   CHECK_FALSE(n1.ground == n2.ground);
 }
 
 TEST_CASE("generation refuses an invalid encoding") {
-  CHECK_THROWS_AS(roel::generate_terrain(pits_only(2.0, 1.0), 0), roel::Error);
+  CHECK_THROWS_AS(roel::envs::generate_terrain(pits_only(2.0, 1.0), 0), roel::Error);
 }
 
 TEST_CASE("polygons too thin for Box2D are left out, the ground still follows them") {
@@ -504,22 +504,22 @@ TEST_CASE("polygons too thin for Box2D are left out, the ground still follows th
   e.stair_height = {0.0, 0.0001};  // far below b2_linearSlop
   e.stair_width = {4.0, 5.0};
   e.stair_steps = {1.0, 2.0};
-  const Terrain t = roel::generate_terrain(e, 3);
+  const Terrain t = roel::envs::generate_terrain(e, 3);
   CHECK(!t.placements.empty());
   CHECK(t.polygons.empty());
 }
 
 TEST_CASE("a hand-built terrain with non-increasing x is refused") {
-  Terrain t = roel::generate_terrain(TerrainEncoding::flat(), 0);
+  Terrain t = roel::envs::generate_terrain(TerrainEncoding::flat(), 0);
   CHECK_NOTHROW(t.validate());
   t.ground[5].x = t.ground[4].x;
   CHECK(contains(error_message([&] { t.validate(); }), "ground[5].x"));
 }
 
 TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 by default") {
-  roel::TerrainEncoding start;
+  roel::envs::TerrainEncoding start;
   start.ground_roughness = 0.8;
-  roel::TerrainMutation bounded;
+  roel::envs::TerrainMutation bounded;
   bounded.max_ground_roughness = 1.0;
   roel::Rng rng(11);
   double highest_bounded = 0.0, highest_default = 0.0;
@@ -530,7 +530,7 @@ TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 b
   CHECK(highest_bounded == 1.0);  // reached, never passed
   CHECK(highest_default > 1.0);   // 0.8 + U(-0.6, 0.6) passes 1 often without the bound
   // A walk of 200 generations never leaves [0, 1].
-  roel::TerrainEncoding e;
+  roel::envs::TerrainEncoding e;
   for (int i = 0; i < 200; ++i) {
     e = e.mutate(rng, bounded);
     REQUIRE(e.ground_roughness <= 1.0);
@@ -538,7 +538,7 @@ TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 b
   }
   // From the flat start, a pit-gap bound of 1.2 holds the gaps' upper end at 1.2 and reaches it.
   bounded.max_pit_gap = 1.2;
-  roel::TerrainEncoding f;
+  roel::envs::TerrainEncoding f;
   double widest = 0.0;
   for (int i = 0; i < 200; ++i) {
     f = f.mutate(rng, bounded);
@@ -549,13 +549,13 @@ TEST_CASE("mutation bounds: roughness stops at max_ground_roughness, POET's 10 b
 }
 
 TEST_CASE("mutation bounds are validated and read back from JSON, naming the key") {
-  roel::TerrainMutation m;
+  roel::envs::TerrainMutation m;
   m.max_ground_roughness = 11.0;
   CHECK_THROWS_WITH_AS(m.validate("t"), doctest::Contains("max_ground_roughness"), roel::Error);
   m.max_ground_roughness = 1.0;
-  CHECK(roel::TerrainMutation::from_json(m.to_json(), "t") == m);
-  CHECK_THROWS_WITH_AS(roel::TerrainMutation::from_json({{"max_roughness", 1.0}}, "cfg.json"),
+  CHECK(roel::envs::TerrainMutation::from_json(m.to_json(), "t") == m);
+  CHECK_THROWS_WITH_AS(roel::envs::TerrainMutation::from_json({{"max_roughness", 1.0}}, "cfg.json"),
                        doctest::Contains("max_roughness"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::TerrainMutation::from_json({{"max_pit_gap", "big"}}, "cfg.json"),
+  CHECK_THROWS_WITH_AS(roel::envs::TerrainMutation::from_json({{"max_pit_gap", "big"}}, "cfg.json"),
                        doctest::Contains("a number"), roel::Error);
 }

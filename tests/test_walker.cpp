@@ -1,4 +1,4 @@
-// roel::BipedalWalker: gym's BipedalWalker-v3 on Box2D 2.4 — observation layout and bounds,
+// roel::envs::BipedalWalker: gym's BipedalWalker-v3 on Box2D 2.4 — observation layout and bounds,
 // contacts, lidar, reward formula, termination and truncation, determinism, input checks.
 #include <doctest/doctest.h>
 
@@ -16,11 +16,11 @@
 #include <roel/concepts.hpp>
 #include <roel/envs/bipedal_walker.hpp>
 
-using roel::BipedalWalker;
+using roel::envs::BipedalWalker;
 using roel::Rng;
 using roel::StepResult;
-using roel::Terrain;
-using roel::TerrainEncoding;
+using roel::envs::Terrain;
+using roel::envs::TerrainEncoding;
 namespace walker = roel::walker;
 
 #include "support/count_allocations.hpp"  // so a test can check that stepping allocates nothing
@@ -191,12 +191,12 @@ TEST_CASE("a set contact flag means the lower leg touches, a free leg reads 0") 
 
 TEST_CASE("lidar measures the distance to a stump placed at a known position") {
   // Flat ground with one tall stump whose left face is 3 m ahead of the hull's start.
-  Terrain terrain = roel::generate_terrain(TerrainEncoding::flat(), 0);
+  Terrain terrain = roel::envs::generate_terrain(TerrainEncoding::flat(), 0);
   const double start_x = walker::terrain_step * walker::terrain_startpad / 2;
   const double face_x = start_x + 3.0;
   const double ground = walker::terrain_height;
   terrain.polygons.push_back(
-      {roel::ObstacleKind::stump,
+      {roel::envs::ObstacleKind::stump,
        {{{face_x, ground}, {face_x + 1.0, ground}, {face_x + 1.0, ground + 2.2}, {face_x, ground + 2.2}}}});
   BipedalWalker env(std::move(terrain));
   Rng rng(1);
@@ -236,7 +236,7 @@ TEST_CASE("lidar on flat ground reads the hull's height over the ground") {
 TEST_CASE("lidar equals Box2D's world ray cast against category-1 fixtures, bit for bit") {
   // Start the walker every 2 m along a hardcore course so that the rays sweep every pit wall,
   // stump and stair, and compare each ray with b2World::RayCast and gym v3's callback.
-  const Terrain terrain = roel::generate_terrain(TerrainEncoding::hardcore(), 21);
+  const Terrain terrain = roel::envs::generate_terrain(TerrainEncoding::hardcore(), 21);
   Rng rng(22);
   int compared = 0, hits = 0;
   for (double x = 2.0; x < walker::finish_x; x += 2.0) {

@@ -87,17 +87,17 @@ class DadsCommand {
   nlohmann::json new_run_config() const {
     settings_check();
     nlohmann::json config{{"command", "dads"}, {"dads", dads_.to_json()}};
-    EncodingRegion region;
+    envs::EncodingRegion region;
     if (domain_randomization_) {
       if (from_run_.empty())
         throw Error::invalid("roel dads", "from-run", "(none)", "the ROEL run directory DADS-DR randomizes over");
       const auto visited = visited_encodings(from_run_);
-      region = EncodingRegion::spanned_by(visited);
+      region = envs::EncodingRegion::spanned_by(visited);
       config["domain_randomization"] = {
           {"from_run", from_run_}, {"visited", visited.size()}, {"region", region.to_json()}};
     } else {
-      const TerrainEncoding e = parse_encoding(encoding_, "roel dads --encoding");
-      region = EncodingRegion::spanned_by(std::span<const TerrainEncoding>(&e, 1));
+      const envs::TerrainEncoding e = parse_encoding(encoding_, "roel dads --encoding");
+      region = envs::EncodingRegion::spanned_by(std::span<const envs::TerrainEncoding>(&e, 1));
       config["domain_randomization"] = nullptr;
       config["encoding"] = e.to_json_object();
     }
@@ -113,7 +113,7 @@ class DadsCommand {
     auto run = open(dir, resume_steps);
     const nlohmann::json config = run.directory().read_config();
     const std::string where = run.directory().config_path().string();
-    DomainRandomizedWalker env(EncodingRegion::from_json(config.at("region"), where));
+    envs::DomainRandomizedWalker env(envs::EncodingRegion::from_json(config.at("region"), where));
     const std::string label = config.at("domain_randomization").is_null() ? "DADS" : "DADS-DR";
     std::printf("%s on BipedalWalker: step %d of %d, %d environment steps each, checkpoint every %d\n", label.c_str(),
                 run.steps_done(), run.config().steps, run.agent().config().agent.collect_steps, run.config().chunk);
@@ -151,12 +151,12 @@ class DadsCommand {
   DadsSettings dads_;
 
  private:
-  using Run = run::LearnerRun<DomainRandomizedWalker, dads::DadsLearner<DomainRandomizedWalker>>;
+  using Run = run::LearnerRun<envs::DomainRandomizedWalker, dads::DadsLearner<envs::DomainRandomizedWalker>>;
 
   Run open(const std::filesystem::path& dir, std::optional<int> resume_steps) const {
     if (!resume_steps) {
       const nlohmann::json config = new_run_config();
-      return Run::create(dir, run_config(), dads_.make_learner<DomainRandomizedWalker>(seed_), config);
+      return Run::create(dir, run_config(), dads_.make_learner<envs::DomainRandomizedWalker>(seed_), config);
     }
     RunDirectory existing(dir);
     const nlohmann::json config = existing.read_config();
@@ -166,7 +166,7 @@ class DadsCommand {
                            "'dads' (resume a ROEL run with `roel train --resume`)");
     const DadsSettings dads = DadsSettings::from_json(config.at("dads"), where);
     const auto run_settings = run::LearnerRunConfig::from_json(config.value("run", nlohmann::json()), where);
-    return Run::resume(dir, dads.make_learner<DomainRandomizedWalker>(run_settings.seed), *resume_steps);
+    return Run::resume(dir, dads.make_learner<envs::DomainRandomizedWalker>(run_settings.seed), *resume_steps);
   }
 
   CLI::App* app_ = nullptr;

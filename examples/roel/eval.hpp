@@ -58,7 +58,7 @@ class EvalCommand {
   int run() {
     apply_toml_config(*app_);
     options_.validate();
-    const std::vector<std::pair<std::string, TerrainEncoding>> encodings{
+    const std::vector<std::pair<std::string, envs::TerrainEncoding>> encodings{
         {"in_sample", parse_encoding(in_sample_, "roel eval --in-sample")},
         {"out_of_sample", parse_encoding(out_of_sample_, "roel eval --out-of-sample")}};
     std::vector<TrainedRun> runs;
@@ -198,7 +198,7 @@ class EvalCommand {
   }
 
   static std::string figure3_script(const std::vector<std::string>& labels,
-                                    const std::vector<std::pair<std::string, TerrainEncoding>>& encodings) {
+                                    const std::vector<std::pair<std::string, envs::TerrainEncoding>>& encodings) {
     std::ostringstream gp;
     const int rows = static_cast<int>(labels.size());
     gp << "# Figure 3 of the paper: fitted normal of each skill's extrinsic return.\n"
@@ -219,7 +219,7 @@ class EvalCommand {
   }
 
   static std::string figure4_script(const std::vector<std::string>& labels,
-                                    const std::vector<std::pair<std::string, TerrainEncoding>>& encodings) {
+                                    const std::vector<std::pair<std::string, envs::TerrainEncoding>>& encodings) {
     std::ostringstream gp;
     gp << "# Figure 4 of the paper: skill-dynamics prediction error per step, mean ± 1 SD over skills.\n"
        << "set terminal pngcairo size 1200,900 font 'Sans,10'\n"

@@ -131,11 +131,11 @@ class ExperimentCommand {
   nlohmann::json roel_stage(const run::StageContext& ctx, std::size_t cores) const {
     const auto dir = ctx.directory() / "run";
     ThreadExecutor executor(cores);
-    auto agent = dads_.make_learner<BipedalWalker>(poet_.seed);
+    auto agent = dads_.make_learner<envs::BipedalWalker>(poet_.seed);
     const bool resume = std::filesystem::exists(RunDirectory(dir).config_path());
-    auto poet = resume ? ROEL<>::resume(dir, agent, executor) : ROEL<>(poet_, TerrainEncoding::flat(), agent, executor);
-    const TerrainMutation terrain = terrain_;
-    poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
+    auto poet = resume ? ROEL<>::resume(dir, agent, executor) : ROEL<>(poet_, envs::TerrainEncoding::flat(), agent, executor);
+    const envs::TerrainMutation terrain = terrain_;
+    poet.set_mutation([terrain](const envs::TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
     const double budget = roel_budget();
     double steps_done = 0.0;
     for (const auto& line : RunDirectory(dir).read_metrics()) steps_done += trained_steps(line);
@@ -157,10 +157,10 @@ class ExperimentCommand {
     final_config["evaluated_pair"] = pair;
     export_final(ctx, dir, evaluated, final_config);
     const auto visited = visited_encodings(dir);
-    const auto region = EncodingRegion::spanned_by(visited);
+    const auto region = envs::EncodingRegion::spanned_by(visited);
     nlohmann::json list = nlohmann::json::array();
     double nearest = std::numeric_limits<double>::infinity();
-    const auto oos = TerrainEncoding::out_of_sample_test();
+    const auto oos = envs::TerrainEncoding::out_of_sample_test();
     for (const auto& e : visited) {
       list.push_back(e.to_json_object());
       nearest = std::min(nearest, distance(e, oos));
@@ -276,7 +276,7 @@ class ExperimentCommand {
 
   CLI::App* app_ = nullptr;
   PoetConfig poet_;
-  TerrainMutation terrain_;
+  envs::TerrainMutation terrain_;
   DadsSettings dads_;
   std::string run_dir_;
   std::size_t threads_ = 0;

@@ -59,7 +59,7 @@ class PlanCommand {
     if (episodes_ <= 0) throw Error::invalid("roel plan", "episodes", episodes_, "a positive count");
     if (max_steps_ < 0) throw Error::invalid("roel plan", "max-steps", max_steps_, "0 or a positive step count");
     planner_.validate("roel plan --planner");
-    const TerrainEncoding encoding = parse_encoding(encoding_, "roel plan --encoding");
+    const envs::TerrainEncoding encoding = parse_encoding(encoding_, "roel plan --encoding");
     const TrainedRun run = open_run(run_dir_);
     std::uint64_t pair_used = 0;
     const WalkerAgent agent = load_agent(run, pair_, &pair_used);
@@ -67,7 +67,7 @@ class PlanCommand {
     const auto& dynamics = agent.skill_dynamics();
     const int skills = run.dads.skills;
     auto make_env = [&](int e) {
-      return BipedalWalker(encoding, Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next());
+      return envs::BipedalWalker(encoding, Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next());
     };
     const Rng resets = Rng::stream(seed_, {1}, Purpose::evaluation);  // every method: the same resets
 

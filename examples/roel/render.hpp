@@ -50,18 +50,18 @@ struct SkillRollout {
 /// Skill `k`'s deterministic policy on (encoding, terrain_seed), drawn. The reset stream is
 /// (terrain_seed, k): every run's skill k meets the same start on the same terrain, so rows of
 /// different runs compare.
-inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, const TerrainEncoding& encoding,
+inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, const envs::TerrainEncoding& encoding,
                                    std::uint64_t terrain_seed, const RolloutDrawing& drawing,
                                    const std::string& label) {
   if (drawing.steps <= 0) throw Error::invalid("roll_out_skill", "steps", drawing.steps, "a positive number of steps");
-  BipedalWalker walker(encoding, terrain_seed);
+  envs::BipedalWalker walker(encoding, terrain_seed);
   const render::Color color = render::skill_color(k);
   // The drawing's part of the episode: the reset, then after every step its observation, every
   // second step's frame for the animation and every stride-th a filmstrip panel.
   struct Drawing {
     const WalkerAgent& agent;
     const RolloutDrawing& drawing;
-    const BipedalWalker& walker;
+    const envs::BipedalWalker& walker;
     const Vector z;
     const std::string& label;
     render::Color color;
@@ -73,7 +73,7 @@ inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, 
 
     void record() {
       out.observations.insert(out.observations.end(), walker.observation().data(),
-                              walker.observation().data() + BipedalWalker::observation_dim);
+                              walker.observation().data() + envs::BipedalWalker::observation_dim);
     }
     render::Frame snapshot() {
       render::Frame f = render::walker_frame(walker, color, drawing.width_px, drawing.height_px);
@@ -84,7 +84,7 @@ inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, 
       ++drawn;
       return f;
     }
-    void begin(int, BipedalWalker& w, Eigen::Ref<Vector> skill) {
+    void begin(int, envs::BipedalWalker& w, Eigen::Ref<Vector> skill) {
       w.reset(rng);
       skill = z;
       record();
@@ -111,7 +111,7 @@ inline SkillRollout roll_out_skill(const WalkerAgent& agent, int k, int skills, 
       label,
       color,
       Rng::stream(terrain_seed, {static_cast<std::uint64_t>(k)}, Purpose::evaluation)};
-  rl::EpisodeBatch<BipedalWalker> batch({&walker}, skills);
+  rl::EpisodeBatch<envs::BipedalWalker> batch({&walker}, skills);
   rl::play_to_end(batch, d, drawing.steps);
   while (d.drawn < drawing.frames) d.out.panels.push_back(d.snapshot());  // ended early: hold the last pose
   return std::move(d.out);
@@ -145,7 +145,7 @@ class RenderCommand {
     if (skills_.empty()) skills_ = {0};
     if (steps_ <= 0) throw Error::invalid("roel render", "steps", steps_, "a positive number of steps");
     if (frames_ <= 0) throw Error::invalid("roel render", "frames", frames_, "a positive number of panels");
-    const TerrainEncoding encoding = parse_encoding(encoding_, "roel render --encoding");
+    const envs::TerrainEncoding encoding = parse_encoding(encoding_, "roel render --encoding");
     std::vector<render::Frame> panels, animation;
     int row = 0;
     for (const auto& d : run_dirs_) {
@@ -163,8 +163,8 @@ class RenderCommand {
                     r.ended ? " (episode ended)" : "");
         if (row == 0 && !observations_.empty()) {
           const Eigen::Map<const Matrix> o(
-              r.observations.data(), BipedalWalker::observation_dim,
-              static_cast<Eigen::Index>(r.observations.size() / BipedalWalker::observation_dim));
+              r.observations.data(), envs::BipedalWalker::observation_dim,
+              static_cast<Eigen::Index>(r.observations.size() / envs::BipedalWalker::observation_dim));
           io::write_file_atomically(observations_, eval::demonstration_csv(o));
         }
         ++row;

@@ -180,7 +180,7 @@ class ReportCommand {
       s << "</div>\n<div class=\"env-name\"><code>" << escaped(n.at("name").get<std::string>()) << "</code></div>\n";
       if (encoding.count(id)) {
         const std::string picture = "img/env_" + std::to_string(id) + ".svg";
-        write_terrain_thumbnail(TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0,
+        write_terrain_thumbnail(envs::TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0,
                                 out / picture);
         s << "<img class=\"terrain\" src=\"" << picture << "\" alt=\"terrain of pair " << id << "\">\n"
           << "<details><summary>encoding</summary><pre>" << escaped(encoding[id].dump(1)) << "</pre></details>\n";
@@ -199,9 +199,9 @@ class ReportCommand {
   }
 
   /// The whole course of (encoding, seed), start to finish, as a small SVG.
-  static void write_terrain_thumbnail(const TerrainEncoding& encoding, std::uint64_t seed,
+  static void write_terrain_thumbnail(const envs::TerrainEncoding& encoding, std::uint64_t seed,
                                       const std::filesystem::path& path) {
-    const Terrain terrain = generate_terrain(encoding, seed);
+    const envs::Terrain terrain = envs::generate_terrain(encoding, seed);
     render::Frame frame;
     frame.viewport = render::walker_course_viewport(terrain, 480, 60);
     frame.background = render::WalkerPalette{}.sky;
@@ -338,22 +338,22 @@ class ReportCommand {
     struct Shown {
       std::string name;
       WalkerAgent agent;
-      TerrainEncoding encoding;
+      envs::TerrainEncoding encoding;
       std::uint64_t terrain_seed;
     };
     std::vector<Shown> shown;
     if (exported || run.label != "ROEL") {
       std::uint64_t pair = 0;
       WalkerAgent agent = load_agent(run, std::nullopt, &pair);
-      TerrainEncoding encoding = config.contains("encoding") ? TerrainEncoding::from_json_object(config.at("encoding"))
-                                                             : TerrainEncoding::normal();
+      envs::TerrainEncoding encoding = config.contains("encoding") ? envs::TerrainEncoding::from_json_object(config.at("encoding"))
+                                                             : envs::TerrainEncoding::normal();
       shown.push_back(
           {run.label == "ROEL" ? "pair " + std::to_string(pair) : run.label, std::move(agent), encoding, 1});
     } else {
       for (const auto& p : checkpoint->state.at("active")) {
         const auto id = p.at("id").get<std::uint64_t>();
         shown.push_back({"pair " + std::to_string(id), load_pair_agent(run, *checkpoint, id),
-                         TerrainEncoding::from_json_object(p.at("encoding")),
+                         envs::TerrainEncoding::from_json_object(p.at("encoding")),
                          p.value("terrain_seed", std::uint64_t{0})});
       }
     }

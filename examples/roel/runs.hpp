@@ -20,7 +20,7 @@
 
 namespace roel::cli {
 
-using WalkerAgent = dads::DadsLearner<BipedalWalker>;
+using WalkerAgent = dads::DadsLearner<envs::BipedalWalker>;
 using run::evaluation_weights_file;
 
 /// A run the command made (`roel train`: ROEL; `roel dads`: DADS, DADS-DR), or one made through
@@ -56,7 +56,7 @@ inline TrainedRun open_run(const std::filesystem::path& dir) {
 
 /// A fresh agent of the run's settings, for the library's loaders to fill in.
 inline WalkerAgent fresh_agent(const TrainedRun& run) {
-  return run.dads.make_learner<BipedalWalker>(run.seed, run.where());
+  return run.dads.make_learner<envs::BipedalWalker>(run.seed, run.where());
 }
 
 /// The agent of a run: ROEL, the active pair `pair` (an id), or by default the oldest active pair
@@ -73,11 +73,11 @@ inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Ch
 }
 
 /// Every encoding a ROEL run's pairs held (from metrics.jsonl), without repeats.
-inline std::vector<TerrainEncoding> visited_encodings(const std::filesystem::path& dir) {
-  std::vector<TerrainEncoding> out;
+inline std::vector<envs::TerrainEncoding> visited_encodings(const std::filesystem::path& dir) {
+  std::vector<envs::TerrainEncoding> out;
   for (const auto& line : RunDirectory(dir).read_metrics())
     for (const auto& p : line.value("pairs", nlohmann::json::array())) {
-      const auto e = TerrainEncoding::from_json_object(p.at("encoding"));
+      const auto e = envs::TerrainEncoding::from_json_object(p.at("encoding"));
       if (std::find(out.begin(), out.end(), e) == out.end()) out.push_back(e);
     }
   if (out.empty()) throw Error(dir.string() + "/metrics.jsonl: no pairs logged yet (is it a ROEL run?)");
@@ -86,15 +86,15 @@ inline std::vector<TerrainEncoding> visited_encodings(const std::filesystem::pat
 
 /// An encoding named on the command line: a preset ("flat", "normal", "hardcore",
 /// "out_of_sample") or a JSON object of TerrainEncoding fields.
-inline TerrainEncoding parse_encoding(const std::string& text, const std::string& option) {
-  if (text == "flat") return TerrainEncoding::flat();
-  if (text == "normal") return TerrainEncoding::normal();
-  if (text == "hardcore") return TerrainEncoding::hardcore();
-  if (text == "out_of_sample") return TerrainEncoding::out_of_sample_test();
+inline envs::TerrainEncoding parse_encoding(const std::string& text, const std::string& option) {
+  if (text == "flat") return envs::TerrainEncoding::flat();
+  if (text == "normal") return envs::TerrainEncoding::normal();
+  if (text == "hardcore") return envs::TerrainEncoding::hardcore();
+  if (text == "out_of_sample") return envs::TerrainEncoding::out_of_sample_test();
   if (text.empty() || text.front() != '{')
     throw Error::invalid(option, "encoding", text, "flat, normal, hardcore, out_of_sample or a JSON object");
   try {
-    return TerrainEncoding::from_json(text);
+    return envs::TerrainEncoding::from_json(text);
   } catch (const Error& e) {
     throw Error(option + ": " + e.what());
   }

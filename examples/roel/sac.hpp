@@ -120,8 +120,8 @@ class SacCommand {
  public:
   /// SAC on the extrinsic reward with a fixed skill input: none from scratch, the chosen
   /// skill's one-hot when fine-tuning.
-  using Learner = rl::SacLearner<DomainRandomizedWalker, rl::ExtrinsicReward, eval::FixedSkill>;
-  using Run = run::LearnerRun<DomainRandomizedWalker, Learner>;
+  using Learner = rl::SacLearner<envs::DomainRandomizedWalker, rl::ExtrinsicReward, eval::FixedSkill>;
+  using Run = run::LearnerRun<envs::DomainRandomizedWalker, Learner>;
 
   void add(CLI::App& root) {
     app_ = root.add_subcommand("sac", "SAC on the extrinsic reward: from scratch, or fine-tuning a skill (--from-run)");
@@ -165,7 +165,7 @@ class SacCommand {
     const std::string where = run.directory().config_path().string();
     const Evaluation evaluation = Evaluation::from_config(config, where);
     const std::string label = config.at("fine_tune").is_null() ? "SAC" : "SAC fine-tuning";
-    DomainRandomizedWalker env = evaluation.walker();
+    envs::DomainRandomizedWalker env = evaluation.walker();
     run.set_chunk_evaluation([&](const Learner& agent, int done) {
       return evaluation.evaluate(agent, run.config().seed, {static_cast<std::uint64_t>(done), 0}, evaluation.episodes);
     });
@@ -254,7 +254,7 @@ class SacCommand {
  private:
   /// Where and how the policy is evaluated: the terrain region and time limit training uses.
   struct Evaluation {
-    TerrainEncoding encoding;
+    envs::TerrainEncoding encoding;
     int episode_steps = 1600;
     int episodes = 10;
     int final_episodes = 100;
@@ -262,7 +262,7 @@ class SacCommand {
     static Evaluation from_config(const nlohmann::json& config, const std::string& where) {
       try {
         Evaluation e;
-        e.encoding = TerrainEncoding::from_json_object(config.at("encoding"));
+        e.encoding = envs::TerrainEncoding::from_json_object(config.at("encoding"));
         e.episode_steps = config.at("episode_steps").get<int>();
         e.episodes = config.at("evaluation").at("episodes").get<int>();
         e.final_episodes = config.at("evaluation").at("final_episodes").get<int>();
@@ -271,9 +271,9 @@ class SacCommand {
         throw Error(where + ": malformed SAC run settings (encoding, episode_steps, evaluation): " + ex.what());
       }
     }
-    DomainRandomizedWalker walker() const {
-      return DomainRandomizedWalker(EncodingRegion::spanned_by(std::span<const TerrainEncoding>(&encoding, 1)),
-                                    BipedalWalkerOptions{episode_steps, std::nullopt});
+    envs::DomainRandomizedWalker walker() const {
+      return envs::DomainRandomizedWalker(envs::EncodingRegion::spanned_by(std::span<const envs::TerrainEncoding>(&encoding, 1)),
+                                    envs::BipedalWalkerOptions{episode_steps, std::nullopt});
     }
     /// `count` episodes of the deterministic policy, episode i on a fresh walker from stream
     /// (seed, {ids..., i}): the same terrains for every run of one seed, whatever the lanes.
@@ -281,7 +281,7 @@ class SacCommand {
                             int count) const {
       std::vector<double> returns(static_cast<std::size_t>(count));
       exec::for_each_task(returns.size(), [&](std::size_t i, std::size_t) {
-        DomainRandomizedWalker env = walker();
+        envs::DomainRandomizedWalker env = walker();
         Rng rng = Rng::stream(seed, {ids[0], ids[1], static_cast<std::uint64_t>(i)}, Purpose::evaluation);
         returns[i] = agent.episode_return(env, rng);
       });
@@ -310,8 +310,8 @@ class SacCommand {
 
   Run create(const std::filesystem::path& dir) const {
     check_new_run();
-    const TerrainEncoding encoding = parse_encoding(encoding_, "roel sac --encoding");
-    const int limit = episode_steps_ > 0 ? episode_steps_ : encoding == TerrainEncoding::hardcore() ? 2000 : 1600;
+    const envs::TerrainEncoding encoding = parse_encoding(encoding_, "roel sac --encoding");
+    const int limit = episode_steps_ > 0 ? episode_steps_ : encoding == envs::TerrainEncoding::hardcore() ? 2000 : 1600;
     const bool fine_tuning = !from_run_.empty();
     SacSettings settings = sac_;
     nlohmann::json fine_tune;
@@ -329,7 +329,7 @@ class SacCommand {
     }
     const rl::SacLearnerConfig learner_config = settings.learner_config("roel sac settings", fine_tuning);
     Rng init = Rng::stream(seed_, {0}, Purpose::initialization);
-    Learner learner = fine_tuning ? eval::fine_tuning_learner<DomainRandomizedWalker>(
+    Learner learner = fine_tuning ? eval::fine_tuning_learner<envs::DomainRandomizedWalker>(
                                         source_agent->agent().sac(), eval::one_hot_skill(*skill_, source->dads.skills),
                                         learner_config, init)
                                   : Learner(learner_config, init, rl::ExtrinsicReward{}, eval::FixedSkill{Vector()});

@@ -56,7 +56,7 @@ class SelectCommand {
     if (!task_.empty() && task_ != "extrinsic") throw Error::invalid("roel select", "task", task_, "'extrinsic'");
     if (episodes_ <= 0) throw Error::invalid("roel select", "episodes", episodes_, "a positive count");
     if (fine_tune_steps_ < 0) throw Error::invalid("roel select", "fine-tune", fine_tune_steps_, "0 or more steps");
-    const TerrainEncoding encoding = parse_encoding(encoding_, "roel select --encoding");
+    const envs::TerrainEncoding encoding = parse_encoding(encoding_, "roel select --encoding");
     const TrainedRun run = open_run(run_dir_);
     std::uint64_t pair_used = 0;
     const WalkerAgent agent = load_agent(run, pair_, &pair_used);
@@ -71,7 +71,7 @@ class SelectCommand {
       eval::one_hot_skill(chosen, skills);  // range check
       report["how"] = "index";
     } else if (!demo_.empty()) {
-      const Matrix demo = eval::read_demonstration_csv(demo_, BipedalWalker::observation_dim);
+      const Matrix demo = eval::read_demonstration_csv(demo_, envs::BipedalWalker::observation_dim);
       const eval::SkillChoice choice = eval::skill_explaining(agent.skill_dynamics(), skills, demo);
       chosen = choice.skill;
       report["how"] = "demonstration";

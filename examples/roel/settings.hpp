@@ -62,8 +62,8 @@ void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) 
 using dads::DadsSettings;
 inline void add_dads_options(CLI::App& app, DadsSettings& s) { add_setting_options(app, s, "dads"); }
 
-/// How ROEL's terrains mutate (roel::TerrainMutation) as options `--terrain.<field>`.
-inline void add_terrain_options(CLI::App& app, TerrainMutation& m) { add_setting_options(app, m, "terrain"); }
+/// How ROEL's terrains mutate (roel::envs::TerrainMutation) as options `--terrain.<field>`.
+inline void add_terrain_options(CLI::App& app, envs::TerrainMutation& m) { add_setting_options(app, m, "terrain"); }
 
 /// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
 inline void add_poet_options(CLI::App& app, PoetConfig& c) {

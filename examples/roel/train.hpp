@@ -77,14 +77,14 @@ class TrainCommand {
   struct Resolved {
     std::string learner = "dads";
     DadsSettings dads;
-    TerrainMutation terrain;
+    envs::TerrainMutation terrain;
     std::uint64_t seed = 0;
     nlohmann::json to_json() const {
       return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}, {"seed", seed}};
     }
     static Resolved from_json(const nlohmann::json& j) {
       return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
-              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
+              envs::TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
     }
   };
 
@@ -99,7 +99,7 @@ class TrainCommand {
     Resolved r;
     r.learner = config.value("learner", std::string("dads"));
     if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
-    if (config.contains("terrain")) r.terrain = TerrainMutation::from_json(config.at("terrain"), where);
+    if (config.contains("terrain")) r.terrain = envs::TerrainMutation::from_json(config.at("terrain"), where);
     r.seed = config.at("poet").value("seed", std::uint64_t{0});
     return r;
   }
@@ -109,11 +109,11 @@ class TrainCommand {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
     if (settings.learner == "dads") {
-      auto agent = settings.dads.make_learner<BipedalWalker>(settings.seed);
+      auto agent = settings.dads.make_learner<envs::BipedalWalker>(settings.seed);
       auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
-                          : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
-      const TerrainMutation terrain = settings.terrain;
-      poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
+                          : ROEL<Executor>(checked(poet_), envs::TerrainEncoding::flat(), agent, executor);
+      const envs::TerrainMutation terrain = settings.terrain;
+      poet.set_mutation([terrain](const envs::TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
       poet.run(dir,
                {{"command", "train"},
@@ -126,7 +126,7 @@ class TrainCommand {
       PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
       auto agent = es_learner(settings.seed);
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
-                          : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
+                          : OriginalPOET<Executor>(checked(c), envs::TerrainEncoding::flat(), agent, executor);
       announce("original POET (ES)", poet.config(), poet.iteration(), executor);
       poet.run(dir, {{"command", "train"}, {"learner", "es"}}, iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
@@ -143,9 +143,9 @@ class TrainCommand {
         [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
   }
 
-  static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {
+  static rl::EsLearner<envs::BipedalWalker> es_learner(std::uint64_t seed) {
     Rng init = Rng::stream(seed, {0}, Purpose::initialization);
-    return rl::EsLearner<BipedalWalker>(rl::EsConfig{}, init);
+    return rl::EsLearner<envs::BipedalWalker>(rl::EsConfig{}, init);
   }
 
   /// Under mpiexec: rank 0 resolves the settings and sends them to every rank (so all build the
@@ -174,9 +174,9 @@ class TrainCommand {
     const Resolved settings = Resolved::from_json(message);
     if (!executor.is_coordinator()) {
       if (settings.learner == "dads")
-        executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
+        executor.serve<envs::BipedalWalker>(settings.dads.make_learner<envs::BipedalWalker>(settings.seed));
       else
-        executor.serve<BipedalWalker>(es_learner(settings.seed));
+        executor.serve<envs::BipedalWalker>(es_learner(settings.seed));
       return 0;
     }
     train(executor, settings);
@@ -245,7 +245,7 @@ class TrainCommand {
   CLI::App* app_ = nullptr;
   PoetConfig poet_;
   DadsSettings dads_;
-  TerrainMutation terrain_;
+  envs::TerrainMutation terrain_;
   std::string run_dir_ = "runs/roel";
   std::string learner_ = "dads";
   bool resume_ = false;

@@ -12,10 +12,10 @@ namespace roel {
 
 /// ROEL (the paper): POET over BipedalWalker with the DADS learner and PATA-EC novelty.
 template <class Exec = ThreadExecutor>
-using ROEL = POET<BipedalWalker, dads::DadsLearner<BipedalWalker>, PataEc, Exec>;
+using ROEL = POET<envs::BipedalWalker, dads::DadsLearner<envs::BipedalWalker>, PataEc, Exec>;
 
 /// Original POET (Wang et al. 2019): ES on extrinsic return, hand-designed encoding distance.
 template <class Exec = ThreadExecutor>
-using OriginalPOET = POET<BipedalWalker, rl::EsLearner<BipedalWalker>, EncodingDistance, Exec>;
+using OriginalPOET = POET<envs::BipedalWalker, rl::EsLearner<envs::BipedalWalker>, EncodingDistance, Exec>;
 
 }  // namespace roel

@@ -27,8 +27,8 @@
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::PointMass>;
-using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
+using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
 constexpr std::string_view separator = "\n#roel-fuzz-section#\n";
 
@@ -83,7 +83,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
     config.mc_lower = -1e9;
     config.mc_upper = 1e9;
     roel::SerialExecutor serial;
-    Poet(config, roel::PointMassEncoding{}, fuzz_agent(), serial).run(dir);
+    Poet(config, roel::envs::PointMassEncoding{}, fuzz_agent(), serial).run(dir);
     roel::RunDirectory run(dir);
     const auto checkpoint = run.checkpoints() / run.checkpoint_names().back();
     std::string input(1, '\0');

@@ -34,12 +34,12 @@ void refused_or_loaded(Read read) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   refused_or_loaded([&] {
-    const auto e = roel::TerrainEncoding::from_json(text);
-    if (!(roel::TerrainEncoding::from_json(e.to_json()) == e)) fail("TerrainEncoding does not round-trip");
+    const auto e = roel::envs::TerrainEncoding::from_json(text);
+    if (!(roel::envs::TerrainEncoding::from_json(e.to_json()) == e)) fail("TerrainEncoding does not round-trip");
   });
   refused_or_loaded([&] {
-    const auto e = roel::PointMassEncoding::from_json(text);
-    if (!(roel::PointMassEncoding::from_json(e.to_json()) == e)) fail("PointMassEncoding does not round-trip");
+    const auto e = roel::envs::PointMassEncoding::from_json(text);
+    if (!(roel::envs::PointMassEncoding::from_json(e.to_json()) == e)) fail("PointMassEncoding does not round-trip");
   });
   nlohmann::json j;
   try {

@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Base = roel::dads::DadsLearner<roel::PointMass>;
+using Base = roel::dads::DadsLearner<roel::envs::PointMass>;
 
 /// Jobs (scores) this process runs before it kills itself (or hangs); 0: never.
 int scores_until_death = 0;
@@ -40,7 +40,7 @@ bool hang_instead = false;
 /// deadlocked one (alive, never answering).
 struct Learner : Base {
   using Base::Base;
-  double score(roel::PointMass& env, roel::Rng& rng) const {
+  double score(roel::envs::PointMass& env, roel::Rng& rng) const {
     if (scores_until_death > 0 && --scores_until_death == 0) {
       if (!hang_instead) ::raise(SIGKILL);
       for (;;) ::pause();
@@ -60,7 +60,7 @@ roel::PoetConfig tiny_config() {
 }
 
 template <class Exec>
-using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, Exec>;
+using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, Exec>;
 
 fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_mpi", name); }
 
@@ -84,7 +84,7 @@ RunRecord record(const fs::path& dir) {
 RunRecord serial_run(const std::string& name) {
   roel::SerialExecutor serial;
   const fs::path dir = fresh_dir(name);
-  Poet<roel::SerialExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), serial).run(dir);
+  Poet<roel::SerialExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), serial).run(dir);
   RunRecord r = record(dir);
   fs::remove_all(dir);
   return r;
@@ -103,7 +103,7 @@ std::string describe(const RunRecord& r) {
 
 void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std::string& label) {
   const fs::path dir = fresh_dir("mpi_" + label);
-  Poet<roel::MpiExecutor> poet(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), executor);
+  Poet<roel::MpiExecutor> poet(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor);
   poet.run(dir);
   const RunRecord r = record(dir);
   fs::remove_all(dir);
@@ -117,8 +117,8 @@ void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std:
 /// cause; the executor stays usable.
 void failing_job_is_reported(roel::MpiExecutor& executor, bool coordinator_runs_jobs) {
   const Learner agent = tiny_agent(1);
-  std::vector<roel::PoetJob<roel::PointMass, Learner>> jobs(
-      4, {&agent, nullptr, roel::PointMassEncoding{}, 0, 0, roel::Rng(1), roel::Rng(2)});
+  std::vector<roel::PoetJob<roel::envs::PointMass, Learner>> jobs(
+      4, {&agent, nullptr, roel::envs::PointMassEncoding{}, 0, 0, roel::Rng(1), roel::Rng(2)});
   jobs[2].encoding.box_size = -1.0;  // PointMass refuses it when the job builds its environment
   std::string message;
   try {
@@ -131,7 +131,7 @@ void failing_job_is_reported(roel::MpiExecutor& executor, bool coordinator_runs_
     expect(message.find("job 2 failed on rank 1") != std::string::npos, "the error names the job and the rank");
   jobs[2].encoding.box_size = 2.0;
   const auto results = executor.run_jobs(jobs);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(2);
   expect(results.size() == 4 && results[3].score == agent.score(env, rng),
          "after a failed batch the executor runs the next one, equal to a local score");
@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
         config.lanes_per_rank = 2;
         roel::MpiExecutor executor(config);
         if (!executor.is_coordinator()) {
-          executor.serve<roel::PointMass>(tiny_agent(1));
+          executor.serve<roel::envs::PointMass>(tiny_agent(1));
           return 0;
         }
         const bool coordinator_runs_jobs = config.coordinator_runs_jobs;
@@ -171,12 +171,12 @@ int main(int argc, char** argv) {
           std::printf("serial run: %s\n", describe(reference).c_str());
           roel::ThreadExecutor threads(2);
           const fs::path dir = fresh_dir("threads");
-          Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), threads).run(dir);
+          Poet<roel::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), threads).run(dir);
           expect(record(dir) == reference, "2 threads: the run equals the serial run");
           fs::remove_all(dir);
           // 5 workers: batches of 1 or 2 jobs get 5 or 2 lanes each (exec/lanes.hpp).
           roel::ThreadExecutor wide(5);
-          Poet<roel::ThreadExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), wide).run(dir);
+          Poet<roel::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), wide).run(dir);
           expect(record(dir) == reference,
                  "5 threads, spare ones lent to jobs as lanes: the run equals the serial run");
           fs::remove_all(dir);
@@ -200,11 +200,11 @@ int main(int argc, char** argv) {
       if (!executor.is_coordinator()) {
         if (mode != "resume") scores_until_death = 40;
         hang_instead = mode == "hang";
-        executor.serve<roel::PointMass>(tiny_agent(1));
+        executor.serve<roel::envs::PointMass>(tiny_agent(1));
         return 0;
       }
       if (mode != "resume") {
-        Poet<roel::MpiExecutor>(tiny_config(), roel::PointMassEncoding{}, tiny_agent(1), executor).run(run_dir);
+        Poet<roel::MpiExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor).run(run_dir);
         std::printf("the run finished: its worker never died\n");
         return 0;
       }

@@ -31,8 +31,8 @@
 
 namespace {
 
-using Learner = roel::dads::DadsLearner<roel::PointMass>;
-using Poet = roel::POET<roel::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
+using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
 
 Learner initial_agent() {
   roel::Rng init = roel::Rng::stream(7, {0}, roel::Purpose::initialization);
@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
     if (run_dir.empty()) throw roel::Error("--run-dir is required");
     roel::SerialExecutor serial;
     auto poet = resume ? Poet::resume(run_dir, initial_agent(), serial, iterations)
-                       : Poet(config(iterations), roel::PointMassEncoding{}, initial_agent(), serial);
+                       : Poet(config(iterations), roel::envs::PointMassEncoding{}, initial_agent(), serial);
     if (growth_every > 0)
       poet.run(run_dir, nlohmann::json::object(), [&](const nlohmann::json&) {
         if (poet.iteration() % growth_every == 0) std::printf("%s\n", growth_line(poet, run_dir).dump().c_str());

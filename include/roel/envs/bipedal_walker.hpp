@@ -1,5 +1,5 @@
 #pragma once
-/// roel::BipedalWalker — gym's BipedalWalker-v3 on Box2D 2.4, on POET's parametrized terrain.
+/// roel::envs::BipedalWalker — gym's BipedalWalker-v3 on Box2D 2.4, on POET's parametrized terrain.
 ///
 /// A port of gym's bipedal_walker.py as POET runs it (bipedal_walker_custom.py): the same
 /// constants, fixtures, filters, joints, 24-d observation, lidar, reward shaping, torque cost,
@@ -36,7 +36,7 @@
 #include "roel/envs/terrain_encoding.hpp"
 #include "roel/envs/terrain_generation.hpp"
 
-namespace roel {
+namespace roel::envs {
 
 /// Episode settings. Defaults are POET's; `start_x_meters` is a hook for tests and
 /// demonstrations that start the walker elsewhere on the course (its hull is then placed
@@ -528,4 +528,4 @@ class BipedalWalker {
 
 static_assert(EvolvableEnvironment<BipedalWalker>);
 
-}  // namespace roel
+}  // namespace roel::envs

@@ -25,7 +25,7 @@
 #include "roel/envs/bipedal_walker.hpp"
 #include "roel/envs/terrain_encoding.hpp"
 
-namespace roel {
+namespace roel::envs {
 
 struct EncodingRegion {
   TerrainEncoding low;          ///< per field the smallest value seen (a range's low: the smallest low)
@@ -173,4 +173,4 @@ class DomainRandomizedWalker {
   std::optional<BipedalWalker> walker_;
 };
 
-}  // namespace roel
+}  // namespace roel::envs

@@ -35,7 +35,7 @@
 #include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
 
-namespace roel {
+namespace roel::envs {
 
 /// An axis-aligned wall segment, in box-relative coordinates ([−1, 1] spans the box), so walls
 /// scale with the box when mutation resizes it and can never end up outside it.
@@ -62,16 +62,16 @@ struct PointMassWall {
   void validate(const std::string&) const {}
 };
 
-}  // namespace roel
+}  // namespace roel::envs
 
 template <>
-struct roel::SettingChoices<roel::PointMassWall::Orientation> {
-  using Orientation = PointMassWall::Orientation;
+struct roel::SettingChoices<roel::envs::PointMassWall::Orientation> {
+  using Orientation = envs::PointMassWall::Orientation;
   static constexpr std::array<std::pair<Orientation, const char*>, 2> values{
       {{Orientation::horizontal, "horizontal"}, {Orientation::vertical, "vertical"}}};
 };
 
-namespace roel {
+namespace roel::envs {
 
 /// The goal region: a disc, centre and radius box-relative like the walls. Extrinsic learners
 /// (SAC on `ExtrinsicReward`, ES) are rewarded for reaching it; DADS ignores it.
@@ -419,4 +419,4 @@ class PointMass {
 
 static_assert(EvolvableEnvironment<PointMass>);
 
-}  // namespace roel
+}  // namespace roel::envs

@@ -32,7 +32,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
 
-namespace roel {
+namespace roel::envs {
 
 /// A [low, high] range of one terrain parameter (POET's two-element lists). [0, 0] means
 /// "not configured" (POET's empty list).
@@ -45,14 +45,14 @@ struct TerrainRange {
   friend bool operator==(const TerrainRange&, const TerrainRange&) = default;
 };
 
-}  // namespace roel
+}  // namespace roel::envs
 
 /// A range as a setting: [low, high], or POET's empty list [] for [0, 0]; −0 reads as 0 (one
 /// encoding, one name).
 template <>
-struct roel::SettingCodec<roel::TerrainRange> {
-  static nlohmann::json to_json(const TerrainRange& r) { return nlohmann::json::array({r.low, r.high}); }
-  static TerrainRange from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+struct roel::SettingCodec<roel::envs::TerrainRange> {
+  static nlohmann::json to_json(const envs::TerrainRange& r) { return nlohmann::json::array({r.low, r.high}); }
+  static envs::TerrainRange from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (!v.is_array() || (v.size() != 0 && v.size() != 2))
       throw Error::invalid(where, key, v.dump(), "[low, high] or []");
     if (v.empty()) return {};
@@ -64,7 +64,7 @@ struct roel::SettingCodec<roel::TerrainRange> {
   }
 };
 
-namespace roel {
+namespace roel::envs {
 
 /// Which parts of the encoding `TerrainEncoding::mutate` changes: POET's `--envs` categories.
 /// The defaults are POET's run scripts (`--envs stump pit roughness`) and ROEL's training
@@ -407,15 +407,15 @@ inline double distance(const TerrainEncoding& a, const TerrainEncoding& b) {
   return std::sqrt(sum);
 }
 
-}  // namespace roel
+}  // namespace roel::envs
 
 /// A terrain encoding inside another table (a DADS-DR region's bounds): read as the encoding
 /// reads itself (its "name" ignored, −0 roughness as 0).
 template <>
-struct roel::SettingCodec<roel::TerrainEncoding> {
-  static nlohmann::json to_json(const TerrainEncoding& e) { return e.to_json_object(); }
-  static TerrainEncoding from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
+struct roel::SettingCodec<roel::envs::TerrainEncoding> {
+  static nlohmann::json to_json(const envs::TerrainEncoding& e) { return e.to_json_object(); }
+  static envs::TerrainEncoding from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (!v.is_object()) throw Error::invalid(where, key, v.dump(), "a terrain encoding, a JSON object");
-    return TerrainEncoding::from_json_object(v);
+    return envs::TerrainEncoding::from_json_object(v);
   }
 };

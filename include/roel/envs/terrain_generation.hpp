@@ -17,7 +17,7 @@
 #include "roel/core/rng.hpp"
 #include "roel/envs/terrain_encoding.hpp"
 
-namespace roel {
+namespace roel::envs {
 
 /// Gym's BipedalWalker constants (bipedal_walker.py), in gym's names, in Box2D units (meters)
 /// unless the name says pixels. Double precision, as Python computes them; Box2D receives them
@@ -281,4 +281,4 @@ inline Terrain generate_terrain(const TerrainEncoding& encoding, std::uint64_t t
   return terrain;
 }
 
-}  // namespace roel
+}  // namespace roel::envs

@@ -42,7 +42,7 @@ struct PaperEvaluationOptions {
 };
 
 struct PaperEvaluation {
-  TerrainEncoding encoding;
+  envs::TerrainEncoding encoding;
   std::vector<NormalFit> skill_returns;        ///< per skill k (figure 3)
   std::vector<std::vector<double>> returns;    ///< per skill, per episode
   std::vector<double> mean_episode_length;     ///< per skill
@@ -95,7 +95,7 @@ inline std::vector<int> choose_dynamics_skills(int skill_count, int count, std::
 /// the reset stream derive from (seed, stream, k) only, so every agent evaluated with the same
 /// seed and stream meets the same terrains (the paper's evaluation, `roel select`).
 template <class Policy>
-SkillEpisodes skill_episodes_on(const Policy& sac, int k, int skill_count, const TerrainEncoding& encoding,
+SkillEpisodes skill_episodes_on(const Policy& sac, int k, int skill_count, const envs::TerrainEncoding& encoding,
                                 int episodes, std::uint64_t seed, std::uint64_t stream, bool keep_observations = false,
                                 int max_steps = 0) {
   const auto id = static_cast<std::uint64_t>(k);
@@ -104,14 +104,14 @@ SkillEpisodes skill_episodes_on(const Policy& sac, int k, int skill_count, const
   std::vector<std::uint64_t> seeds(static_cast<std::size_t>(std::max(episodes, 0)));
   for (auto& s : seeds) s = terrain.next();
   return rollout_skill(
-      sac, one_hot_skill(k, skill_count), episodes, [&](int e) { return BipedalWalker(encoding, seeds[e]); }, rng,
+      sac, one_hot_skill(k, skill_count), episodes, [&](int e) { return envs::BipedalWalker(encoding, seeds[e]); }, rng,
       keep_observations, max_steps);
 }
 
 /// Evaluates `agent` (a DadsLearner: `agent.sac()`, `agent.skill_dynamics()`, a discrete prior
 /// of `skill_count` skills) on `encoding`, skills in parallel on `executor`.
 template <class Agent, class Exec>
-PaperEvaluation evaluate_like_the_paper(const Agent& agent, int skill_count, const TerrainEncoding& encoding,
+PaperEvaluation evaluate_like_the_paper(const Agent& agent, int skill_count, const envs::TerrainEncoding& encoding,
                                         const PaperEvaluationOptions& options, Exec& executor) {
   options.validate();
   encoding.validate();

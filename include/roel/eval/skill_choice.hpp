@@ -31,7 +31,7 @@ struct SkillChoice {
 /// Mean extrinsic return of one-hot skill k of `sac` over `episodes` episodes on `encoding`;
 /// `stream` 0 is the selection's terrains, 1 the chosen skill's report (skill_episodes_on).
 template <class Policy>
-double mean_skill_return(const Policy& sac, int k, int skill_count, const TerrainEncoding& encoding, int episodes,
+double mean_skill_return(const Policy& sac, int k, int skill_count, const envs::TerrainEncoding& encoding, int episodes,
                          std::uint64_t seed, std::uint64_t stream) {
   const auto e = skill_episodes_on(sac, k, skill_count, encoding, episodes, seed, stream);
   return std::accumulate(e.returns.begin(), e.returns.end(), 0.0) / static_cast<double>(e.returns.size());
@@ -40,7 +40,7 @@ double mean_skill_return(const Policy& sac, int k, int skill_count, const Terrai
 /// The skill with the best mean extrinsic return on `encoding` (task "extrinsic"); skills in
 /// parallel on `executor`, each on the same terrains.
 template <class Policy, class Exec>
-SkillChoice skill_with_best_return(const Policy& sac, int skill_count, const TerrainEncoding& encoding, int episodes,
+SkillChoice skill_with_best_return(const Policy& sac, int skill_count, const envs::TerrainEncoding& encoding, int episodes,
                                    std::uint64_t seed, Exec& executor) {
   if (episodes <= 0) throw Error::invalid("skill_with_best_return", "episodes", episodes, "a positive count");
   SkillChoice c;
@@ -72,7 +72,7 @@ inline rl::SacLearnerConfig fine_tuning_config(rl::SacLearnerConfig skill_loop, 
 /// A skill fine-tuned with SAC on the extrinsic reward of one terrain, with its return on that
 /// terrain before and after (the same evaluation episodes).
 struct FineTunedSkill {
-  using Learner = rl::SacLearner<BipedalWalker, rl::ExtrinsicReward, FixedSkill>;
+  using Learner = rl::SacLearner<envs::BipedalWalker, rl::ExtrinsicReward, FixedSkill>;
   Learner learner;
   double return_before = 0.0;
   double return_after = 0.0;
@@ -84,14 +84,14 @@ struct FineTunedSkill {
 /// sees each training step (progress lines).
 template <class SourceSac>
 FineTunedSkill fine_tune_skill(const SourceSac& source, int k, int skill_count, const rl::SacLearnerConfig& config,
-                               const TerrainEncoding& encoding, int steps, int episodes, std::uint64_t seed,
+                               const envs::TerrainEncoding& encoding, int steps, int episodes, std::uint64_t seed,
                                const std::function<void(int, const rl::TrainStepReport&)>& on_step = {}) {
   if (steps <= 0) throw Error::invalid("fine_tune_skill", "steps", steps, "a positive number of training steps");
   if (episodes <= 0) throw Error::invalid("fine_tune_skill", "episodes", episodes, "a positive count");
   const Vector z = one_hot_skill(k, skill_count);
   Rng init = Rng::stream(seed, {2}, Purpose::initialization);
-  FineTunedSkill out{fine_tuning_learner<BipedalWalker>(source, z, config, init)};
-  BipedalWalker env(encoding, Rng::stream(seed, {2}, Purpose::terrain).next());
+  FineTunedSkill out{fine_tuning_learner<envs::BipedalWalker>(source, z, config, init)};
+  envs::BipedalWalker env(encoding, Rng::stream(seed, {2}, Purpose::terrain).next());
   Rng rng = Rng::stream(seed, {2}, Purpose::training);
   for (int s = 1; s <= steps; ++s) {
     const auto report = out.learner.train_step(env, rng);
@@ -101,7 +101,7 @@ FineTunedSkill fine_tune_skill(const SourceSac& source, int k, int skill_count, 
   out.return_after = out.learner.evaluate(env, episodes, after_rng);
   // The untouched skill as a learner of the same config, so both evaluations act alike.
   Rng before_init = Rng::stream(seed, {2}, Purpose::initialization);
-  auto untouched = fine_tuning_learner<BipedalWalker>(source, z, config, before_init);
+  auto untouched = fine_tuning_learner<envs::BipedalWalker>(source, z, config, before_init);
   Rng before_rng = Rng::stream(seed, {3}, Purpose::evaluation);
   out.return_before = untouched.evaluate(env, episodes, before_rng);
   return out;

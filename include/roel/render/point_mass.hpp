@@ -13,7 +13,7 @@
 namespace roel::render {
 
 /// The box [−h, h]² plus `margin` (fraction of the box) on each side, in a square image.
-inline Viewport point_mass_viewport(const PointMassEncoding& encoding, int size_px = 480, double margin = 0.04) {
+inline Viewport point_mass_viewport(const envs::PointMassEncoding& encoding, int size_px = 480, double margin = 0.04) {
   const double h = encoding.box_size / 2 * (1 + 2 * margin);
   Viewport viewport{{-h, -h, h, h}, size_px, size_px};
   viewport.validate();
@@ -22,7 +22,7 @@ inline Viewport point_mass_viewport(const PointMassEncoding& encoding, int size_
 
 /// Appends the environment itself: box floor and outline, the goal disc, then the walls
 /// (drawn last of the three so they stay visible over the goal).
-inline void append_point_mass(Frame& frame, const PointMassEncoding& encoding) {
+inline void append_point_mass(Frame& frame, const envs::PointMassEncoding& encoding) {
   const double h = encoding.box_size / 2;
   frame.shapes.push_back(
       Polygon{{{-h, -h}, {h, -h}, {h, h}, {-h, h}}, Color::rgb(0xf7, 0xf7, 0xf2), Color::rgb(0x33, 0x33, 0x33), 2.0f});
@@ -32,7 +32,7 @@ inline void append_point_mass(Frame& frame, const PointMassEncoding& encoding) {
                                 Color::rgb(0x2c, 0xa0, 0x2c, 0.9f),
                                 1.5f});
   for (const auto& wall : encoding.walls) {
-    const bool horizontal = wall.orientation == PointMassWall::Orientation::horizontal;
+    const bool horizontal = wall.orientation == envs::PointMassWall::Orientation::horizontal;
     const Point a = horizontal ? Point{wall.from * h, wall.position * h} : Point{wall.position * h, wall.from * h};
     const Point b = horizontal ? Point{wall.to * h, wall.position * h} : Point{wall.position * h, wall.to * h};
     frame.shapes.push_back(Segment{a, b, Color::rgb(0x22, 0x22, 0x22), 4.0f});
@@ -55,7 +55,7 @@ void append_trajectory(Frame& frame, const Range& positions, Color color, float 
 
 /// The environment with trajectory i drawn in `skill_color(skills[i])`: the standard skill
 /// picture. `skills` may be empty (then trajectory i gets color i) or one per trajectory.
-inline Frame point_mass_frame(const PointMassEncoding& encoding, std::span<const std::vector<Point>> trajectories,
+inline Frame point_mass_frame(const envs::PointMassEncoding& encoding, std::span<const std::vector<Point>> trajectories,
                               std::span<const int> skills = {}, int size_px = 480) {
   if (!skills.empty() && skills.size() != trajectories.size())
     throw Error::invalid("render::point_mass_frame", "skills", std::to_string(skills.size()) + " entries",

@@ -30,8 +30,8 @@ struct WalkerPalette {
 /// default; less zooms in), the aspect of `width_px × height_px`, the hull a fifth of the way
 /// from the left as in gym, and the ground's mean height over the window a third of the way up
 /// — a mean, so the camera glides over pits and stumps instead of jumping.
-inline Viewport walker_viewport(const BipedalWalker& walker, int width_px = 600, int height_px = 400,
-                                double width_meters = walker::viewport_w_pixels / walker::scale) {
+inline Viewport walker_viewport(const envs::BipedalWalker& walker, int width_px = 600, int height_px = 400,
+                                double width_meters = envs::walker::viewport_w_pixels / envs::walker::scale) {
   const double w = width_meters, h = width_meters * height_px / std::max(width_px, 1);
   const double x = walker.hull_position().x - w / 5;
   double sum = 0.0;
@@ -41,7 +41,7 @@ inline Viewport walker_viewport(const BipedalWalker& walker, int width_px = 600,
       sum += p.y;
       ++count;
     }
-  const double ground = count > 0 ? sum / count : walker::terrain_height;
+  const double ground = count > 0 ? sum / count : envs::walker::terrain_height;
   const double y = ground - h / 3;
   Viewport viewport{{x, y, x + w, y + h}, width_px, height_px};
   viewport.validate();
@@ -49,12 +49,12 @@ inline Viewport walker_viewport(const BipedalWalker& walker, int width_px = 600,
 }
 
 /// A window showing the whole course (start to finish line) in one image.
-inline Viewport walker_course_viewport(const Terrain& terrain, int width_px = 1600, int height_px = 200) {
-  double y_max = walker::terrain_height * 2;
-  for (const auto& p : terrain.ground) y_max = std::max(y_max, p.y + 2 * walker::leg_h + 1.0);
+inline Viewport walker_course_viewport(const envs::Terrain& terrain, int width_px = 1600, int height_px = 200) {
+  double y_max = envs::walker::terrain_height * 2;
+  for (const auto& p : terrain.ground) y_max = std::max(y_max, p.y + 2 * envs::walker::leg_h + 1.0);
   for (const auto& polygon : terrain.polygons)
     for (const auto& v : polygon.vertices) y_max = std::max(y_max, v.y + 1.0);
-  const double x_max = terrain.ground.empty() ? walker::finish_x : terrain.ground.back().x;
+  const double x_max = terrain.ground.empty() ? envs::walker::finish_x : terrain.ground.back().x;
   Viewport viewport{{0.0, 0.0, x_max, y_max}, width_px, height_px};
   viewport.validate();
   return viewport;
@@ -62,7 +62,7 @@ inline Viewport walker_course_viewport(const Terrain& terrain, int width_px = 16
 
 /// Appends the terrain: the ground filled down to y = 0 below its surface line, the obstacle
 /// polygons (pit walls, stumps, stairs), and the finish line.
-inline void append_walker_terrain(Frame& frame, const Terrain& terrain, const WalkerPalette& palette = {}) {
+inline void append_walker_terrain(Frame& frame, const envs::Terrain& terrain, const WalkerPalette& palette = {}) {
   if (!terrain.ground.empty()) {
     Polygon fill{{}, palette.ground};
     Polyline line{{}, palette.ground_line, 1.5f};
@@ -86,15 +86,15 @@ inline void append_walker_terrain(Frame& frame, const Terrain& terrain, const Wa
     for (const auto& v : polygon.vertices) out.points.push_back({v.x, v.y});
     frame.shapes.push_back(std::move(out));
   }
-  const double finish_y = terrain.ground.empty() ? walker::terrain_height : terrain.ground_height(walker::finish_x);
+  const double finish_y = terrain.ground.empty() ? envs::walker::terrain_height : terrain.ground_height(envs::walker::finish_x);
   frame.shapes.push_back(
-      Segment{{walker::finish_x, finish_y}, {walker::finish_x, finish_y + 50 / walker::scale}, palette.finish, 2.0f});
+      Segment{{envs::walker::finish_x, finish_y}, {envs::walker::finish_x, finish_y + 50 / envs::walker::scale}, palette.finish, 2.0f});
 }
 
 /// Appends the walker: lidar rays (to their hit points) under the body, then the legs — the
 /// far pair (leg 1) darker and the near pair (leg 2) lighter than the hull, for depth — and
 /// the hull in `skill` on top (gym also draws the hull last).
-inline void append_walker(Frame& frame, const BipedalWalker& walker, Color skill, bool lidar = true,
+inline void append_walker(Frame& frame, const envs::BipedalWalker& walker, Color skill, bool lidar = true,
                           const WalkerPalette& palette = {}) {
   if (lidar)
     for (const auto& ray : walker.lidar())
@@ -111,8 +111,8 @@ inline void append_walker(Frame& frame, const BipedalWalker& walker, Color skill
 
 /// One frame of an episode as gym shows it: a window following the walker, sky, terrain,
 /// walker in the skill's color and its lidar.
-inline Frame walker_frame(const BipedalWalker& walker, Color skill, int width_px = 600, int height_px = 400,
-                          double width_meters = walker::viewport_w_pixels / walker::scale, bool lidar = true,
+inline Frame walker_frame(const envs::BipedalWalker& walker, Color skill, int width_px = 600, int height_px = 400,
+                          double width_meters = envs::walker::viewport_w_pixels / envs::walker::scale, bool lidar = true,
                           const WalkerPalette& palette = {}) {
   Frame frame;
   frame.viewport = walker_viewport(walker, width_px, height_px, width_meters);
