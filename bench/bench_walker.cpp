@@ -88,7 +88,7 @@ struct RawWorld {
   int steps = 0;
 
   explicit RawWorld(Rng& rng) {
-    namespace w = roel::walker;
+    namespace w = roel::envs::walker;
     world.SetContactListener(&contact);
     for (int i = 0; i + 1 < w::terrain_length; ++i) {
       b2BodyDef def;

@@ -18,7 +18,7 @@ using roel::envs::Terrain;
 using roel::envs::TerrainEncoding;
 using roel::envs::TerrainMutation;
 using roel::envs::TerrainRange;
-namespace walker = roel::walker;
+namespace walker = roel::envs::walker;
 
 namespace {
 

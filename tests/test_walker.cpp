@@ -21,7 +21,7 @@ using roel::Rng;
 using roel::StepResult;
 using roel::envs::Terrain;
 using roel::envs::TerrainEncoding;
-namespace walker = roel::walker;
+namespace walker = roel::envs::walker;
 
 #include "support/count_allocations.hpp"  // so a test can check that stepping allocates nothing
 using roel::testing::allocations;
