@@ -21,8 +21,8 @@
 
 namespace {
 
-using roel::envs::BipedalWalker;
 using roel::Rng;
+using roel::envs::BipedalWalker;
 using roel::envs::TerrainEncoding;
 
 void random_action(Rng& rng, Eigen::Vector4f& action) {

@@ -160,8 +160,8 @@ class Walker {
 /// observation; the last one goes to final_observations).
 class VectorWalker {
  public:
-  VectorWalker(int count, const envs::TerrainEncoding& encoding, std::uint64_t seed, int episode_steps, std::string autoreset,
-               std::size_t threads)
+  VectorWalker(int count, const envs::TerrainEncoding& encoding, std::uint64_t seed, int episode_steps,
+               std::string autoreset, std::size_t threads)
       : autoreset_(std::move(autoreset)), lanes_(std::max<std::size_t>(1, threads)) {
     if (count < 1) throw Error::invalid("roel.VectorBipedalWalker", "num_envs", count, "at least 1");
     if (autoreset_ != "next_step" && autoreset_ != "same_step")
@@ -422,8 +422,8 @@ PYBIND11_MODULE(_roel, m) {
           [](const envs::TerrainEncoding& e, std::uint64_t seed, const py::object& mutation) {
             envs::TerrainMutation bounds;
             if (!mutation.is_none())
-              bounds =
-                  envs::TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"), "roel.Encoding.mutate");
+              bounds = envs::TerrainMutation::from_json(python_to_json(mutation, "roel.Encoding.mutate"),
+                                                        "roel.Encoding.mutate");
             Rng rng = Rng::stream(seed, {}, Purpose::mutation);
             return e.mutate(rng, bounds);
           },

@@ -48,7 +48,8 @@ void point_mass(std::vector<BadInput>& cases, const std::string& json, std::vect
 void region(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "config.json");
   cases.push_back({"EncodingRegion " + json,
-                   [json] { roel::envs::EncodingRegion::from_json(nlohmann::json::parse(json), "config.json"); }, mentions});
+                   [json] { roel::envs::EncodingRegion::from_json(nlohmann::json::parse(json), "config.json"); },
+                   mentions});
 }
 void tensors(std::vector<BadInput>& cases, const std::string& name, const std::string& bytes,
              std::vector<std::string> mentions) {

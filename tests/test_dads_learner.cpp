@@ -397,7 +397,8 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   roel::Rng init(3);
   roel::ThreadExecutor threads(2);
   roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
-      poet, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init), threads);
+      poet, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init),
+      threads);
   const auto dir = roel::testing::scratch_dir("test_roel_walker", "");
   run.run(dir);
   CHECK(run.iteration() == 3);
@@ -428,8 +429,8 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   bounded.log_pata_ec_scores = false;  // the default: the same decisions, no matrix in the log
   roel::Rng init_again(3);
   roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
-      bounded, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again),
-      threads);
+      bounded, roel::envs::TerrainEncoding::flat(),
+      WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again), threads);
   const auto dir_again = roel::testing::scratch_dir("test_roel_walker_bounded", "");
   again.run(dir_again);
   const auto bounded_lines = roel::RunDirectory(dir_again).read_metrics();

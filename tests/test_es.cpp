@@ -115,8 +115,9 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   config.mc_upper = 100;
   roel::ThreadExecutor threads(2);
   const roel::rl::EsLearner<roel::envs::PointMass> first(es, init);
-  roel::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::EncodingDistance, roel::ThreadExecutor> poet(
-      config, roel::envs::PointMassEncoding{}, first, threads);
+  roel::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::EncodingDistance,
+             roel::ThreadExecutor>
+      poet(config, roel::envs::PointMassEncoding{}, first, threads);
   const auto dir = roel::testing::scratch_dir("test_es_original_poet", "");
   poet.run(dir);
   CHECK(poet.iteration() == 4);

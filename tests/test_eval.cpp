@@ -103,8 +103,8 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
   for (int k = 0; k < 8; ++k) {
     roel::Rng rng(200 + k);
     const auto demo = roel::eval::rollout_skill(
-        learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1, [](int) { return roel::envs::PointMass(wide_box(), 0); },
-        rng, true);
+        learner.agent().sac(), roel::eval::one_hot_skill(k, 8), 1,
+        [](int) { return roel::envs::PointMass(wide_box(), 0); }, rng, true);
     const auto ll = roel::eval::demonstration_log_likelihoods(learner.skill_dynamics(), 8, demo.observations[0]);
     recovered += roel::eval::best_index(ll) == k;
   }
@@ -125,7 +125,8 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   config.sac.actor_hidden = config.sac.critic_hidden = {64, 64};
   config.warmup_steps = 1000;  // a fine-tuning learner acts from the skill at once: no random warm-up
   roel::Rng init(21);
-  auto tuned = roel::eval::fine_tuning_learner<roel::envs::PointMass>(source, roel::eval::one_hot_skill(k, 8), config, init);
+  auto tuned =
+      roel::eval::fine_tuning_learner<roel::envs::PointMass>(source, roel::eval::one_hot_skill(k, 8), config, init);
   CHECK(tuned.config().warmup_steps == 0);
   CHECK(tuned.skills().skill_dim() == 8);
   // Its episodes (SacLearner::evaluate) are the skill's episodes (rollout_skill), step for step.
@@ -158,7 +159,7 @@ TEST_CASE(
   const int skills = 4;
   roel::Rng made(3);
   const roel::dads::DadsLearner<roel::envs::BipedalWalker> agent(roel::testing::tiny_dads_config(),
-                                                           roel::dads::DiscreteUniformPrior(skills), made);
+                                                                 roel::dads::DiscreteUniformPrior(skills), made);
   const auto& sac = agent.agent().sac();
   const auto encoding = roel::envs::TerrainEncoding::normal();
   std::vector<double> alone;
@@ -183,8 +184,8 @@ TEST_CASE(
   auto tuned = roel::eval::fine_tune_skill(sac, k, skills, config, encoding, 2, 1, 5);
   CHECK(tuned.learner.sac().actor().parameters() != sac.actor().parameters());
   roel::Rng init(1);
-  auto untouched =
-      roel::eval::fine_tuning_learner<roel::envs::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills), config, init);
+  auto untouched = roel::eval::fine_tuning_learner<roel::envs::BipedalWalker>(sac, roel::eval::one_hot_skill(k, skills),
+                                                                              config, init);
   roel::envs::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
   roel::Rng before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
   CHECK(tuned.return_before == untouched.evaluate(env, 1, before));

@@ -54,7 +54,9 @@ struct PoisonedPointMass {
     }
     return result;
   }
-  const roel::envs::PointMass::Observation& observation() const { return poisoned ? nan_observation : env.observation(); }
+  const roel::envs::PointMass::Observation& observation() const {
+    return poisoned ? nan_observation : env.observation();
+  }
   const Encoding& encoding() const { return env.encoding(); }
 
   roel::envs::PointMass env;

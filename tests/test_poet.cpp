@@ -125,7 +125,8 @@ struct QualityAgent {
   void load(const roel::io::TensorFile& f, const std::string& p) { quality = f.find(p + ".quality")->data[0]; }
 };
 
-using PointMassPoet = roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::SerialExecutor>;
+using PointMassPoet =
+    roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::SerialExecutor>;
 
 roel::PoetConfig small_config() {
   return roel::testing::tiny_poet_config({.seed = 5,

@@ -88,7 +88,8 @@ TEST_CASE("a single-learner run loads its one agent; exported weights load like 
   const fs::path dir = roel::testing::scratch_dir("test_runs", "learner");
   const auto settings = tiny_settings();
   using Run = roel::run::LearnerRun<roel::envs::PointMass, Learner>;
-  auto made = Run::create(dir, {7, 2, 1}, settings.make_learner<roel::envs::PointMass>(7), {{"dads", settings.to_json()}});
+  auto made =
+      Run::create(dir, {7, 2, 1}, settings.make_learner<roel::envs::PointMass>(7), {{"dads", settings.to_json()}});
   roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   made.run(env);
 

@@ -12,8 +12,8 @@
 #include <roel/envs/terrain_encoding.hpp>
 #include <roel/envs/terrain_generation.hpp>
 
-using roel::envs::ObstacleKind;
 using roel::Rng;
+using roel::envs::ObstacleKind;
 using roel::envs::Terrain;
 using roel::envs::TerrainEncoding;
 using roel::envs::TerrainMutation;
@@ -345,9 +345,11 @@ TEST_CASE("higher roughness makes the ground rise and fall more") {
   for (std::uint64_t seed = 0; seed < 10; ++seed) {
     TerrainEncoding e;
     e.ground_roughness = 1.0;
-    for (const auto& p : roel::envs::generate_terrain(e, seed).ground) spread1 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::envs::generate_terrain(e, seed).ground)
+      spread1 += std::abs(p.y - walker::terrain_height);
     e.ground_roughness = 5.0;
-    for (const auto& p : roel::envs::generate_terrain(e, seed).ground) spread5 += std::abs(p.y - walker::terrain_height);
+    for (const auto& p : roel::envs::generate_terrain(e, seed).ground)
+      spread5 += std::abs(p.y - walker::terrain_height);
   }
   CHECK(spread5 > 2.0 * spread1);
 }

@@ -16,9 +16,9 @@
 #include <roel/concepts.hpp>
 #include <roel/envs/bipedal_walker.hpp>
 
-using roel::envs::BipedalWalker;
 using roel::Rng;
 using roel::StepResult;
+using roel::envs::BipedalWalker;
 using roel::envs::Terrain;
 using roel::envs::TerrainEncoding;
 namespace walker = roel::envs::walker;

@@ -133,7 +133,8 @@ class ExperimentCommand {
     ThreadExecutor executor(cores);
     auto agent = dads_.make_learner<envs::BipedalWalker>(poet_.seed);
     const bool resume = std::filesystem::exists(RunDirectory(dir).config_path());
-    auto poet = resume ? ROEL<>::resume(dir, agent, executor) : ROEL<>(poet_, envs::TerrainEncoding::flat(), agent, executor);
+    auto poet =
+        resume ? ROEL<>::resume(dir, agent, executor) : ROEL<>(poet_, envs::TerrainEncoding::flat(), agent, executor);
     const envs::TerrainMutation terrain = terrain_;
     poet.set_mutation([terrain](const envs::TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
     const double budget = roel_budget();

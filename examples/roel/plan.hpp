@@ -67,7 +67,8 @@ class PlanCommand {
     const auto& dynamics = agent.skill_dynamics();
     const int skills = run.dads.skills;
     auto make_env = [&](int e) {
-      return envs::BipedalWalker(encoding, Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next());
+      return envs::BipedalWalker(encoding,
+                                 Rng::stream(seed_, {static_cast<std::uint64_t>(e)}, Purpose::terrain).next());
     };
     const Rng resets = Rng::stream(seed_, {1}, Purpose::evaluation);  // every method: the same resets
 

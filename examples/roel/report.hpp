@@ -345,8 +345,9 @@ class ReportCommand {
     if (exported || run.label != "ROEL") {
       std::uint64_t pair = 0;
       WalkerAgent agent = load_agent(run, std::nullopt, &pair);
-      envs::TerrainEncoding encoding = config.contains("encoding") ? envs::TerrainEncoding::from_json_object(config.at("encoding"))
-                                                             : envs::TerrainEncoding::normal();
+      envs::TerrainEncoding encoding = config.contains("encoding")
+                                           ? envs::TerrainEncoding::from_json_object(config.at("encoding"))
+                                           : envs::TerrainEncoding::normal();
       shown.push_back(
           {run.label == "ROEL" ? "pair " + std::to_string(pair) : run.label, std::move(agent), encoding, 1});
     } else {

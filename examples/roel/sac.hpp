@@ -272,8 +272,9 @@ class SacCommand {
       }
     }
     envs::DomainRandomizedWalker walker() const {
-      return envs::DomainRandomizedWalker(envs::EncodingRegion::spanned_by(std::span<const envs::TerrainEncoding>(&encoding, 1)),
-                                    envs::BipedalWalkerOptions{episode_steps, std::nullopt});
+      return envs::DomainRandomizedWalker(
+          envs::EncodingRegion::spanned_by(std::span<const envs::TerrainEncoding>(&encoding, 1)),
+          envs::BipedalWalkerOptions{episode_steps, std::nullopt});
     }
     /// `count` episodes of the deterministic policy, episode i on a fresh walker from stream
     /// (seed, {ids..., i}): the same terrains for every run of one seed, whatever the lanes.

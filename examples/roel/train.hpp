@@ -84,7 +84,8 @@ class TrainCommand {
     }
     static Resolved from_json(const nlohmann::json& j) {
       return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
-              envs::TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
+              envs::TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"),
+              j.at("seed").get<std::uint64_t>()};
     }
   };
 

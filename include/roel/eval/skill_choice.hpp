@@ -40,8 +40,8 @@ double mean_skill_return(const Policy& sac, int k, int skill_count, const envs::
 /// The skill with the best mean extrinsic return on `encoding` (task "extrinsic"); skills in
 /// parallel on `executor`, each on the same terrains.
 template <class Policy, class Exec>
-SkillChoice skill_with_best_return(const Policy& sac, int skill_count, const envs::TerrainEncoding& encoding, int episodes,
-                                   std::uint64_t seed, Exec& executor) {
+SkillChoice skill_with_best_return(const Policy& sac, int skill_count, const envs::TerrainEncoding& encoding,
+                                   int episodes, std::uint64_t seed, Exec& executor) {
   if (episodes <= 0) throw Error::invalid("skill_with_best_return", "episodes", episodes, "a positive count");
   SkillChoice c;
   c.scores = executor.map(static_cast<std::size_t>(skill_count), [&](std::size_t k) {

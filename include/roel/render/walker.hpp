@@ -86,9 +86,12 @@ inline void append_walker_terrain(Frame& frame, const envs::Terrain& terrain, co
     for (const auto& v : polygon.vertices) out.points.push_back({v.x, v.y});
     frame.shapes.push_back(std::move(out));
   }
-  const double finish_y = terrain.ground.empty() ? envs::walker::terrain_height : terrain.ground_height(envs::walker::finish_x);
-  frame.shapes.push_back(
-      Segment{{envs::walker::finish_x, finish_y}, {envs::walker::finish_x, finish_y + 50 / envs::walker::scale}, palette.finish, 2.0f});
+  const double finish_y =
+      terrain.ground.empty() ? envs::walker::terrain_height : terrain.ground_height(envs::walker::finish_x);
+  frame.shapes.push_back(Segment{{envs::walker::finish_x, finish_y},
+                                 {envs::walker::finish_x, finish_y + 50 / envs::walker::scale},
+                                 palette.finish,
+                                 2.0f});
 }
 
 /// Appends the walker: lidar rays (to their hit points) under the body, then the legs — the
@@ -112,8 +115,8 @@ inline void append_walker(Frame& frame, const envs::BipedalWalker& walker, Color
 /// One frame of an episode as gym shows it: a window following the walker, sky, terrain,
 /// walker in the skill's color and its lidar.
 inline Frame walker_frame(const envs::BipedalWalker& walker, Color skill, int width_px = 600, int height_px = 400,
-                          double width_meters = envs::walker::viewport_w_pixels / envs::walker::scale, bool lidar = true,
-                          const WalkerPalette& palette = {}) {
+                          double width_meters = envs::walker::viewport_w_pixels / envs::walker::scale,
+                          bool lidar = true, const WalkerPalette& palette = {}) {
   Frame frame;
   frame.viewport = walker_viewport(walker, width_px, height_px, width_meters);
   frame.background = palette.sky;
