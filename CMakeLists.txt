@@ -105,7 +105,7 @@ if(CAIRO_FOUND)
   target_compile_definitions(roel_cairo INTERFACE ROEL_HAVE_CAIRO)
 endif()
 
-# Optional MPI (Debian: libopenmpi-dev openmpi-bin) for roel::MpiExecutor (roel/exec/mpi.hpp).
+# Optional MPI (Debian: libopenmpi-dev openmpi-bin) for roel::exec::MpiExecutor (roel/exec/mpi.hpp).
 find_package(MPI COMPONENTS CXX QUIET)
 if(MPI_CXX_FOUND)
   # roel::mpi — link it (besides roel::roel) to run POET across processes and nodes.

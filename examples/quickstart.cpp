@@ -5,13 +5,13 @@
 #include <roel/roel.hpp>
 
 int main() try {
-  roel::PoetConfig config;  // the paper's ROEL settings (appendix A.2)
-  config.iterations = 2;    // a first look; the paper runs 24
+  roel::poet::PoetConfig config;  // the paper's ROEL settings (appendix A.2)
+  config.iterations = 2;          // a first look; the paper runs 24
   config.training_steps_per_iteration = 2;
 
   roel::Rng init(config.seed);
   roel::dads::DadsLearner<roel::envs::BipedalWalker> agent({}, roel::dads::DiscreteUniformPrior(20), init);
-  roel::ThreadExecutor executor;  // one job per ea-pair / evaluation, all cores
+  roel::exec::ThreadExecutor executor;  // one job per ea-pair / evaluation, all cores
   roel::ROEL<> roel_run(config, roel::envs::TerrainEncoding::flat(), agent, executor);
   roel_run.run("runs/quickstart");  // config.json, metrics.jsonl, checkpoints/
 } catch (const roel::Error& e) {    // bad input or I/O: one clear line, exit code 2

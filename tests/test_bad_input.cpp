@@ -30,7 +30,7 @@ struct BadInput {
 void poet(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "run.json");
   cases.push_back({"PoetConfig " + json,
-                   [json] { roel::PoetConfig::from_json(nlohmann::json::parse(json), "run.json"); }, mentions});
+                   [json] { roel::poet::PoetConfig::from_json(nlohmann::json::parse(json), "run.json"); }, mentions});
 }
 void sac(std::vector<BadInput>& cases, const std::string& json, std::vector<std::string> mentions) {
   mentions.insert(mentions.begin(), "agent.json");
@@ -197,10 +197,10 @@ TEST_CASE("every bad input in the table is refused with one clear roel::Error li
 }
 
 TEST_CASE("good inputs next to the bad ones load") {
-  CHECK(
-      roel::PoetConfig::from_json(nlohmann::json::parse(R"({"capacity": 3, "seed": 18446744073709551615})")).capacity ==
-      3);
-  CHECK(roel::PoetConfig::from_json(nlohmann::json::parse(R"({"iterations": 2147483647})")).iterations == 2147483647);
+  CHECK(roel::poet::PoetConfig::from_json(nlohmann::json::parse(R"({"capacity": 3, "seed": 18446744073709551615})"))
+            .capacity == 3);
+  CHECK(roel::poet::PoetConfig::from_json(nlohmann::json::parse(R"({"iterations": 2147483647})")).iterations ==
+        2147483647);
   CHECK(
       roel::rl::SacConfig::from_json(nlohmann::json::parse(R"({"actor_hidden": [8, 8]})"), "agent.json").actor_hidden ==
       std::vector<int>{8, 8});

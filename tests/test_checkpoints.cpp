@@ -32,7 +32,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using Learner = roel::rl::SacLearner<roel::envs::PointMass>;
-using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Poet = roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::SerialExecutor>;
 
 fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_checkpoints", name); }
 
@@ -50,7 +50,7 @@ Learner tiny_learner(int hidden = 8) {
   return Learner(config, init);
 }
 
-roel::PoetConfig tiny_config(int iterations) {
+roel::poet::PoetConfig tiny_config(int iterations) {
   return roel::testing::tiny_poet_config({.seed = 3,
                                           .iterations = iterations,
                                           .capacity = 2,
@@ -81,7 +81,7 @@ fs::path latest_checkpoint(const fs::path& run) {
 
 /// A finished 3-iteration run in a fresh directory.
 fs::path finished_run(const std::string& name, int iterations = 3) {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   const fs::path dir = fresh_dir(name);
   Poet poet(tiny_config(iterations), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
   poet.run(dir);
@@ -91,7 +91,7 @@ fs::path finished_run(const std::string& name, int iterations = 3) {
 /// Resuming `dir` fails with an Error containing `message`, and changes no file.
 void check_refused(const fs::path& dir, const std::string& message, int hidden = 8) {
   const auto before = snapshot(dir);
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(hidden), serial, 5), doctest::Contains(message.c_str()),
                        roel::Error);
   CHECK(snapshot(dir) == before);
@@ -108,7 +108,7 @@ std::vector<float> all_actor_parameters(const Poet& poet) {
 }
 
 std::vector<nlohmann::json> metrics_without_timings(const fs::path& dir) {
-  auto lines = roel::RunDirectory(dir).read_metrics();
+  auto lines = roel::io::RunDirectory(dir).read_metrics();
   for (auto& l : lines) l.erase("timings_seconds");
   return lines;
 }
@@ -135,14 +135,14 @@ TEST_CASE("a checkpoint's manifest records each file's size and SHA-256, the lib
   CHECK(manifest["format"] == "roel.checkpoint");
   CHECK(manifest["library_version"] == roel::version);
   CHECK(manifest["iteration"] == 2);
-  CHECK(manifest["config"] == roel::RunDirectory(dir).read_config());
+  CHECK(manifest["config"] == roel::io::RunDirectory(dir).read_config());
   for (const char* file : {"state.json", "agents.safetensors"}) {
     const std::string bytes = roel::io::read_file(checkpoint / file);
     CHECK(manifest["files"][file]["bytes"] == bytes.size());
     CHECK(manifest["files"][file]["sha256"] == roel::io::sha256_hex(bytes));
   }
   // Two checkpoints are kept, both verifiable; nothing else is left in checkpoints/.
-  roel::RunDirectory run(dir);
+  roel::io::RunDirectory run(dir);
   CHECK(run.checkpoint_names() == std::vector<std::string>{"iteration_000001", "iteration_000002"});
   for (const auto& name : run.checkpoint_names()) CHECK_NOTHROW(run.read_checkpoint(name));
   int entries = 0;
@@ -188,14 +188,14 @@ TEST_CASE("a bit flip anywhere in a checkpoint file is refused by its SHA-256") 
   fs::remove(manifest);
   check_refused(dir, "manifest.json: missing");
   write_bytes(manifest, text);
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CHECK_NOTHROW(Poet::resume(dir, tiny_learner(), serial, 5));
 }
 
 TEST_CASE("a checkpoint of another configuration is refused, naming the differing key") {
   const fs::path a = finished_run("config_a");
   // Edit the run's config after the fact: the checkpoints no longer belong to it.
-  auto config = roel::RunDirectory(a).read_config();
+  auto config = roel::io::RunDirectory(a).read_config();
   const std::string original = roel::io::read_file(a / "config.json");
   config["poet"]["mc_upper"] = 9.5;
   write_bytes(a / "config.json", config.dump(2));
@@ -203,7 +203,7 @@ TEST_CASE("a checkpoint of another configuration is refused, naming the differin
   write_bytes(a / "config.json", original);
 
   // A checkpoint copied in from a run with another seed.
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   const fs::path b = fresh_dir("config_b");
   auto other = tiny_config(3);
   other.seed = 4;
@@ -228,7 +228,7 @@ TEST_CASE("a checkpoint of another library version is refused; another patch rel
   auto patch = manifest;
   patch["library_version"] = std::to_string(roel::version_major) + "." + std::to_string(roel::version_minor) + ".99";
   write_bytes(path, patch.dump());
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CHECK(Poet::resume(dir, tiny_learner(), serial, 5).iteration() == 3);
 }
 
@@ -249,13 +249,13 @@ TEST_CASE("resume verifies before it touches the metrics log") {
   write_bytes(agents, bytes.substr(1));
   check_refused(dir, "agents.safetensors");
   write_bytes(agents, bytes);
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto resumed = Poet::resume(dir, tiny_learner(), serial, 4);
   const std::string log = roel::io::read_file(dir / "metrics.jsonl");
   CHECK(log.back() == '\n');
   CHECK(std::count(log.begin(), log.end(), '\n') == 3);
   resumed.run(dir);
-  CHECK(roel::RunDirectory(dir).read_metrics().size() == 4);
+  CHECK(roel::io::RunDirectory(dir).read_metrics().size() == 4);
 }
 
 TEST_CASE("a crash's leftovers are removed once resume has verified the checkpoint") {
@@ -268,7 +268,7 @@ TEST_CASE("a crash's leftovers are removed once resume has verified the checkpoi
   fs::create_directories(checkpoints / ".iteration_000000.removing");
   write_bytes(checkpoints / ".latest.tmp.Ab12Cd", "iteration_0000");
   write_bytes(dir / ".metrics.jsonl.tmp.Zz99Yy", "{\"iter");
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto resumed = Poet::resume(dir, tiny_learner(), serial, 3);
   CHECK(resumed.iteration() == 2);
   CHECK_FALSE(fs::exists(checkpoints / ".iteration_000000.removing"));  // gone before any write
@@ -277,7 +277,8 @@ TEST_CASE("a crash's leftovers are removed once resume has verified the checkpoi
   CHECK_FALSE(fs::exists(checkpoints / ".iteration_000000.removing"));
   CHECK_FALSE(fs::exists(checkpoints / ".latest.tmp.Ab12Cd"));
   CHECK_FALSE(fs::exists(dir / ".metrics.jsonl.tmp.Zz99Yy"));
-  CHECK(roel::RunDirectory(dir).checkpoint_names() == std::vector<std::string>{"iteration_000001", "iteration_000002"});
+  CHECK(roel::io::RunDirectory(dir).checkpoint_names() ==
+        std::vector<std::string>{"iteration_000001", "iteration_000002"});
 }
 
 TEST_CASE("a checkpoint that `latest` does not name yet is redone, and the run equals the straight one") {
@@ -285,7 +286,7 @@ TEST_CASE("a checkpoint that `latest` does not name yet is redone, and the run e
   const fs::path straight = finished_run("straight", 3);
   const fs::path split = finished_run("split", 3);
   write_bytes(split / "checkpoints" / "latest", "iteration_000001\n");
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto resumed = Poet::resume(split, tiny_learner(), serial, 3);
   CHECK(resumed.iteration() == 2);
   resumed.run(split);
@@ -300,9 +301,9 @@ TEST_CASE("a run stopped before its first checkpoint resumes from the start and 
   const fs::path straight = finished_run("first_straight", 2);
   const fs::path early = fresh_dir("first_early");
   // What a kill during the first iteration leaves: config.json, maybe a metrics line, no checkpoint.
-  roel::RunDirectory(early).create(roel::RunDirectory(straight).read_config());
-  roel::RunDirectory(early).append_metrics({{"iteration", 0}});
-  roel::SerialExecutor serial;
+  roel::io::RunDirectory(early).create(roel::io::RunDirectory(straight).read_config());
+  roel::io::RunDirectory(early).append_metrics({{"iteration", 0}});
+  roel::exec::SerialExecutor serial;
   auto resumed = Poet::resume(early, tiny_learner(), serial);
   CHECK(resumed.iteration() == 0);
   resumed.run(early);
@@ -319,7 +320,7 @@ TEST_CASE("a run stopped before its first checkpoint resumes from the start and 
 TEST_CASE("the metrics reader skips a torn last line and a damaged line without hiding later lines") {
   const fs::path dir = fresh_dir("metrics_reader");
   fs::create_directories(dir);
-  roel::RunDirectory run(dir);
+  roel::io::RunDirectory run(dir);
   write_bytes(run.metrics_path(),
               "{\"iteration\": 0}\n{\"itera\x01tion\": 1\n{\"iteration\": 2}\n{\"iteration\": 3, \"x\"");
   const auto lines = run.read_metrics();
@@ -391,14 +392,14 @@ TEST_CASE("a single-learner run stopped in the middle of a step resumes to the u
     }
   }
   CHECK(stops == 3);  // the last session ran to the end
-  auto a = roel::RunDirectory(straight_dir).read_latest_checkpoint();
-  auto b = roel::RunDirectory(parts_dir).read_latest_checkpoint();
+  auto a = roel::io::RunDirectory(straight_dir).read_latest_checkpoint();
+  auto b = roel::io::RunDirectory(parts_dir).read_latest_checkpoint();
   REQUIRE(a);
   REQUIRE(b);
   CHECK(a->state == b->state);
   CHECK(roel::io::serialize_safetensors(a->agents) == roel::io::serialize_safetensors(b->agents));
-  CHECK(roel::RunDirectory(straight_dir).read_metrics() == roel::RunDirectory(parts_dir).read_metrics());
-  CHECK(roel::RunDirectory(parts_dir).read_metrics().size() == 3);  // chunks ending at 3, 6, 7
+  CHECK(roel::io::RunDirectory(straight_dir).read_metrics() == roel::io::RunDirectory(parts_dir).read_metrics());
+  CHECK(roel::io::RunDirectory(parts_dir).read_metrics().size() == 3);  // chunks ending at 3, 6, 7
 }
 
 namespace {
@@ -432,7 +433,7 @@ TEST_CASE("a second writer of a run directory is refused at once and changes not
   const pid_t holder = hold_lock_in_child(dir);
   const auto before = snapshot(dir);
   const std::string message = "another process (pid " + std::to_string(holder) + ") is writing this run";
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CHECK_THROWS_WITH_AS(Poet::resume(dir, tiny_learner(), serial, 4), doctest::Contains(message.c_str()), roel::Error);
   CHECK(snapshot(dir) == before);
   // A new run there, and a single-learner run, meet the same lock.
@@ -460,7 +461,7 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
     // root writes anywhere; a path under a regular file cannot be a directory for anyone.
     const fs::path file = fresh_dir("not_a_dir");
     write_bytes(file, "a file");
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     Poet poet(tiny_config(1), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
     CHECK_THROWS_WITH_AS(poet.run(file / "run"), doctest::Contains("cannot create the run directory"), roel::Error);
     fs::remove(file);
@@ -469,7 +470,7 @@ TEST_CASE("a run directory that cannot be written is refused with a clear error"
   const fs::path dir = fresh_dir("read_only");
   fs::create_directories(dir);
   fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   Poet poet(tiny_config(1), roel::envs::PointMassEncoding{}, tiny_learner(), serial);
   CHECK_THROWS_WITH_AS(poet.run(dir), doctest::Contains("cannot write here"), roel::Error);
   fs::permissions(dir, fs::perms::owner_all);
@@ -498,7 +499,7 @@ TEST_CASE(
     const fs::path run = finished_run(std::string("full_") + (c.free_bytes > line_bytes ? "checkpoint" : "metrics"), 2);
     const fs::path last_good = latest_checkpoint(run);
     const auto checkpoint_before = snapshot(last_good);
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     {
       auto resumed = Poet::resume(run, tiny_learner(), serial, 4);
       const roel::testing::DiskSpace disk(c.free_bytes);  // fills while iteration 2 is written
@@ -509,7 +510,7 @@ TEST_CASE(
     // one never became a checkpoint.
     CHECK(latest_checkpoint(run) == last_good);
     CHECK(snapshot(last_good) == checkpoint_before);
-    CHECK(roel::RunDirectory(run).checkpoint_names().back() == last_good.filename().string());
+    CHECK(roel::io::RunDirectory(run).checkpoint_names().back() == last_good.filename().string());
     // Space back: the resume clears what the failure left and ends equal to the straight run.
     auto resumed = Poet::resume(run, tiny_learner(), serial, 4);
     CHECK(resumed.iteration() == 2);

@@ -294,7 +294,7 @@ TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = s
   config.agent.collect_steps = 50;
   config.agent.gradient_steps = 4;
   config.agent.evaluation_episodes = 2;
-  roel::PoetConfig poet;
+  roel::poet::PoetConfig poet;
   poet.iterations = 4;
   poet.training_steps_per_iteration = 2;
   poet.reproduce_every = 2;
@@ -303,11 +303,11 @@ TEST_CASE("ROEL on PointMass: POET with the DADS learner, PATA-EC, 2 threads = s
   poet.mc_lower = -1e9;
   poet.mc_upper = 1e9;
   roel::Rng init_a(1), init_b(1);
-  roel::SerialExecutor serial;
-  roel::ThreadExecutor threads(2);
-  roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor> a(
+  roel::exec::SerialExecutor serial;
+  roel::exec::ThreadExecutor threads(2);
+  roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::SerialExecutor> a(
       poet, wide_box(), Learner(config, roel::dads::DiscreteUniformPrior(4), init_a), serial);
-  roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::ThreadExecutor> b(
+  roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::ThreadExecutor> b(
       poet, wide_box(), Learner(config, roel::dads::DiscreteUniformPrior(4), init_b), threads);
   for (int i = 0; i < poet.iterations; ++i) {
     auto la = a.step(), lb = b.step();
@@ -348,7 +348,7 @@ TEST_CASE("a DADS training step gives the same bits on 1, 2 and 3 lanes; ThreadE
   CHECK(on_lanes(3) == one);
 
   // One job on a 3-worker ThreadExecutor runs on 3 lanes, two jobs on 1 each: same results.
-  roel::ThreadExecutor threads(3);
+  roel::exec::ThreadExecutor threads(3);
   CHECK(threads.lanes_per_job(1) == 3);
   CHECK(threads.lanes_per_job(2) == 1);
   std::size_t lanes_seen = 0;
@@ -385,7 +385,7 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   using WalkerLearner = roel::dads::DadsLearner<roel::envs::BipedalWalker>;
   const auto config = roel::testing::tiny_dads_config(
       {.hidden = {32, 32}, .batch_size = 64, .collect_steps = 100, .gradient_steps = 2, .replay_capacity = 1000});
-  roel::PoetConfig poet;
+  roel::poet::PoetConfig poet;
   poet.iterations = 3;
   poet.training_steps_per_iteration = 1;
   poet.reproduce_every = 1;
@@ -395,15 +395,15 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   poet.mc_upper = 1e9;
   poet.log_pata_ec_scores = true;
   roel::Rng init(3);
-  roel::ThreadExecutor threads(2);
-  roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> run(
+  roel::exec::ThreadExecutor threads(2);
+  roel::poet::POET<roel::envs::BipedalWalker, WalkerLearner, roel::poet::PataEc, roel::exec::ThreadExecutor> run(
       poet, roel::envs::TerrainEncoding::flat(), WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init),
       threads);
   const auto dir = roel::testing::scratch_dir("test_roel_walker", "");
   run.run(dir);
   CHECK(run.iteration() == 3);
   CHECK(run.active().size() > 1);  // children of the flat walker were admitted
-  const auto lines = roel::RunDirectory(dir).read_metrics();
+  const auto lines = roel::io::RunDirectory(dir).read_metrics();
   REQUIRE(lines.size() == 3);
   CHECK(lines[1].contains("reproduction"));
   REQUIRE(lines[1]["reproduction"].contains("pata_ec_scores"));
@@ -428,12 +428,12 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   bounded.mc_upper = 0.5 * (scores[scores.size() - 2] + scores[scores.size() - 1]);  // and the highest
   bounded.log_pata_ec_scores = false;  // the default: the same decisions, no matrix in the log
   roel::Rng init_again(3);
-  roel::POET<roel::envs::BipedalWalker, WalkerLearner, roel::PataEc, roel::ThreadExecutor> again(
+  roel::poet::POET<roel::envs::BipedalWalker, WalkerLearner, roel::poet::PataEc, roel::exec::ThreadExecutor> again(
       bounded, roel::envs::TerrainEncoding::flat(),
       WalkerLearner(config, roel::dads::DiscreteUniformPrior(20), init_again), threads);
   const auto dir_again = roel::testing::scratch_dir("test_roel_walker_bounded", "");
   again.run(dir_again);
-  const auto bounded_lines = roel::RunDirectory(dir_again).read_metrics();
+  const auto bounded_lines = roel::io::RunDirectory(dir_again).read_metrics();
   REQUIRE(bounded_lines.size() == 2);
   CHECK_FALSE(bounded_lines[1]["reproduction"].contains("pata_ec_scores"));
   const auto& decided = bounded_lines[1]["reproduction"]["candidates"];

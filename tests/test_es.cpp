@@ -105,7 +105,7 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   es.perturbation_pairs = 8;
   es.evaluation_episodes = 2;
   roel::Rng init(1);
-  roel::PoetConfig config;
+  roel::poet::PoetConfig config;
   config.iterations = 4;
   config.reproduce_every = 2;
   config.transfer_every = 2;
@@ -113,10 +113,10 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   config.reproduction_threshold = -100;
   config.mc_lower = -60;
   config.mc_upper = 100;
-  roel::ThreadExecutor threads(2);
+  roel::exec::ThreadExecutor threads(2);
   const roel::rl::EsLearner<roel::envs::PointMass> first(es, init);
-  roel::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::EncodingDistance,
-             roel::ThreadExecutor>
+  roel::poet::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::poet::EncodingDistance,
+                   roel::exec::ThreadExecutor>
       poet(config, roel::envs::PointMassEncoding{}, first, threads);
   const auto dir = roel::testing::scratch_dir("test_es_original_poet", "");
   poet.run(dir);
@@ -128,7 +128,7 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   // Every reproduction decision against the test's own reading of the rules: the minimal
   // criterion on each candidate's parent score and each admitted child's score, the bound that
   // refused, most novel first, at most max_admitted.
-  const auto lines = roel::RunDirectory(dir).read_metrics();
+  const auto lines = roel::io::RunDirectory(dir).read_metrics();
   REQUIRE(lines.size() == 4);
   auto in_mc = [&](double score) { return score >= config.mc_lower && score <= config.mc_upper; };
   auto bound = [&](double score) -> nlohmann::json {

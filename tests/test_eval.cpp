@@ -164,8 +164,8 @@ TEST_CASE(
   const auto encoding = roel::envs::TerrainEncoding::normal();
   std::vector<double> alone;
   for (int k = 0; k < skills; ++k) alone.push_back(roel::eval::mean_skill_return(sac, k, skills, encoding, 2, 9, 0));
-  roel::ThreadExecutor two(2);
-  roel::SerialExecutor one;
+  roel::exec::ThreadExecutor two(2);
+  roel::exec::SerialExecutor one;
   const auto threaded = roel::eval::skill_with_best_return(sac, skills, encoding, 2, 9, two);
   const auto serial = roel::eval::skill_with_best_return(sac, skills, encoding, 2, 9, one);
   CHECK(threaded.scores == alone);

@@ -131,7 +131,7 @@ TEST_CASE("the shipped agents reproduce their committed check evaluation, whatev
       {"in_sample", roel::envs::TerrainEncoding::from_json(settings.at("in_sample").dump())},
       {"out_of_sample", roel::envs::TerrainEncoding::from_json(settings.at("out_of_sample").dump())}};
   REQUIRE(!summary.at("runs").empty());
-  roel::ThreadExecutor two(2), one(1);
+  roel::exec::ThreadExecutor two(2), one(1);
   for (const auto& label_json : summary.at("runs")) {
     const std::string label = label_json.get<std::string>();
     CAPTURE(label);

@@ -258,20 +258,20 @@ TEST_CASE("scoring ends an episode at a non-finite observation instead of acting
 
 TEST_CASE("a POET run whose environments emit NaN observations goes on and logs each fault") {
   using Dads = roel::dads::DadsLearner<PoisonedPointMass>;
-  roel::PoetConfig config;
+  roel::poet::PoetConfig config;
   config.seed = 1;
   config.iterations = 3;
   config.training_steps_per_iteration = 2;
   config.reproduce_every = 100;  // one pair: every environment is trained in before it is scored
   roel::Rng init(13);
-  roel::SerialExecutor serial;
-  roel::POET<PoisonedPointMass, Dads, roel::PataEc, roel::SerialExecutor> poet(
+  roel::exec::SerialExecutor serial;
+  roel::poet::POET<PoisonedPointMass, Dads, roel::poet::PataEc, roel::exec::SerialExecutor> poet(
       config, roel::envs::PointMassEncoding{}, Dads(tiny_dads(), roel::dads::DiscreteUniformPrior(4), init), serial);
   const fs::path dir = fs::temp_directory_path() / ("roel_test_numerical_faults_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   poet.run(dir);
   CHECK(poet.iteration() == 3);
-  const auto lines = roel::RunDirectory(dir).read_metrics();
+  const auto lines = roel::io::RunDirectory(dir).read_metrics();
   REQUIRE(lines.size() == 3);
   for (const auto& line : lines) {
     REQUIRE(line.contains("numerical_faults"));

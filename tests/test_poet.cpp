@@ -125,10 +125,10 @@ struct QualityAgent {
   void load(const roel::io::TensorFile& f, const std::string& p) { quality = f.find(p + ".quality")->data[0]; }
 };
 
-using PointMassPoet =
-    roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::SerialExecutor>;
+using PointMassPoet = roel::poet::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::poet::PataEc,
+                                       roel::exec::SerialExecutor>;
 
-roel::PoetConfig small_config() {
+roel::poet::PoetConfig small_config() {
   return roel::testing::tiny_poet_config({.seed = 5,
                                           .iterations = 6,
                                           .training_steps_per_iteration = 2,
@@ -154,7 +154,7 @@ std::vector<float> all_parameters(const Poet& poet) {
 TEST_CASE("PATA-EC clips scores to the minimal-criterion range and replaces them by centered ranks") {
   Eigen::VectorXd scores(4);
   scores << 10, 30, 20, -5;  // MC [0, 25] → clipped 10, 25, 20, 0 → ranks 1, 3, 2, 0
-  const Eigen::VectorXd ec = roel::pata_ec(scores, 0.0, 25.0);
+  const Eigen::VectorXd ec = roel::poet::pata_ec(scores, 0.0, 25.0);
   CHECK(ec(0) == doctest::Approx(1.0 / 3 - 0.5));
   CHECK(ec(1) == doctest::Approx(0.5));
   CHECK(ec(2) == doctest::Approx(2.0 / 3 - 0.5));
@@ -162,7 +162,7 @@ TEST_CASE("PATA-EC clips scores to the minimal-criterion range and replaces them
   // Two agents both above the MC's upper bound tie after clipping: broken by position.
   Eigen::VectorXd high(2);
   high << 50, 40;
-  const Eigen::VectorXd tied = roel::pata_ec(high, 0.0, 25.0);
+  const Eigen::VectorXd tied = roel::poet::pata_ec(high, 0.0, 25.0);
   CHECK(tied(0) == doctest::Approx(-0.5));
   CHECK(tied(1) == doctest::Approx(0.5));
 }
@@ -170,7 +170,7 @@ TEST_CASE("PATA-EC clips scores to the minimal-criterion range and replaces them
 TEST_CASE("PATA-EC of a single agent is 0, not the reference's NaN") {
   Eigen::VectorXd one(1);
   one << 3.0;
-  const Eigen::VectorXd ec = roel::pata_ec(one, 0.0, 10.0);
+  const Eigen::VectorXd ec = roel::poet::pata_ec(one, 0.0, 10.0);
   CHECK(ec(0) == 0.0);
 }
 
@@ -179,14 +179,14 @@ TEST_CASE("novelty is the mean distance to the k nearest, using all when k excee
   population << 0, 3, 0,  //
       0, 0, 4;
   Eigen::VectorXd c = Eigen::VectorXd::Zero(2);  // distances 0, 3, 4
-  CHECK(roel::k_nearest_novelty(c, population, 2) == doctest::Approx(1.5));
-  CHECK(roel::k_nearest_novelty(c, population, 5) == doctest::Approx(7.0 / 3));
-  CHECK(roel::k_nearest_novelty(c, Eigen::MatrixXd(2, 0), 5) == 0.0);
-  CHECK_THROWS_AS(roel::k_nearest_novelty(c, population, 0), roel::Error);
+  CHECK(roel::poet::k_nearest_novelty(c, population, 2) == doctest::Approx(1.5));
+  CHECK(roel::poet::k_nearest_novelty(c, population, 5) == doctest::Approx(7.0 / 3));
+  CHECK(roel::poet::k_nearest_novelty(c, Eigen::MatrixXd(2, 0), 5) == 0.0);
+  CHECK_THROWS_AS(roel::poet::k_nearest_novelty(c, population, 0), roel::Error);
 }
 
 TEST_CASE("PataEc novelty of a hand-computed score matrix") {
-  roel::NoveltyInput<CorridorEncoding> in;
+  roel::poet::NoveltyInput<CorridorEncoding> in;
   in.k = 1;
   in.mc_lower = 0;
   in.mc_upper = 100;
@@ -197,22 +197,22 @@ TEST_CASE("PataEc novelty of a hand-computed score matrix") {
   in.candidate_scores << 5, 6, 7;  // ranks like row 0 → nearest distance 0
   in.population = {{1.0}, {2.0}};
   in.candidates = {{3.0}};
-  CHECK(roel::PataEc{}(in).at(0) == doctest::Approx(0.0));
+  CHECK(roel::poet::PataEc{}(in).at(0) == doctest::Approx(0.0));
   in.candidate_scores << 2, 3, 1;  // ranks (0, 0.5, −0.5): distances √0.5 and √1.25
-  CHECK(roel::PataEc{}(in).at(0) == doctest::Approx(std::sqrt(0.5)));
-  CHECK(roel::EncodingDistance{}(in).at(0) == doctest::Approx(1.0));
+  CHECK(roel::poet::PataEc{}(in).at(0) == doctest::Approx(std::sqrt(0.5)));
+  CHECK(roel::poet::EncodingDistance{}(in).at(0) == doctest::Approx(1.0));
 }
 
 TEST_CASE("the minimal criterion accepts scores inside [lower, upper] only") {
-  CHECK(roel::minimal_criterion(0.05, 0.05, 100));
-  CHECK(roel::minimal_criterion(100, 0.05, 100));
-  CHECK_FALSE(roel::minimal_criterion(0.049, 0.05, 100));
-  CHECK_FALSE(roel::minimal_criterion(100.1, 0.05, 100));
-  CHECK_FALSE(roel::minimal_criterion(std::nan(""), 0.05, 100));
+  CHECK(roel::poet::minimal_criterion(0.05, 0.05, 100));
+  CHECK(roel::poet::minimal_criterion(100, 0.05, 100));
+  CHECK_FALSE(roel::poet::minimal_criterion(0.049, 0.05, 100));
+  CHECK_FALSE(roel::poet::minimal_criterion(100.1, 0.05, 100));
+  CHECK_FALSE(roel::poet::minimal_criterion(std::nan(""), 0.05, 100));
 }
 
 TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, respects capacity and archives") {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto config = small_config();
   config.iterations = 9;
   // Inside the spread of this run's candidate scores (about −0.22 … 0.51), so both bounds refuse
@@ -259,12 +259,12 @@ TEST_CASE("reproduction filters by the minimal criterion, rejects duplicates, re
 }
 
 namespace {
-using CorridorPoet = roel::POET<Corridor, QualityAgent, roel::EncodingDistance, roel::SerialExecutor>;
+using CorridorPoet = roel::poet::POET<Corridor, QualityAgent, roel::poet::EncodingDistance, roel::exec::SerialExecutor>;
 
 /// Two pairs built through the loop itself: reproduction at iteration 2 admits one child,
 /// transfer only at iteration 3. QualityAgent scores its quality anywhere; training adds 1.
-roel::PoetConfig two_pair_config() {
-  roel::PoetConfig c;
+roel::poet::PoetConfig two_pair_config() {
+  roel::poet::PoetConfig c;
   c.iterations = 4;
   c.training_steps_per_iteration = 1;
   c.capacity = 2;
@@ -280,7 +280,7 @@ roel::PoetConfig two_pair_config() {
 }  // namespace
 
 TEST_CASE("a child starts from the best agent, direct or fine-tuned in its environment") {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CorridorPoet poet(two_pair_config(), CorridorEncoding{1.0}, QualityAgent{0}, serial);
   poet.step();                    // iteration 0: pair 0 trains to 1
   poet.step();                    // iteration 1: 2
@@ -292,7 +292,7 @@ TEST_CASE("a child starts from the best agent, direct or fine-tuned in its envir
 }
 
 TEST_CASE("transfer adopts a better agent and keeps a worse one out") {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   CorridorPoet poet(two_pair_config(), CorridorEncoding{1.0}, QualityAgent{0}, serial);
   for (int i = 0; i < 3; ++i) poet.step();
   // Iteration 3 trains (pair 0 → 4, pair 1 → 5), then transfers: for pair 0 (recent best 4),
@@ -313,7 +313,7 @@ namespace {
 struct HomeAgent : QualityAgent {
   void train(Corridor& env, int steps, roel::Rng&) { quality += env.encoding().length == 1.0 ? steps : -3.0 * steps; }
 };
-using HomePoet = roel::POET<Corridor, HomeAgent, roel::EncodingDistance, roel::SerialExecutor>;
+using HomePoet = roel::poet::POET<Corridor, HomeAgent, roel::poet::EncodingDistance, roel::exec::SerialExecutor>;
 }  // namespace
 
 TEST_CASE("transfer rules: 'proposals' adopts only fine-tuned agents, 'direct_or_proposals' also direct ones") {
@@ -324,7 +324,7 @@ TEST_CASE("transfer rules: 'proposals' adopts only fine-tuned agents, 'direct_or
   // 4 - 3 = 1 < 2 once fine-tuned; the child's agent (-4) is screened out of pair 0's home.
   for (const std::string rule : {"proposals", "direct_or_proposals"}) {
     CAPTURE(rule);
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     auto config = two_pair_config();
     config.transfer_rule = rule;
     HomePoet poet(config, CorridorEncoding{1.0}, HomeAgent{}, serial);
@@ -355,7 +355,7 @@ TEST_CASE("retire rules: 'on_admission' retires before the next child picks its 
   // its agent comes from the first child; retiring after the admissions leaves pair 0 a source.
   for (const std::string rule : {"after_admissions", "on_admission"}) {
     CAPTURE(rule);
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     auto config = two_pair_config();
     config.capacity = 1;
     config.children_per_parent = 2;
@@ -379,7 +379,7 @@ TEST_CASE("retire rules: 'on_admission' retires before the next child picks its 
 }
 
 TEST_CASE("ThreadExecutor returns results in job order and rethrows the first failing job") {
-  roel::ThreadExecutor pool(2);
+  roel::exec::ThreadExecutor pool(2);
   const auto squares = pool.map(100, [](std::size_t i) { return static_cast<double>(i * i); });
   for (std::size_t i = 0; i < 100; ++i) CHECK(squares[i] == static_cast<double>(i * i));
   for (int round = 0; round < 50; ++round) {  // many short maps: no lost or stale jobs
@@ -435,12 +435,13 @@ TEST_CASE("LanePool runs every task once, on lanes below its size; errors come b
 }
 
 TEST_CASE("a run with 2 threads equals the serial run bit for bit") {
-  roel::SerialExecutor serial;
-  roel::ThreadExecutor threads(2);
+  roel::exec::SerialExecutor serial;
+  roel::exec::ThreadExecutor threads(2);
   const auto config = small_config();
   PointMassPoet a(config, roel::envs::PointMassEncoding{}, {}, serial);
-  roel::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::PataEc, roel::ThreadExecutor> b(
-      config, roel::envs::PointMassEncoding{}, {}, threads);
+  roel::poet::POET<roel::envs::PointMass, HillClimber<roel::envs::PointMass>, roel::poet::PataEc,
+                   roel::exec::ThreadExecutor>
+      b(config, roel::envs::PointMassEncoding{}, {}, threads);
   for (int i = 0; i < config.iterations; ++i) {
     auto la = a.step(), lb = b.step();
     la.erase("timings_seconds");
@@ -451,7 +452,7 @@ TEST_CASE("a run with 2 threads equals the serial run bit for bit") {
 }
 
 TEST_CASE("resume continues exactly: 4 iterations straight equal 2 + resume + 2") {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto config = small_config();
   config.iterations = 4;
   const fs::path straight_dir = fresh_dir("straight"), split_dir = fresh_dir("split");
@@ -475,14 +476,14 @@ TEST_CASE("resume continues exactly: 4 iterations straight equal 2 + resume + 2"
     for (auto& l : lines) l.erase("timings_seconds");
     return lines;
   };
-  const auto ms = strip(roel::RunDirectory(straight_dir).read_metrics());
-  const auto mr = strip(roel::RunDirectory(split_dir).read_metrics());
+  const auto ms = strip(roel::io::RunDirectory(straight_dir).read_metrics());
+  const auto mr = strip(roel::io::RunDirectory(split_dir).read_metrics());
   CHECK(ms.size() == 4);
   CHECK(ms == mr);
 }
 
 TEST_CASE("a new run refuses a directory that already holds a run") {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   auto config = small_config();
   config.iterations = 1;
   const fs::path dir = fresh_dir("occupied");
@@ -495,30 +496,30 @@ TEST_CASE("a new run refuses a directory that already holds a run") {
 }
 
 TEST_CASE("POET settings are validated, naming the key") {
-  roel::PoetConfig c;
+  roel::poet::PoetConfig c;
   c.capacity = 0;
   CHECK_THROWS_WITH_AS(c.validate(), doctest::Contains("capacity"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::PoetConfig::from_json(nlohmann::json{{"capcity", 3}}, "run.json"),
+  CHECK_THROWS_WITH_AS(roel::poet::PoetConfig::from_json(nlohmann::json{{"capcity", 3}}, "run.json"),
                        doctest::Contains("run.json: key 'capcity'"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::PoetConfig::from_json(nlohmann::json{{"mc_lower", "low"}}, "run.json"),
+  CHECK_THROWS_WITH_AS(roel::poet::PoetConfig::from_json(nlohmann::json{{"mc_lower", "low"}}, "run.json"),
                        doctest::Contains("mc_lower"), roel::Error);
-  CHECK_THROWS_WITH_AS(roel::PoetConfig::from_json(nlohmann::json{{"mc_lower", 5.0}, {"mc_upper", 1.0}}),
+  CHECK_THROWS_WITH_AS(roel::poet::PoetConfig::from_json(nlohmann::json{{"mc_lower", 5.0}, {"mc_upper", 1.0}}),
                        doctest::Contains("mc_upper"), roel::Error);
-  const auto back = roel::PoetConfig::from_json(roel::PoetConfig{}.to_json());
-  CHECK(back == roel::PoetConfig{});
+  const auto back = roel::poet::PoetConfig::from_json(roel::poet::PoetConfig{}.to_json());
+  CHECK(back == roel::poet::PoetConfig{});
 }
 
 TEST_CASE("a user-defined environment and learner run through POET<Env, Learner>") {
-  roel::SerialExecutor serial;
-  roel::PoetConfig config;
+  roel::exec::SerialExecutor serial;
+  roel::poet::PoetConfig config;
   config.iterations = 4;
   config.reproduce_every = 1;
   config.reproduction_threshold = -1;
   config.mc_lower = -1;
   config.mc_upper = 1;
   config.training_steps_per_iteration = 3;
-  roel::POET<Corridor, HillClimber<Corridor>, roel::PataEc, roel::SerialExecutor> poet(config, CorridorEncoding{0.5},
-                                                                                       {}, serial);
+  roel::poet::POET<Corridor, HillClimber<Corridor>, roel::poet::PataEc, roel::exec::SerialExecutor> poet(
+      config, CorridorEncoding{0.5}, {}, serial);
   for (int i = 0; i < config.iterations; ++i) poet.step();
   CHECK(poet.iteration() == 4);
   REQUIRE(poet.active().size() > 1);

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
-using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Poet = roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::SerialExecutor>;
 
 /// A tiny DADS learner as flat settings: what a program stores under "dads".
 roel::dads::DadsSettings tiny_settings() {
@@ -61,7 +61,7 @@ TEST_CASE("a POET run made through the library loads each active pair's agent as
   const fs::path dir = roel::testing::scratch_dir("test_runs", "poet");
   const auto settings = tiny_settings();
   auto config = roel::testing::tiny_poet_config({.seed = 5, .iterations = 3, .capacity = 3, .reproduce_every = 1});
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   Poet poet(config, roel::envs::PointMassEncoding{}, settings.make_learner<roel::envs::PointMass>(config.seed), serial);
   poet.run(dir, {{"dads", settings.to_json()}});
   REQUIRE(poet.active().size() >= 2);  // a child was admitted: the choice of pair matters

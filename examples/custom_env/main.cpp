@@ -123,7 +123,7 @@ int main() {
     roel::Rng init = roel::Rng::stream(3, {0}, roel::Purpose::initialization);
     roel::dads::DadsLearner<hill::HillCart> agent(learner, roel::dads::DiscreteUniformPrior(4), init);
 
-    roel::PoetConfig poet;
+    roel::poet::PoetConfig poet;
     poet.seed = 3;
     poet.iterations = 6;
     poet.training_steps_per_iteration = 3;
@@ -132,8 +132,8 @@ int main() {
     poet.mc_lower = -10.0;  // a permissive criterion, so this short demo admits children
     poet.reproduction_threshold = -10.0;
 
-    roel::ThreadExecutor executor;
-    roel::POET<hill::HillCart, decltype(agent)> loop(poet, hill::HillEncoding{}, agent, executor);
+    roel::exec::ThreadExecutor executor;
+    roel::poet::POET<hill::HillCart, decltype(agent)> loop(poet, hill::HillEncoding{}, agent, executor);
     loop.run();
     std::printf("POET + DADS on HillCart: %d iterations, %zu active pairs, %zu archived\n", loop.iteration(),
                 loop.active().size(), loop.archive().size());

@@ -20,7 +20,7 @@
 #include <roel/core/progress.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/exec/lanes.hpp>
-#include <roel/poet/run_directory.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/run/learner_run.hpp>
 
 #include "runs.hpp"
@@ -158,7 +158,7 @@ class DadsCommand {
       const nlohmann::json config = new_run_config();
       return Run::create(dir, run_config(), dads_.make_learner<envs::DomainRandomizedWalker>(seed_), config);
     }
-    RunDirectory existing(dir);
+    io::RunDirectory existing(dir);
     const nlohmann::json config = existing.read_config();
     const std::string where = existing.config_path().string();
     if (config.value("command", std::string()) != "dads")

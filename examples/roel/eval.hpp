@@ -73,7 +73,7 @@ class EvalCommand {
     const std::filesystem::path out =
         out_.empty() ? std::filesystem::path(run_dirs_.front()) / "eval" : std::filesystem::path(out_);
     std::filesystem::create_directories(out);
-    ThreadExecutor executor(threads_);
+    exec::ThreadExecutor executor(threads_);
     const nlohmann::json settings{{"episodes", options_.episodes},
                                   {"dynamics_skills", options_.dynamics_skills},
                                   {"max_steps", options_.max_steps},

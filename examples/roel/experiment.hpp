@@ -130,16 +130,16 @@ class ExperimentCommand {
 
   nlohmann::json roel_stage(const run::StageContext& ctx, std::size_t cores) const {
     const auto dir = ctx.directory() / "run";
-    ThreadExecutor executor(cores);
+    exec::ThreadExecutor executor(cores);
     auto agent = dads_.make_learner<envs::BipedalWalker>(poet_.seed);
-    const bool resume = std::filesystem::exists(RunDirectory(dir).config_path());
+    const bool resume = std::filesystem::exists(io::RunDirectory(dir).config_path());
     auto poet =
         resume ? ROEL<>::resume(dir, agent, executor) : ROEL<>(poet_, envs::TerrainEncoding::flat(), agent, executor);
     const envs::TerrainMutation terrain = terrain_;
     poet.set_mutation([terrain](const envs::TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
     const double budget = roel_budget();
     double steps_done = 0.0;
-    for (const auto& line : RunDirectory(dir).read_metrics()) steps_done += trained_steps(line);
+    for (const auto& line : io::RunDirectory(dir).read_metrics()) steps_done += trained_steps(line);
     ctx.progress(steps_done, budget,
                  "iteration " + std::to_string(poet.iteration()) + " of " + std::to_string(poet_.iterations));
     poet.run(dir,
@@ -197,7 +197,7 @@ class ExperimentCommand {
     dads.domain_randomization_ = domain_randomization;
     if (domain_randomization) dads.from_run_ = ctx.final_of("roel").string();
     exec::LanePool lanes(cores);
-    const bool resume = std::filesystem::exists(RunDirectory(dads.run_dir_).config_path());
+    const bool resume = std::filesystem::exists(io::RunDirectory(dads.run_dir_).config_path());
     dads.train(lanes, resume ? std::optional<int>(0) : std::nullopt,
                [&](const nlohmann::json& line, int done, int steps) {
                  ctx.progress(done, steps, DadsCommand::chunk_status(line));
@@ -218,7 +218,7 @@ class ExperimentCommand {
     agent.save_evaluation(weights, "agent");
     io::save_safetensors(out / evaluation_weights_file, weights);
     io::write_file_atomically(out / "config.json", config.dump(2) + "\n");
-    io::write_file_atomically(out / "metrics.jsonl", io::read_file(RunDirectory(run_dir).metrics_path()));
+    io::write_file_atomically(out / "metrics.jsonl", io::read_file(io::RunDirectory(run_dir).metrics_path()));
   }
 
   nlohmann::json eval_stage(const run::StageContext& ctx, std::size_t cores) const {
@@ -276,7 +276,7 @@ class ExperimentCommand {
   }
 
   CLI::App* app_ = nullptr;
-  PoetConfig poet_;
+  poet::PoetConfig poet_;
   envs::TerrainMutation terrain_;
   DadsSettings dads_;
   std::string run_dir_;

@@ -73,7 +73,7 @@ class PlanCommand {
     const Rng resets = Rng::stream(seed_, {1}, Purpose::evaluation);  // every method: the same resets
 
     // The best single skill: every skill held for whole episodes on the same terrains.
-    ThreadExecutor executor(threads_);
+    exec::ThreadExecutor executor(threads_);
     Progress progress(skills + episodes_);
     int done = 0;
     const auto single = executor.map(static_cast<std::size_t>(skills), [&](std::size_t k) {

@@ -25,7 +25,7 @@
 
 #include <roel/envs/terrain_generation.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/poet/run_directory.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/render/svg.hpp>
 #include <roel/render/walker.hpp>
 #ifdef ROEL_HAVE_CAIRO
@@ -68,7 +68,7 @@ class ReportCommand {
       dir =
           std::filesystem::exists(dir / "roel" / "run" / "config.json") ? dir / "roel" / "run" : dir / "roel" / "final";
     }
-    if (!std::filesystem::exists(RunDirectory(dir).config_path()))
+    if (!std::filesystem::exists(io::RunDirectory(dir).config_path()))
       throw Error(dir.string() + ": not a run directory (no config.json); train one with `roel train` or `roel dads`");
     std::filesystem::create_directories(out / "img");
     const std::string page = write_report(dir, out, figure_dirs);
@@ -81,7 +81,7 @@ class ReportCommand {
   /// The page of the run in `dir`, its pictures written into `out`/img.
   std::string write_report(const std::filesystem::path& dir, const std::filesystem::path& out,
                            const std::vector<std::filesystem::path>& figure_dirs) const {
-    RunDirectory run(dir);
+    io::RunDirectory run(dir);
     const nlohmann::json config = run.read_config();
     const std::vector<nlohmann::json> lines = run.read_metrics();
     const std::string command = config.value("command", std::string());
@@ -96,7 +96,7 @@ class ReportCommand {
 
     // The latest checkpoint: pairs' encodings and terrain seeds, and the agents. A run still
     // going may replace it while it is read; the page then says so and shows the rest.
-    std::optional<RunDirectory::Checkpoint> checkpoint;
+    std::optional<io::RunDirectory::Checkpoint> checkpoint;
     std::string checkpoint_note;
     try {
       if (!std::filesystem::exists(dir / evaluation_weights_file)) checkpoint = run.read_latest_checkpoint();
@@ -135,7 +135,7 @@ class ReportCommand {
   // ---- The tree of environments --------------------------------------------------------
 
   std::string tree_section(const std::filesystem::path& out, const std::vector<nlohmann::json>& lines,
-                           const std::optional<RunDirectory::Checkpoint>& checkpoint) const {
+                           const std::optional<io::RunDirectory::Checkpoint>& checkpoint) const {
     const nlohmann::json history = poet_history(lines);
     // Encodings and terrain seeds: every pair logged in metrics.jsonl, then the checkpoint's
     // active and archived pairs (which also hold the terrain seeds).
@@ -323,8 +323,9 @@ class ReportCommand {
   // ---- Skills ---------------------------------------------------------------------------
 
   std::string skills_section(const std::filesystem::path& dir, const std::filesystem::path& out,
-                             const nlohmann::json& config, const std::optional<RunDirectory::Checkpoint>& checkpoint,
-                             const std::string& note, bool no_skills) const {
+                             const nlohmann::json& config,
+                             const std::optional<io::RunDirectory::Checkpoint>& checkpoint, const std::string& note,
+                             bool no_skills) const {
     std::ostringstream s;
     s << "<section id=\"skills\">\n<h2>Skills</h2>\n";
     if (no_skills) return s.str() + "<p>Original POET's ES agents have no skills.</p>\n</section>\n";

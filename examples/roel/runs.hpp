@@ -13,7 +13,7 @@
 
 #include <roel/dads/learner.hpp>
 #include <roel/envs/bipedal_walker.hpp>
-#include <roel/poet/run_directory.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/run/trained_run.hpp>
 
 #include "settings.hpp"
@@ -67,7 +67,7 @@ inline WalkerAgent load_agent(const TrainedRun& run, std::optional<std::uint64_t
 }
 
 /// The agent of pair `id` in a ROEL run's checkpoint.
-inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Checkpoint& checkpoint,
+inline WalkerAgent load_pair_agent(const TrainedRun& run, const io::RunDirectory::Checkpoint& checkpoint,
                                    std::uint64_t id) {
   return run::load_pair(checkpoint, id, fresh_agent(run));
 }
@@ -75,7 +75,7 @@ inline WalkerAgent load_pair_agent(const TrainedRun& run, const RunDirectory::Ch
 /// Every encoding a ROEL run's pairs held (from metrics.jsonl), without repeats.
 inline std::vector<envs::TerrainEncoding> visited_encodings(const std::filesystem::path& dir) {
   std::vector<envs::TerrainEncoding> out;
-  for (const auto& line : RunDirectory(dir).read_metrics())
+  for (const auto& line : io::RunDirectory(dir).read_metrics())
     for (const auto& p : line.value("pairs", nlohmann::json::array())) {
       const auto e = envs::TerrainEncoding::from_json_object(p.at("encoding"));
       if (std::find(out.begin(), out.end(), e) == out.end()) out.push_back(e);

@@ -350,7 +350,7 @@ class SacCommand {
   }
 
   Run resume(const std::filesystem::path& dir) const {
-    RunDirectory existing(dir);
+    io::RunDirectory existing(dir);
     if (!std::filesystem::exists(existing.config_path()))
       throw Error(dir.string() + ": holds no run to resume (no config.json); start a new run there");
     const nlohmann::json config = existing.read_config();

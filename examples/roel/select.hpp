@@ -61,7 +61,7 @@ class SelectCommand {
     std::uint64_t pair_used = 0;
     const WalkerAgent agent = load_agent(run, pair_, &pair_used);
     const int skills = run.dads.skills;
-    ThreadExecutor executor(threads_);
+    exec::ThreadExecutor executor(threads_);
     nlohmann::json report{{"run_dir", run_dir_}, {"kind", run.label}, {"encoding", encoding.to_json_object()}};
     if (run.label == "ROEL") report["pair"] = pair_used;
 

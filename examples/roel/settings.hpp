@@ -65,9 +65,9 @@ inline void add_dads_options(CLI::App& app, DadsSettings& s) { add_setting_optio
 /// How ROEL's terrains mutate (roel::envs::TerrainMutation) as options `--terrain.<field>`.
 inline void add_terrain_options(CLI::App& app, envs::TerrainMutation& m) { add_setting_options(app, m, "terrain"); }
 
-/// POET's settings as options `--poet.<field>` (the fields of roel::PoetConfig).
-inline void add_poet_options(CLI::App& app, PoetConfig& c) {
-  PoetConfig::for_each_setting([&](const char* key, auto member, const char* help) {
+/// POET's settings as options `--poet.<field>` (the fields of roel::poet::PoetConfig).
+inline void add_poet_options(CLI::App& app, poet::PoetConfig& c) {
+  poet::PoetConfig::for_each_setting([&](const char* key, auto member, const char* help) {
     if (std::string_view(key) == "seed") return;  // --seed, at the top level of each subcommand
     app.add_option(std::string("--poet.") + key, c.*member, help)->capture_default_str();
   });

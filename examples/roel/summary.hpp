@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include <roel/io/atomic_file.hpp>
-#include <roel/poet/run_directory.hpp>
+#include <roel/io/run_directory.hpp>
 
 #include "poet_history.hpp"
 
@@ -57,7 +57,7 @@ class SummaryCommand {
     };
     nlohmann::json s;
     // The POET run: per iteration, and the tree.
-    s["poet"] = poet_history(RunDirectory(final_of("roel")).read_metrics());
+    s["poet"] = poet_history(io::RunDirectory(final_of("roel")).read_metrics());
     s["visited"] = read_json(final_of("roel") / "visited.json");
     s["visited"].erase("encodings");
     // The evaluation: per agent and terrain.

@@ -66,7 +66,7 @@ class TrainCommand {
     if (executor_ == "mpi") return run_mpi();
     if (executor_ != "threads")
       throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");
-    ThreadExecutor executor(threads_);
+    exec::ThreadExecutor executor(threads_);
     return train(executor, resolve(), on_iteration);
   }
 
@@ -95,7 +95,7 @@ class TrainCommand {
       return {learner_, dads_, terrain_, poet_.seed};
     }
     const std::filesystem::path dir(run_dir_);
-    const auto config = RunDirectory(dir).read_config();
+    const auto config = io::RunDirectory(dir).read_config();
     const std::string where = (dir / "config.json").string();
     Resolved r;
     r.learner = config.value("learner", std::string("dads"));
@@ -124,7 +124,7 @@ class TrainCommand {
                iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     } else {
-      PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
+      poet::PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
       auto agent = es_learner(settings.seed);
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
                           : OriginalPOET<Executor>(checked(c), envs::TerrainEncoding::flat(), agent, executor);
@@ -154,13 +154,13 @@ class TrainCommand {
   /// runs the loop; the other ranks serve jobs.
   int run_mpi() {
 #ifdef ROEL_HAVE_MPI
-    MpiExecutorConfig options;
+    exec::MpiExecutorConfig options;
     options.coordinator_runs_jobs = !coordinator_only_;
     options.lanes_per_rank = lanes_per_rank_;
     options.job_timeout_seconds = job_timeout_;
     if (lanes_per_rank_ == 0) throw Error::invalid("roel train", "lanes-per-rank", 0, "at least 1");
     if (!(job_timeout_ >= 0)) throw Error::invalid("roel train", "job-timeout", job_timeout_, "seconds ≥ 0 (0: none)");
-    MpiExecutor executor(options);
+    exec::MpiExecutor executor(options);
     std::string shared;
     if (executor.is_coordinator()) {
       try {
@@ -197,17 +197,17 @@ class TrainCommand {
 
   int extend_iterations() const { return app_->count("--poet.iterations") > 0 ? poet_.iterations : 0; }
 
-  static PoetConfig checked(const PoetConfig& c) {
+  static poet::PoetConfig checked(const poet::PoetConfig& c) {
     c.validate("roel train settings");
     return c;
   }
 
   // Original POET's thresholds are on extrinsic return (poet.md); options given explicitly
   // (flag or config file) still override them.
-  PoetConfig original_poet_with_overrides() const {
-    PoetConfig c = PoetConfig::original_poet();
+  poet::PoetConfig original_poet_with_overrides() const {
+    poet::PoetConfig c = poet::PoetConfig::original_poet();
     c.seed = poet_.seed;
-    PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
+    poet::PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
       if (std::string_view(key) == "seed") return;  // --seed, taken above
       if (app_->count(std::string("--poet.") + key) > 0) c.*member = poet_.*member;
     });
@@ -215,17 +215,17 @@ class TrainCommand {
   }
 
   template <class Executor>
-  void announce(const char* what, const PoetConfig& c, int iteration, const Executor& executor) const {
+  void announce(const char* what, const poet::PoetConfig& c, int iteration, const Executor& executor) const {
     std::printf("%s on BipedalWalker: %s iteration %d of %d, %d training steps per pair, %s\n", what,
                 resume_ ? "resuming at" : "starting at", iteration, c.iterations, c.training_steps_per_iteration,
                 where_jobs_run(executor).c_str());
     std::fflush(stdout);
   }
-  static std::string where_jobs_run(const ThreadExecutor& e) {
+  static std::string where_jobs_run(const exec::ThreadExecutor& e) {
     return std::to_string(e.workers()) + " threads (a batch of fewer jobs shares them as lanes)";
   }
 #ifdef ROEL_HAVE_MPI
-  std::string where_jobs_run(const MpiExecutor& e) const {
+  std::string where_jobs_run(const exec::MpiExecutor& e) const {
     return std::to_string(e.ranks()) + " MPI ranks (" + std::to_string(e.workers()) + " running jobs, " +
            std::to_string(lanes_per_rank_) + " lanes each)";
   }
@@ -244,7 +244,7 @@ class TrainCommand {
   }
 
   CLI::App* app_ = nullptr;
-  PoetConfig poet_;
+  poet::PoetConfig poet_;
   DadsSettings dads_;
   envs::TerrainMutation terrain_;
   std::string run_dir_ = "runs/roel";

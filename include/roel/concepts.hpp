@@ -240,10 +240,12 @@ concept HearsEpisodeEnds = requires(D& driver, int copy, const rl::EpisodeState&
   driver.ended(copy, state, why);
 };
 
+namespace exec {
 template <class Env, class Agent>
 struct PoetJob;  // exec/jobs.hpp
 template <class Agent>
 struct PoetJobResult;  // exec/jobs.hpp
+}  // namespace exec
 
 /// Optional hook of an executor: POET's jobs as data rather than closures, for executors whose
 /// workers are other processes (MpiExecutor serializes them).
@@ -251,18 +253,20 @@ struct PoetJobResult;  // exec/jobs.hpp
 /// Required: `std::vector<PoetJobResult<Agent>> run_jobs(std::vector<PoetJob<Env, Agent>>&)`,
 /// results in job order, each as `run_poet_job` (exec/jobs.hpp) would compute it.
 template <class X, class Env, class Agent>
-concept RunsPoetJobs = requires(X& executor, std::vector<PoetJob<Env, Agent>>& jobs) {
-  { executor.run_jobs(jobs) } -> std::same_as<std::vector<PoetJobResult<Agent>>>;
+concept RunsPoetJobs = requires(X& executor, std::vector<exec::PoetJob<Env, Agent>>& jobs) {
+  { executor.run_jobs(jobs) } -> std::same_as<std::vector<exec::PoetJobResult<Agent>>>;
 };
 
 /// What the POET loop needs of its executor: its jobs run as data (RunsPoetJobs) or, one closure
 /// per job, through `map` — the job type the loop really submits.
 template <class X, class Env, class Agent>
-concept PoetExecutor = RunsPoetJobs<X, Env, Agent> || Executor<X, PoetJobResult<Agent>>;
+concept PoetExecutor = RunsPoetJobs<X, Env, Agent> || Executor<X, exec::PoetJobResult<Agent>>;
 
+namespace poet {
 template <class Encoding>
 struct NoveltyInput;  // poet/novelty.hpp
 enum class NoveltyEvaluations;  // poet/novelty.hpp
+}  // namespace poet
 
 /// How POET characterizes a new environment and scores its novelty (the EC): `PataEc`
 /// (Enhanced POET, ROEL) or `EncodingDistance` (original POET), or the user's own.
@@ -273,9 +277,9 @@ enum class NoveltyEvaluations;  // poet/novelty.hpp
 /// `NoveltyInput`); `std::vector<double> operator()(const NoveltyInput<Enc>&) const` — one
 /// novelty per candidate, larger is more novel.
 template <class N, class Enc>
-concept Novelty = requires(const N novelty, const NoveltyInput<Enc>& in) {
+concept Novelty = requires(const N novelty, const poet::NoveltyInput<Enc>& in) {
   { N::name } -> std::convertible_to<const char*>;
-  { N::evaluations } -> std::convertible_to<NoveltyEvaluations>;
+  { N::evaluations } -> std::convertible_to<poet::NoveltyEvaluations>;
   { novelty(in) } -> std::same_as<std::vector<double>>;
 };
 

@@ -11,11 +11,11 @@
 namespace roel {
 
 /// ROEL (the paper): POET over BipedalWalker with the DADS learner and PATA-EC novelty.
-template <class Exec = ThreadExecutor>
-using ROEL = POET<envs::BipedalWalker, dads::DadsLearner<envs::BipedalWalker>, PataEc, Exec>;
+template <class Exec = exec::ThreadExecutor>
+using ROEL = poet::POET<envs::BipedalWalker, dads::DadsLearner<envs::BipedalWalker>, poet::PataEc, Exec>;
 
 /// Original POET (Wang et al. 2019): ES on extrinsic return, hand-designed encoding distance.
-template <class Exec = ThreadExecutor>
-using OriginalPOET = POET<envs::BipedalWalker, rl::EsLearner<envs::BipedalWalker>, EncodingDistance, Exec>;
+template <class Exec = exec::ThreadExecutor>
+using OriginalPOET = poet::POET<envs::BipedalWalker, rl::EsLearner<envs::BipedalWalker>, poet::EncodingDistance, Exec>;
 
 }  // namespace roel

@@ -64,16 +64,17 @@ struct Walker {
 }  // namespace user
 
 #ifdef ROEL_ENCODING_DISTANCE
-using Novelty = roel::EncodingDistance;
+using Novelty = roel::poet::EncodingDistance;
 #else
-using Novelty = roel::PataEc;
+using Novelty = roel::poet::PataEc;
 #endif
 
 int main() {
-  roel::SerialExecutor serial;
-  roel::PoetConfig config;
+  roel::exec::SerialExecutor serial;
+  roel::poet::PoetConfig config;
   config.iterations = 1;
-  roel::POET<user::Room, user::Walker, Novelty, roel::SerialExecutor> poet(config, user::RoomEncoding{}, {}, serial);
+  roel::poet::POET<user::Room, user::Walker, Novelty, roel::exec::SerialExecutor> poet(config, user::RoomEncoding{}, {},
+                                                                                       serial);
   poet.step();
   return poet.iteration() == 1 ? 0 : 1;
 }

@@ -28,7 +28,7 @@
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
-using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Poet = roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::SerialExecutor>;
 
 constexpr std::string_view separator = "\n#roel-fuzz-section#\n";
 
@@ -74,7 +74,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
   if (const char* seed = std::getenv("ROEL_FUZZ_WRITE_SEED")) {
     const auto dir = run_dir() / "seed_run";
     std::filesystem::remove_all(dir);
-    roel::PoetConfig config;
+    roel::poet::PoetConfig config;
     config.iterations = 2;
     config.capacity = 2;
     config.training_steps_per_iteration = 1;
@@ -82,9 +82,9 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
     config.reproduction_threshold = -1e9;
     config.mc_lower = -1e9;
     config.mc_upper = 1e9;
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     Poet(config, roel::envs::PointMassEncoding{}, fuzz_agent(), serial).run(dir);
-    roel::RunDirectory run(dir);
+    roel::io::RunDirectory run(dir);
     const auto checkpoint = run.checkpoints() / run.checkpoint_names().back();
     std::string input(1, '\0');
     input += roel::io::read_file(run.config_path());
@@ -125,7 +125,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   write(checkpoint / "state.json", parts[2]);
   write(checkpoint / "agents.safetensors", parts[3]);
   try {
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     auto poet = Poet::resume(dir, fuzz_agent(), serial);
     if (std::getenv("ROEL_FUZZ_VERBOSE")) std::printf("resumed at iteration %d\n", poet.iteration());
   } catch (const roel::Error& e) {

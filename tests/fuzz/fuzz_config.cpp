@@ -48,8 +48,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;  // the config readers take parsed JSON; their callers report parse errors
   }
   refused_or_loaded([&] {
-    const auto c = roel::PoetConfig::from_json(j, "fuzz.json");
-    if (!(roel::PoetConfig::from_json(c.to_json(), "round trip") == c)) fail("PoetConfig does not round-trip");
+    const auto c = roel::poet::PoetConfig::from_json(j, "fuzz.json");
+    if (!(roel::poet::PoetConfig::from_json(c.to_json(), "round trip") == c)) fail("PoetConfig does not round-trip");
     if (!std::isfinite(c.mc_lower) || !std::isfinite(c.mc_upper)) fail("PoetConfig accepted a non-finite bound");
   });
   refused_or_loaded([&] {

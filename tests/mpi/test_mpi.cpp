@@ -54,13 +54,13 @@ Learner tiny_agent(std::uint64_t seed) {
   return Learner(roel::testing::tiny_dads_config(), roel::dads::DiscreteUniformPrior(4), init);
 }
 
-roel::PoetConfig tiny_config() {
+roel::poet::PoetConfig tiny_config() {
   return roel::testing::tiny_poet_config(
       {.seed = 11, .iterations = 7, .training_steps_per_iteration = 2, .children_per_parent = 2, .max_admitted = 2});
 }
 
 template <class Exec>
-using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, Exec>;
+using Poet = roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, Exec>;
 
 fs::path fresh_dir(const std::string& name) { return roel::testing::scratch_dir("test_mpi", name); }
 
@@ -82,9 +82,9 @@ RunRecord record(const fs::path& dir) {
 }
 
 RunRecord serial_run(const std::string& name) {
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   const fs::path dir = fresh_dir(name);
-  Poet<roel::SerialExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), serial).run(dir);
+  Poet<roel::exec::SerialExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), serial).run(dir);
   RunRecord r = record(dir);
   fs::remove_all(dir);
   return r;
@@ -101,9 +101,9 @@ std::string describe(const RunRecord& r) {
          std::to_string(r.agents.size()) + " agent bytes";
 }
 
-void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std::string& label) {
+void compare(roel::exec::MpiExecutor& executor, const RunRecord& reference, const std::string& label) {
   const fs::path dir = fresh_dir("mpi_" + label);
-  Poet<roel::MpiExecutor> poet(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor);
+  Poet<roel::exec::MpiExecutor> poet(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor);
   poet.run(dir);
   const RunRecord r = record(dir);
   fs::remove_all(dir);
@@ -115,9 +115,9 @@ void compare(roel::MpiExecutor& executor, const RunRecord& reference, const std:
 
 /// A job that throws on a worker comes back as a roel::Error naming the job, its rank and the
 /// cause; the executor stays usable.
-void failing_job_is_reported(roel::MpiExecutor& executor, bool coordinator_runs_jobs) {
+void failing_job_is_reported(roel::exec::MpiExecutor& executor, bool coordinator_runs_jobs) {
   const Learner agent = tiny_agent(1);
-  std::vector<roel::PoetJob<roel::envs::PointMass, Learner>> jobs(
+  std::vector<roel::exec::PoetJob<roel::envs::PointMass, Learner>> jobs(
       4, {&agent, nullptr, roel::envs::PointMassEncoding{}, 0, 0, roel::Rng(1), roel::Rng(2)});
   jobs[2].encoding.box_size = -1.0;  // PointMass refuses it when the job builds its environment
   std::string message;
@@ -155,12 +155,12 @@ int main(int argc, char** argv) {
     if (mode == "compare") {
       const RunRecord reference = serial_run("serial");
       {
-        roel::MpiExecutorConfig config;
+        roel::exec::MpiExecutorConfig config;
         config.coordinator_runs_jobs = !coordinator_only;
         // A budget of a few agents per worker: evictions happen and must stay in step.
         config.worker_cache_bytes = reference.agents.size() / 2;
         config.lanes_per_rank = 2;
-        roel::MpiExecutor executor(config);
+        roel::exec::MpiExecutor executor(config);
         if (!executor.is_coordinator()) {
           executor.serve<roel::envs::PointMass>(tiny_agent(1));
           return 0;
@@ -169,14 +169,16 @@ int main(int argc, char** argv) {
         const std::string label = coordinator_runs_jobs ? "rank 0 runs jobs too" : "rank 0 coordinates only";
         if (coordinator_runs_jobs) {
           std::printf("serial run: %s\n", describe(reference).c_str());
-          roel::ThreadExecutor threads(2);
+          roel::exec::ThreadExecutor threads(2);
           const fs::path dir = fresh_dir("threads");
-          Poet<roel::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), threads).run(dir);
+          Poet<roel::exec::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), threads)
+              .run(dir);
           expect(record(dir) == reference, "2 threads: the run equals the serial run");
           fs::remove_all(dir);
           // 5 workers: batches of 1 or 2 jobs get 5 or 2 lanes each (exec/lanes.hpp).
-          roel::ThreadExecutor wide(5);
-          Poet<roel::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), wide).run(dir);
+          roel::exec::ThreadExecutor wide(5);
+          Poet<roel::exec::ThreadExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), wide)
+              .run(dir);
           expect(record(dir) == reference,
                  "5 threads, spare ones lent to jobs as lanes: the run equals the serial run");
           fs::remove_all(dir);
@@ -193,10 +195,10 @@ int main(int argc, char** argv) {
       }
     } else if (mode == "die" || mode == "hang" || mode == "resume") {
       if (run_dir.empty()) throw roel::Error("test_mpi: --mode " + mode + " needs --run-dir");
-      roel::MpiExecutorConfig config;
+      roel::exec::MpiExecutorConfig config;
       config.coordinator_runs_jobs = mode == "resume";
       if (mode == "hang") config.job_timeout_seconds = 5;  // jobs here take milliseconds
-      roel::MpiExecutor executor(config);
+      roel::exec::MpiExecutor executor(config);
       if (!executor.is_coordinator()) {
         if (mode != "resume") scores_until_death = 40;
         hang_instead = mode == "hang";
@@ -204,12 +206,13 @@ int main(int argc, char** argv) {
         return 0;
       }
       if (mode != "resume") {
-        Poet<roel::MpiExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor).run(run_dir);
+        Poet<roel::exec::MpiExecutor>(tiny_config(), roel::envs::PointMassEncoding{}, tiny_agent(1), executor)
+            .run(run_dir);
         std::printf("the run finished: its worker never died\n");
         return 0;
       }
       const RunRecord reference = serial_run("straight");
-      auto poet = Poet<roel::MpiExecutor>::resume(run_dir, tiny_agent(1), executor);
+      auto poet = Poet<roel::exec::MpiExecutor>::resume(run_dir, tiny_agent(1), executor);
       std::printf("resuming at iteration %d on %d ranks\n", poet.iteration(), executor.ranks());
       expect(poet.iteration() > 0 && poet.iteration() < tiny_config().iterations,
              "the dead run stopped mid-way with a checkpoint");

@@ -32,7 +32,7 @@
 namespace {
 
 using Learner = roel::dads::DadsLearner<roel::envs::PointMass>;
-using Poet = roel::POET<roel::envs::PointMass, Learner, roel::PataEc, roel::SerialExecutor>;
+using Poet = roel::poet::POET<roel::envs::PointMass, Learner, roel::poet::PataEc, roel::exec::SerialExecutor>;
 
 Learner initial_agent() {
   roel::Rng init = roel::Rng::stream(7, {0}, roel::Purpose::initialization);
@@ -40,14 +40,14 @@ Learner initial_agent() {
                  roel::dads::DiscreteUniformPrior(4), init);
 }
 
-roel::PoetConfig config(int iterations) {
+roel::poet::PoetConfig config(int iterations) {
   return roel::testing::tiny_poet_config({.seed = 7, .iterations = iterations});
 }
 
 int check(const std::filesystem::path& dir) {
-  roel::RunDirectory run(dir);
+  roel::io::RunDirectory run(dir);
   const auto names = run.checkpoint_names();
-  roel::SerialExecutor serial;
+  roel::exec::SerialExecutor serial;
   for (const auto& name : names) {
     const auto checkpoint = run.read_checkpoint(name);  // verifies sizes and SHA-256
     (void)checkpoint;
@@ -65,7 +65,7 @@ int check(const std::filesystem::path& dir) {
 }
 
 int compare(const std::filesystem::path& dir, const std::filesystem::path& reference) {
-  roel::RunDirectory a(dir), b(reference);
+  roel::io::RunDirectory a(dir), b(reference);
   const auto names_a = a.checkpoint_names(), names_b = b.checkpoint_names();
   if (names_a != names_b || names_a.empty()) {
     std::fprintf(stderr, "compare: checkpoints differ\n");
@@ -110,7 +110,7 @@ std::uintmax_t heap_in_use_kib() {
 
 /// One line of what a long run grows: pairs, memory, and the run directory by part.
 nlohmann::json growth_line(const Poet& poet, const std::filesystem::path& dir) {
-  const roel::RunDirectory run(dir);
+  const roel::io::RunDirectory run(dir);
   const auto names = run.checkpoint_names();
   const std::filesystem::path last = run.checkpoints() / names.back();
   return {{"iteration", poet.iteration()},
@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
       }
     }
     if (run_dir.empty()) throw roel::Error("--run-dir is required");
-    roel::SerialExecutor serial;
+    roel::exec::SerialExecutor serial;
     auto poet = resume ? Poet::resume(run_dir, initial_agent(), serial, iterations)
                        : Poet(config(iterations), roel::envs::PointMassEncoding{}, initial_agent(), serial);
     if (growth_every > 0)

@@ -12,8 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include <roel/dads/learner.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/poet/config.hpp>
-#include <roel/poet/run_directory.hpp>
 
 namespace roel::testing {
 
@@ -66,8 +66,8 @@ struct TinyPoet {
   double mc_upper = 1e9;
 };
 
-inline PoetConfig tiny_poet_config(const TinyPoet& t = {}) {
-  PoetConfig c;
+inline poet::PoetConfig tiny_poet_config(const TinyPoet& t = {}) {
+  poet::PoetConfig c;
   c.seed = t.seed;
   c.iterations = t.iterations;
   c.capacity = t.capacity;
@@ -84,7 +84,7 @@ inline PoetConfig tiny_poet_config(const TinyPoet& t = {}) {
 
 /// A run's metrics lines without their wall-clock timings: what equal runs must share.
 inline std::vector<nlohmann::json> metrics_without_timings(const std::filesystem::path& dir) {
-  auto lines = RunDirectory(dir).read_metrics();
+  auto lines = io::RunDirectory(dir).read_metrics();
   for (auto& line : lines) line.erase("timings_seconds");
   return lines;
 }

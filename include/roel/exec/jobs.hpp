@@ -13,7 +13,7 @@
 #include "roel/concepts.hpp"
 #include "roel/core/rng.hpp"
 
-namespace roel {
+namespace roel::exec {
 
 /// One job of the POET loop.
 ///
@@ -77,4 +77,4 @@ std::vector<PoetJobResult<Agent>> run_poet_jobs(Exec& executor, std::vector<Poet
   }
 }
 
-}  // namespace roel
+}  // namespace roel::exec

@@ -4,9 +4,9 @@
 /// Every rank runs the same program. Rank 0 (the coordinator) runs the POET loop; the other
 /// ranks call `serve<Env>(template_agent)` and execute the jobs rank 0 sends them:
 ///
-///   roel::MpiExecutor executor;                  // MPI_Init_thread, MPI_Finalize at the end
+///   roel::exec::MpiExecutor executor;                  // MPI_Init_thread, MPI_Finalize at the end
 ///   if (!executor.is_coordinator()) { executor.serve<Env>(agent); return 0; }
-///   roel::POET<Env, Agent, roel::PataEc, roel::MpiExecutor> poet(config, encoding, agent, executor);
+///   roel::poet::POET<Env, Agent, roel::poet::PataEc, roel::exec::MpiExecutor> poet(config, encoding, agent, executor);
 ///
 /// A job (exec/jobs.hpp) travels as data: the encoding as JSON, the terrain seed, the rng
 /// streams' states and the agent's complete state as safetensors bytes (what a checkpoint
@@ -71,7 +71,7 @@
 extern "C" void openblas_set_num_threads(int);
 #endif
 
-namespace roel {
+namespace roel::exec {
 
 struct MpiExecutorConfig {
   /// Rank 0 also runs jobs (on a second thread) besides serving the workers; off, it only
@@ -647,4 +647,4 @@ class MpiExecutor {
   Statistics statistics_;
 };
 
-}  // namespace roel
+}  // namespace roel::exec

@@ -5,7 +5,7 @@
 #include <type_traits>
 #include <vector>
 
-namespace roel {
+namespace roel::exec {
 
 class SerialExecutor {
  public:
@@ -19,4 +19,4 @@ class SerialExecutor {
   std::size_t workers() const noexcept { return 1; }
 };
 
-}  // namespace roel
+}  // namespace roel::exec

@@ -27,7 +27,7 @@
 extern "C" void openblas_set_num_threads(int);
 #endif
 
-namespace roel {
+namespace roel::exec {
 
 class ThreadExecutor {
  public:
@@ -140,4 +140,4 @@ class ThreadExecutor {
   bool stopping_ = false;
 };
 
-}  // namespace roel
+}  // namespace roel::exec

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace roel {
+namespace roel::poet {
 
 /// What ANNECS needs to know of an active pair.
 struct AnnecsEntry {
@@ -26,4 +26,4 @@ inline std::vector<std::size_t> annecs_increments(const std::vector<AnnecsEntry>
   return solved;
 }
 
-}  // namespace roel
+}  // namespace roel::poet

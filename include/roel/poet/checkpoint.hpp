@@ -1,6 +1,6 @@
 #pragma once
 /// The schema of a POET checkpoint's contents (the files and their verification are
-/// poet/run_directory.hpp's): state.json holds the loop's counters and every pair's bookkeeping,
+/// io/run_directory.hpp's): state.json holds the loop's counters and every pair's bookkeeping,
 ///   {"iteration", "next_id", "annecs", "active": [pair], "archive": [pair]},
 ///   pair = {"id", "encoding", "terrain_seed", "created_iteration", "recent_scores",
 ///           "passed_minimal_criterion", "solved"},
@@ -14,11 +14,11 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/io/run_directory.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/poet/ea_pair.hpp"
-#include "roel/poet/run_directory.hpp"
 
-namespace roel {
+namespace roel::poet {
 
 /// What a checkpoint restores of the loop.
 template <class Encoding, class Agent>
@@ -64,7 +64,8 @@ std::pair<nlohmann::json, io::TensorFile> checkpoint_contents(int iteration, std
 /// The loop's state from a verified checkpoint, agents loaded into copies of `template_agent`.
 /// Throws roel::Error naming the file on a malformed state or an agent that does not load.
 template <class Encoding, class Agent>
-PoetState<Encoding, Agent> read_poet_state(const RunDirectory::Checkpoint& checkpoint, const Agent& template_agent) {
+PoetState<Encoding, Agent> read_poet_state(const io::RunDirectory::Checkpoint& checkpoint,
+                                           const Agent& template_agent) {
   const std::string where = (checkpoint.directory / "state.json").string();
   PoetState<Encoding, Agent> out;
   try {
@@ -97,4 +98,4 @@ PoetState<Encoding, Agent> read_poet_state(const RunDirectory::Checkpoint& check
   return out;
 }
 
-}  // namespace roel
+}  // namespace roel::poet

@@ -11,7 +11,7 @@
 #include "roel/core/error.hpp"
 #include "roel/core/settings.hpp"
 
-namespace roel {
+namespace roel::poet {
 
 struct PoetConfig {
   static constexpr const char* settings_name = "POET";
@@ -122,4 +122,4 @@ struct PoetConfig {
   }
 };
 
-}  // namespace roel
+}  // namespace roel::poet

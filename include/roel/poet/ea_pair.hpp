@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace roel {
+namespace roel::poet {
 
 template <class Encoding, class Agent>
 struct EaPair {
@@ -43,4 +43,4 @@ struct EaPair {
   }
 };
 
-}  // namespace roel
+}  // namespace roel::poet

@@ -45,6 +45,7 @@
 #include "roel/exec/jobs.hpp"
 #include "roel/exec/threads.hpp"
 #include "roel/io/directory_lock.hpp"
+#include "roel/io/run_directory.hpp"
 #include "roel/poet/annecs.hpp"
 #include "roel/poet/checkpoint.hpp"
 #include "roel/poet/config.hpp"
@@ -52,12 +53,11 @@
 #include "roel/poet/metrics.hpp"
 #include "roel/poet/novelty.hpp"
 #include "roel/poet/reproduction.hpp"
-#include "roel/poet/run_directory.hpp"
 #include "roel/poet/transfer.hpp"
 
-namespace roel {
+namespace roel::poet {
 
-template <EvolvableEnvironment Env, class Agent, class Novelty = PataEc, class Exec = ThreadExecutor>
+template <EvolvableEnvironment Env, class Agent, class Novelty = PataEc, class Exec = exec::ThreadExecutor>
 requires Learner<Agent, Env> && roel::Novelty<Novelty, typename Env::Encoding> && PoetExecutor<Exec, Env, Agent>
 class POET {
  public:
@@ -101,7 +101,7 @@ class POET {
     // One writer per run directory (resume() took the lock when it opened this one).
     std::optional<io::WritingScope> writing;
     if (run_dir) writing.emplace(writer_lock_, *run_dir);
-    std::optional<RunDirectory> dir;
+    std::optional<io::RunDirectory> dir;
     if (run_dir) {
       dir.emplace(*run_dir);
       if (iteration_ == 0 && !resumed_) {
@@ -143,7 +143,7 @@ class POET {
   /// start) with `agent_template` as its initial agent. A checkpoint that fails verification
   /// (checksums, version, config, network shapes) is refused before anything on disk changes.
   static POET resume(const std::filesystem::path& run_dir, Agent agent_template, Exec& executor, int iterations = 0) {
-    RunDirectory dir(run_dir);
+    io::RunDirectory dir(run_dir);
     if (!std::filesystem::exists(dir.config_path()))
       throw Error(run_dir.string() + ": holds no run to resume (no config.json); start a new run there");
     // Before anything is read to change: a second process must leave the run as it is.
@@ -198,12 +198,12 @@ class POET {
       jobs.push_back({&pair.agent, &pair.agent, pair.encoding, pair.terrain_seed, config_.training_steps_per_iteration,
                       Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::training),
                       Rng::stream(config_.seed, {std::uint64_t(iteration), pair.id}, Purpose::evaluation)});
-    const auto results = run_poet_jobs(executor_, jobs);
+    const auto results = exec::run_poet_jobs(executor_, jobs);
     for (std::size_t i = 0; i < active_.size(); ++i) active_[i].record_score(results[i].score, config_.transfer_window);
   }
 
   // --- Evaluation cells ----------------------------------------------------------------------
-  using Job = PoetJob<Env, Agent>;
+  using Job = exec::PoetJob<Env, Agent>;
   struct Cell {
     const Agent* agent;
     std::uint64_t agent_id;
@@ -222,7 +222,7 @@ class POET {
                       Rng::stream(config_.seed, {std::uint64_t(iteration), c.env_key, c.agent_id}, purpose)});
     std::vector<double> scores;
     scores.reserve(cells.size());
-    for (const auto& r : run_poet_jobs(executor_, jobs)) scores.push_back(r.score);
+    for (const auto& r : exec::run_poet_jobs(executor_, jobs)) scores.push_back(r.score);
     return scores;
   }
 
@@ -373,7 +373,7 @@ class POET {
              Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id}, Purpose::training),
              Rng::stream(config_.seed, {std::uint64_t(iteration), candidate.key, source.id, fine_tune},
                          Purpose::initial_agent)});
-    auto proposals = run_poet_jobs(executor_, jobs);
+    auto proposals = exec::run_poet_jobs(executor_, jobs);
     std::vector<double> scores;
     for (const auto& p : proposals) scores.push_back(p.score);
     const AdmissionDecision decision = admission(best_initial_agent(scores), config_.mc_lower, config_.mc_upper);
@@ -410,7 +410,7 @@ class POET {
           {&active_[s].agent, nullptr, active_[t].encoding, active_[t].terrain_seed, 1,
            Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id}, Purpose::training),
            Rng::stream(config_.seed, {std::uint64_t(iteration), active_[t].id, active_[s].id, 1}, Purpose::transfer)});
-    auto tuned = run_poet_jobs(executor_, jobs);
+    auto tuned = exec::run_poet_jobs(executor_, jobs);
     std::vector<double> tuned_scores;
     for (const auto& r : tuned) tuned_scores.push_back(r.score);
     const TransferRule rule =
@@ -440,12 +440,12 @@ class POET {
   }
 
   // --- Checkpoints ---------------------------------------------------------------------------
-  void write_checkpoint(const RunDirectory& dir) const {
+  void write_checkpoint(const io::RunDirectory& dir) const {
     const auto [state, agents] = checkpoint_contents(iteration_, next_id_, annecs_, active_, archive_);
     dir.write_checkpoint(iteration_ - 1, state, agents);
   }
 
-  void load_state(const RunDirectory::Checkpoint& checkpoint) {
+  void load_state(const io::RunDirectory::Checkpoint& checkpoint) {
     auto state = read_poet_state<Encoding>(checkpoint, template_agent_);
     iteration_ = state.iteration;
     next_id_ = state.next_id;
@@ -475,4 +475,4 @@ class POET {
   Mutation mutation_;
 };
 
-}  // namespace roel
+}  // namespace roel::poet

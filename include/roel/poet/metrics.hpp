@@ -18,7 +18,7 @@
 
 #include "roel/poet/reproduction.hpp"
 
-namespace roel {
+namespace roel::poet {
 
 /// "mc_lower", "mc_upper", or null for a score that passed.
 inline nlohmann::json mc_bound_json(const std::optional<McBound>& bound) {
@@ -164,4 +164,4 @@ nlohmann::json iteration_metrics(int iteration, const std::optional<Reproduction
   return line;
 }
 
-}  // namespace roel
+}  // namespace roel::poet

@@ -11,7 +11,7 @@
 #include <optional>
 #include <vector>
 
-namespace roel {
+namespace roel::poet {
 
 /// The minimal criterion (Brant & Stanley 2017): an environment is neither too hard nor too
 /// easy for an agent when its score lies in [lower, upper].
@@ -71,7 +71,7 @@ struct AdmissionDecision {
 };
 
 inline AdmissionDecision admission(const InitialAgentChoice& initial_agent, double mc_lower, double mc_upper) {
-  return {initial_agent, roel::refused_by(initial_agent.score, mc_lower, mc_upper)};
+  return {initial_agent, roel::poet::refused_by(initial_agent.score, mc_lower, mc_upper)};
 }
 
 /// How many of the oldest active pairs retire to the archive: those over capacity.
@@ -80,4 +80,4 @@ inline std::size_t retirements(std::size_t active, int capacity) {
   return active > kept ? active - kept : 0;
 }
 
-}  // namespace roel
+}  // namespace roel::poet

@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-namespace roel {
+namespace roel::poet {
 
 /// Which transfers may be adopted (PoetConfig::transfer_rule).
 enum class TransferRule {
@@ -83,4 +83,4 @@ inline std::vector<TransferDecision> transfer_decisions(const Eigen::MatrixXd& d
   return decisions;
 }
 
-}  // namespace roel
+}  // namespace roel::poet

@@ -20,6 +20,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/ranks.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/exec/lanes.hpp"
@@ -27,7 +28,6 @@
 #include "roel/nn/adam.hpp"
 #include "roel/nn/mlp.hpp"
 #include "roel/nn/mlp_io.hpp"
-#include "roel/poet/novelty.hpp"
 #include "roel/rl/episodes.hpp"
 
 namespace roel::rl {

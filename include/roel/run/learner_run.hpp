@@ -1,7 +1,7 @@
 #pragma once
 /// LearnerRun<Env, Agent> — the lifecycle of a run of one learner on one environment (the DADS
 /// and DADS-DR baselines; SAC): create, resume, train, metrics and checkpoints, in the same
-/// run-directory format as a POET run (poet/run_directory.hpp), so `RunDirectory` tools, the
+/// run-directory format as a POET run (io/run_directory.hpp), so `RunDirectory` tools, the
 /// checkpoint checks and the command's readers work on both.
 ///
 /// Training runs in chunks of `chunk` training steps. A chunk draws from its own stream
@@ -32,8 +32,8 @@
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
 #include "roel/io/directory_lock.hpp"
+#include "roel/io/run_directory.hpp"
 #include "roel/io/safetensors.hpp"
-#include "roel/poet/run_directory.hpp"
 
 namespace roel::run {
 
@@ -74,7 +74,7 @@ class LearnerRun {
                            nlohmann::json extra = nlohmann::json::object()) {
     config.validate();
     auto lock = std::make_shared<io::DirectoryLock>(dir);  // one writer per run directory
-    RunDirectory run(dir);
+    io::RunDirectory run(dir);
     if (!extra.is_object()) extra = nlohmann::json::object();
     extra["run"] = config.to_json();
     run.create(extra);
@@ -87,7 +87,7 @@ class LearnerRun {
   /// `steps` > 0 extends or shortens its length. `agent_template` must be built as the run's
   /// agent was (from its config.json).
   static LearnerRun resume(const std::filesystem::path& dir, Agent agent_template, int steps = 0) {
-    RunDirectory run(dir);
+    io::RunDirectory run(dir);
     if (!std::filesystem::exists(run.config_path()))
       throw Error(dir.string() + ": holds no run to resume (no config.json); start a new run there");
     // Before anything is read to change: a second process must leave the run as it is.
@@ -119,7 +119,7 @@ class LearnerRun {
   }
 
   const LearnerRunConfig& config() const noexcept { return config_; }
-  const RunDirectory& directory() const noexcept { return run_; }
+  const io::RunDirectory& directory() const noexcept { return run_; }
   int steps_done() const noexcept { return done_; }
   bool finished() const noexcept { return done_ >= config_.steps; }
   Agent& agent() noexcept { return agent_; }
@@ -173,7 +173,7 @@ class LearnerRun {
     nlohmann::json reports;
   };
 
-  LearnerRun(RunDirectory run, LearnerRunConfig config, Agent agent, int done, std::optional<Chunk> chunk = {})
+  LearnerRun(io::RunDirectory run, LearnerRunConfig config, Agent agent, int done, std::optional<Chunk> chunk = {})
       : run_(std::move(run)), config_(config), agent_(std::move(agent)), done_(done), chunk_(std::move(chunk)) {}
 
   void checkpoint(const nlohmann::json& state) const {
@@ -223,7 +223,7 @@ class LearnerRun {
       agent_.end_episode();
   }
 
-  RunDirectory run_;
+  io::RunDirectory run_;
   std::shared_ptr<io::DirectoryLock> lock_;  ///< from create()/resume() to the end of run()
   LearnerRunConfig config_;
   Agent agent_;

@@ -25,10 +25,10 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/io/run_directory.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/io/sha256sums.hpp"
 #include "roel/poet/checkpoint.hpp"
-#include "roel/poet/run_directory.hpp"
 
 namespace roel::run {
 
@@ -51,7 +51,7 @@ struct TrainedRun {
 
 /// Opens the run in `dir`; an Error names the directory and what it lacks.
 inline TrainedRun open_trained_run(const std::filesystem::path& dir) {
-  RunDirectory directory(dir);
+  io::RunDirectory directory(dir);
   if (!std::filesystem::exists(directory.config_path()))
     throw Error(dir.string() + ": not a run directory (no config.json)");
   const std::filesystem::path canonical = std::filesystem::weakly_canonical(dir);
@@ -86,7 +86,7 @@ inline TrainedRun open_trained_run(const std::filesystem::path& dir) {
 }
 
 /// The ids of the active pairs of a POET run's checkpoint, ascending.
-inline std::vector<std::uint64_t> active_pairs(const RunDirectory::Checkpoint& checkpoint) {
+inline std::vector<std::uint64_t> active_pairs(const io::RunDirectory::Checkpoint& checkpoint) {
   std::vector<std::uint64_t> ids;
   try {
     for (const auto& p : checkpoint.state.at("active")) ids.push_back(p.at("id").get<std::uint64_t>());
@@ -100,8 +100,8 @@ inline std::vector<std::uint64_t> active_pairs(const RunDirectory::Checkpoint& c
 /// The agent of pair `id` in a POET run's checkpoint, loaded into `agent` (freshly made with the
 /// run's settings).
 template <class Agent>
-Agent load_pair(const RunDirectory::Checkpoint& checkpoint, std::uint64_t id, Agent agent) {
-  agent.load(checkpoint.agents, agent_prefix(id));
+Agent load_pair(const io::RunDirectory::Checkpoint& checkpoint, std::uint64_t id, Agent agent) {
+  agent.load(checkpoint.agents, poet::agent_prefix(id));
   return agent;
 }
 
@@ -127,7 +127,7 @@ Agent load_agent(const TrainedRun& run, Agent agent, std::optional<std::uint64_t
     if (chosen_pair && run.exported_pair) *chosen_pair = *run.exported_pair;
     return agent;
   }
-  const auto checkpoint = RunDirectory(run.dir).read_latest_checkpoint();
+  const auto checkpoint = io::RunDirectory(run.dir).read_latest_checkpoint();
   if (!checkpoint) throw Error(run.dir.string() + ": no checkpoint yet (train longer)");
   if (run.kind == RunKind::learner) {
     if (pair) throw Error::invalid(run.dir.string(), "pair", *pair, "no pair: a single-learner run has one agent");

@@ -34,7 +34,7 @@
 #include "roel/io/sha256.hpp"
 #include "roel/version.hpp"
 
-namespace roel {
+namespace roel::io {
 
 class RunDirectory {
  public:
@@ -342,4 +342,4 @@ class RunDirectory {
   std::filesystem::path root_;
 };
 
-}  // namespace roel
+}  // namespace roel::io
