@@ -60,6 +60,7 @@ SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env
   // `rng` (drawn in episode order), its skill the schedule's at every step.
   struct Rollouts {
     const Policy& sac;
+    std::vector<Env>& envs;
     Rng& rng;
     Schedule& schedule;
     bool keep_observations;
@@ -91,25 +92,19 @@ SkillEpisodes rollout_skills(const Policy& sac, int episodes, MakeEnv&& make_env
       const auto e = static_cast<std::size_t>(step.copy);
       out.returns[e] += step.result.reward;
       ++out.lengths[e];
+      // An episode's position changes only when it steps, so its farthest point is read here.
+      if constexpr (CourseEnvironment<Env>) farthest[e] = std::max(farthest[e], envs[e].course_position());
       if (keep_observations)
         trace[e].insert(trace[e].end(), step.next_observation.data(), step.next_observation.data() + obs_dim);
     }
-  } rollouts{sac, rng, schedule, keep_observations};
+  } rollouts{sac, envs, rng, schedule, keep_observations};
   rollouts.out.returns.assign(static_cast<std::size_t>(episodes), 0.0);
   rollouts.out.lengths.assign(static_cast<std::size_t>(episodes), 0);
   rollouts.trace.resize(keep_observations ? static_cast<std::size_t>(episodes) : 0);
   rollouts.start.resize(static_cast<std::size_t>(episodes));
   rollouts.farthest.resize(static_cast<std::size_t>(episodes));
-  // The farthest point is read after every round: an episode's position only changes when it steps.
   rl::EpisodeBatch<Env> batch(std::move(copies), sac.skill_dim());
-  auto round = [&](bool begin) {
-    batch.round(rollouts, episodes, begin, max_steps);
-    if constexpr (CourseEnvironment<Env>)
-      for (int e = 0; e < episodes; ++e)
-        rollouts.farthest[e] = std::max(rollouts.farthest[e], envs[e].course_position());
-  };
-  round(true);
-  while (batch.any_running()) round(false);
+  rl::play_to_end(batch, rollouts, max_steps);
   SkillEpisodes out = std::move(rollouts.out);
   if constexpr (CourseEnvironment<Env>)
     for (int e = 0; e < episodes; ++e) {

@@ -265,19 +265,12 @@ class SacLearner {
     const bool running =
         collection_.streams.empty() && !collection_.batch.empty() && collection_.batch.state(0).running;
     if (running || journal_.pending) {
-      Vector skill = journal_.skill;
-      std::int64_t step = journal_.step;
-      double episode_return = journal_.episode_return;
-      if (running) {
-        skill = collection_.batch.skill(0);
-        step = collection_.batch.state(0).step;
-        episode_return = collection_.batch.state(0).episode_return;
-      }
+      const Vector& skill = journal_.skill;
       file.metadata[prefix + ".episode"] = nlohmann::json{
           {"reset_rng", to_json(journal_.reset_rng.state())},
           {"skill", std::vector<float>(skill.data(), skill.data() + skill.size())},
-          {"step", step},
-          {"return", episode_return}}.dump();
+          {"step", journal_.step},
+          {"return", journal_.episode_return}}.dump();
       const auto n = static_cast<std::int64_t>(journal_.actions.size()) / Env::action_dim;
       file.tensors.push_back({prefix + ".episode_actions", {n, Env::action_dim}, journal_.actions});
     }
@@ -422,9 +415,13 @@ class SacLearner {
             actions(r, i) = static_cast<float>(stream(copies[static_cast<std::size_t>(i)]).uniform(-1.0, 1.0));
     }
     void transition(const CopyStep& step) {
-      if (journaled())
-        learner.journal_.actions.insert(learner.journal_.actions.end(), step.action.data(),
-                                        step.action.data() + step.action.size());
+      if (journaled()) {  // the journal is the episode as far as it has run: a save writes it as is
+        auto& journal = learner.journal_;
+        journal.actions.insert(journal.actions.end(), step.action.data(), step.action.data() + step.action.size());
+        journal.skill = step.skill;
+        journal.step = learner.collection_.batch.state(step.copy).step;
+        journal.episode_return = learner.collection_.batch.state(step.copy).episode_return;
+      }
       learner.replay_.add(step.observation, step.skill, step.action, step.result.reward, step.next_observation,
                           step.result.terminated);
       ++learner.environment_steps_;
@@ -542,7 +539,8 @@ class SacLearner {
     }
   };
   /// The one-environment training episode as a checkpoint keeps it: the stream its reset drew
-  /// from and its actions since, so that a run checkpointed mid-episode continues it in a freshly
+  /// from, its actions since and where it stands (skill, step, return; kept current by every
+  /// step), so that a run checkpointed mid-episode continues it in a freshly
   /// built environment (replay_episode); `pending` once loaded, until rebuilt.
   struct Journal {
     Rng reset_rng;
