@@ -98,7 +98,7 @@ def _check_options(where, options):
 
 
 class BipedalWalker(_EnvBase):
-    """gym's BipedalWalker-v3 on POET's terrain encoding (roel::BipedalWalker), with Gymnasium's API.
+    """gym's BipedalWalker-v3 on POET's terrain encoding (roel::envs::BipedalWalker), with Gymnasium's API.
 
     encoding: a preset ("flat", "normal" = gym's walker, "hardcore", "out_of_sample"), a JSON text, a
     dict of encoding fields or a roel.Encoding. seed: the terrain seed; the terrain is fixed per
