@@ -107,3 +107,10 @@ else()
   set_tests_properties(format PROPERTIES WILL_FAIL TRUE)
 endif()
 set_tests_properties(format PROPERTIES LABELS "style" TIMEOUT 120)
+
+# Every folder of include/roel is its namespace (core/ and the top-level headers: roel) and the
+# folders include one another without a cycle (docs/architecture.md, "Areas"); tests/layout.py
+# prints each violation with its file and line.
+find_program(ROEL_LAYOUT_PYTHON NAMES python3 REQUIRED)
+add_test(NAME layout COMMAND ${ROEL_LAYOUT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layout.py ${PROJECT_SOURCE_DIR}/include/roel)
+set_tests_properties(layout PROPERTIES LABELS "style" TIMEOUT 60)
