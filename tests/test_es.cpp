@@ -36,8 +36,8 @@ TEST_CASE("ES improves a PointMass policy's score towards the goal") {
   config.learning_rate = 0.05;
   config.learning_rate_min = 0.01;
   roel::Rng init(1);
-  roel::rl::EsLearner<roel::PointMass> es(config, init);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng eval(2);
   const double before = es.score(env, eval);
   roel::Rng train(3);
@@ -57,8 +57,8 @@ TEST_CASE("an ES step gives the same bits on 1 and 3 lanes (mirrored pairs as ta
     roel::exec::LanePool pool(lanes);
     const roel::exec::LaneScope scope(&pool);
     roel::Rng init(1), rng(2);
-    roel::rl::EsLearner<roel::PointMass> es(config, init);
-    roel::PointMass env(roel::PointMassEncoding{}, 0);
+    roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+    roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
     for (int s = 0; s < 3; ++s) es.train_step(env, rng);
     return roel::Vector(es.policy().parameters());
   };
@@ -70,15 +70,15 @@ TEST_CASE("EsLearner save then load restores the learner exactly") {
   roel::rl::EsConfig config;
   config.perturbation_pairs = 4;
   roel::Rng init(1);
-  roel::rl::EsLearner<roel::PointMass> es(config, init);
-  roel::PointMass env(roel::PointMassEncoding{}, 0);
+  roel::rl::EsLearner<roel::envs::PointMass> es(config, init);
+  roel::envs::PointMass env(roel::envs::PointMassEncoding{}, 0);
   roel::Rng rng(2);
   es.train_step(env, rng);
   roel::io::TensorFile file;
   es.save(file, "pair3");
   const auto bytes = roel::io::serialize_safetensors(file);
   roel::Rng other(9);
-  roel::rl::EsLearner<roel::PointMass> back(config, other);
+  roel::rl::EsLearner<roel::envs::PointMass> back(config, other);
   back.load(roel::io::parse_safetensors(bytes, "mem"), "pair3");
   CHECK(back.policy().parameters() == es.policy().parameters());
   CHECK(back.sigma() == es.sigma());
@@ -105,7 +105,7 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   es.perturbation_pairs = 8;
   es.evaluation_episodes = 2;
   roel::Rng init(1);
-  roel::PoetConfig config;
+  roel::poet::PoetConfig config;
   config.iterations = 4;
   config.reproduce_every = 2;
   config.transfer_every = 2;
@@ -113,10 +113,11 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   config.reproduction_threshold = -100;
   config.mc_lower = -60;
   config.mc_upper = 100;
-  roel::ThreadExecutor threads(2);
-  const roel::rl::EsLearner<roel::PointMass> first(es, init);
-  roel::POET<roel::PointMass, roel::rl::EsLearner<roel::PointMass>, roel::EncodingDistance, roel::ThreadExecutor> poet(
-      config, roel::PointMassEncoding{}, first, threads);
+  roel::exec::ThreadExecutor threads(2);
+  const roel::rl::EsLearner<roel::envs::PointMass> first(es, init);
+  roel::poet::POET<roel::envs::PointMass, roel::rl::EsLearner<roel::envs::PointMass>, roel::poet::EncodingDistance,
+                   roel::exec::ThreadExecutor>
+      poet(config, roel::envs::PointMassEncoding{}, first, threads);
   const auto dir = roel::testing::scratch_dir("test_es_original_poet", "");
   poet.run(dir);
   CHECK(poet.iteration() == 4);
@@ -127,7 +128,7 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
   // Every reproduction decision against the test's own reading of the rules: the minimal
   // criterion on each candidate's parent score and each admitted child's score, the bound that
   // refused, most novel first, at most max_admitted.
-  const auto lines = roel::RunDirectory(dir).read_metrics();
+  const auto lines = roel::io::RunDirectory(dir).read_metrics();
   REQUIRE(lines.size() == 4);
   auto in_mc = [&](double score) { return score >= config.mc_lower && score <= config.mc_upper; };
   auto bound = [&](double score) -> nlohmann::json {

@@ -25,7 +25,7 @@
 
 #include <roel/envs/terrain_generation.hpp>
 #include <roel/io/atomic_file.hpp>
-#include <roel/poet/run_directory.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/render/svg.hpp>
 #include <roel/render/walker.hpp>
 #ifdef ROEL_HAVE_CAIRO
@@ -68,7 +68,7 @@ class ReportCommand {
       dir =
           std::filesystem::exists(dir / "roel" / "run" / "config.json") ? dir / "roel" / "run" : dir / "roel" / "final";
     }
-    if (!std::filesystem::exists(RunDirectory(dir).config_path()))
+    if (!std::filesystem::exists(io::RunDirectory(dir).config_path()))
       throw Error(dir.string() + ": not a run directory (no config.json); train one with `roel train` or `roel dads`");
     std::filesystem::create_directories(out / "img");
     const std::string page = write_report(dir, out, figure_dirs);
@@ -81,7 +81,7 @@ class ReportCommand {
   /// The page of the run in `dir`, its pictures written into `out`/img.
   std::string write_report(const std::filesystem::path& dir, const std::filesystem::path& out,
                            const std::vector<std::filesystem::path>& figure_dirs) const {
-    RunDirectory run(dir);
+    io::RunDirectory run(dir);
     const nlohmann::json config = run.read_config();
     const std::vector<nlohmann::json> lines = run.read_metrics();
     const std::string command = config.value("command", std::string());
@@ -96,7 +96,7 @@ class ReportCommand {
 
     // The latest checkpoint: pairs' encodings and terrain seeds, and the agents. A run still
     // going may replace it while it is read; the page then says so and shows the rest.
-    std::optional<RunDirectory::Checkpoint> checkpoint;
+    std::optional<io::RunDirectory::Checkpoint> checkpoint;
     std::string checkpoint_note;
     try {
       if (!std::filesystem::exists(dir / evaluation_weights_file)) checkpoint = run.read_latest_checkpoint();
@@ -135,7 +135,7 @@ class ReportCommand {
   // ---- The tree of environments --------------------------------------------------------
 
   std::string tree_section(const std::filesystem::path& out, const std::vector<nlohmann::json>& lines,
-                           const std::optional<RunDirectory::Checkpoint>& checkpoint) const {
+                           const std::optional<io::RunDirectory::Checkpoint>& checkpoint) const {
     const nlohmann::json history = poet_history(lines);
     // Encodings and terrain seeds: every pair logged in metrics.jsonl, then the checkpoint's
     // active and archived pairs (which also hold the terrain seeds).
@@ -180,7 +180,7 @@ class ReportCommand {
       s << "</div>\n<div class=\"env-name\"><code>" << escaped(n.at("name").get<std::string>()) << "</code></div>\n";
       if (encoding.count(id)) {
         const std::string picture = "img/env_" + std::to_string(id) + ".svg";
-        write_terrain_thumbnail(TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0,
+        write_terrain_thumbnail(envs::TerrainEncoding::from_json_object(encoding[id]), seed.count(id) ? seed[id] : 0,
                                 out / picture);
         s << "<img class=\"terrain\" src=\"" << picture << "\" alt=\"terrain of pair " << id << "\">\n"
           << "<details><summary>encoding</summary><pre>" << escaped(encoding[id].dump(1)) << "</pre></details>\n";
@@ -199,9 +199,9 @@ class ReportCommand {
   }
 
   /// The whole course of (encoding, seed), start to finish, as a small SVG.
-  static void write_terrain_thumbnail(const TerrainEncoding& encoding, std::uint64_t seed,
+  static void write_terrain_thumbnail(const envs::TerrainEncoding& encoding, std::uint64_t seed,
                                       const std::filesystem::path& path) {
-    const Terrain terrain = generate_terrain(encoding, seed);
+    const envs::Terrain terrain = envs::generate_terrain(encoding, seed);
     render::Frame frame;
     frame.viewport = render::walker_course_viewport(terrain, 480, 60);
     frame.background = render::WalkerPalette{}.sky;
@@ -323,8 +323,9 @@ class ReportCommand {
   // ---- Skills ---------------------------------------------------------------------------
 
   std::string skills_section(const std::filesystem::path& dir, const std::filesystem::path& out,
-                             const nlohmann::json& config, const std::optional<RunDirectory::Checkpoint>& checkpoint,
-                             const std::string& note, bool no_skills) const {
+                             const nlohmann::json& config,
+                             const std::optional<io::RunDirectory::Checkpoint>& checkpoint, const std::string& note,
+                             bool no_skills) const {
     std::ostringstream s;
     s << "<section id=\"skills\">\n<h2>Skills</h2>\n";
     if (no_skills) return s.str() + "<p>Original POET's ES agents have no skills.</p>\n</section>\n";
@@ -338,22 +339,23 @@ class ReportCommand {
     struct Shown {
       std::string name;
       WalkerAgent agent;
-      TerrainEncoding encoding;
+      envs::TerrainEncoding encoding;
       std::uint64_t terrain_seed;
     };
     std::vector<Shown> shown;
     if (exported || run.label != "ROEL") {
       std::uint64_t pair = 0;
       WalkerAgent agent = load_agent(run, std::nullopt, &pair);
-      TerrainEncoding encoding = config.contains("encoding") ? TerrainEncoding::from_json_object(config.at("encoding"))
-                                                             : TerrainEncoding::normal();
+      envs::TerrainEncoding encoding = config.contains("encoding")
+                                           ? envs::TerrainEncoding::from_json_object(config.at("encoding"))
+                                           : envs::TerrainEncoding::normal();
       shown.push_back(
           {run.label == "ROEL" ? "pair " + std::to_string(pair) : run.label, std::move(agent), encoding, 1});
     } else {
       for (const auto& p : checkpoint->state.at("active")) {
         const auto id = p.at("id").get<std::uint64_t>();
         shown.push_back({"pair " + std::to_string(id), load_pair_agent(run, *checkpoint, id),
-                         TerrainEncoding::from_json_object(p.at("encoding")),
+                         envs::TerrainEncoding::from_json_object(p.at("encoding")),
                          p.value("terrain_seed", std::uint64_t{0})});
       }
     }

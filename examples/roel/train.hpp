@@ -66,7 +66,7 @@ class TrainCommand {
     if (executor_ == "mpi") return run_mpi();
     if (executor_ != "threads")
       throw Error::invalid("roel train", "executor", executor_, "'threads' (this machine) or 'mpi' (under mpiexec)");
-    ThreadExecutor executor(threads_);
+    exec::ThreadExecutor executor(threads_);
     return train(executor, resolve(), on_iteration);
   }
 
@@ -77,14 +77,15 @@ class TrainCommand {
   struct Resolved {
     std::string learner = "dads";
     DadsSettings dads;
-    TerrainMutation terrain;
+    envs::TerrainMutation terrain;
     std::uint64_t seed = 0;
     nlohmann::json to_json() const {
       return {{"learner", learner}, {"dads", dads.to_json()}, {"terrain", terrain.to_json()}, {"seed", seed}};
     }
     static Resolved from_json(const nlohmann::json& j) {
       return {j.at("learner").get<std::string>(), DadsSettings::from_json(j.at("dads"), "settings from rank 0"),
-              TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"), j.at("seed").get<std::uint64_t>()};
+              envs::TerrainMutation::from_json(j.at("terrain"), "settings from rank 0"),
+              j.at("seed").get<std::uint64_t>()};
     }
   };
 
@@ -94,12 +95,12 @@ class TrainCommand {
       return {learner_, dads_, terrain_, poet_.seed};
     }
     const std::filesystem::path dir(run_dir_);
-    const auto config = RunDirectory(dir).read_config();
+    const auto config = io::RunDirectory(dir).read_config();
     const std::string where = (dir / "config.json").string();
     Resolved r;
     r.learner = config.value("learner", std::string("dads"));
     if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
-    if (config.contains("terrain")) r.terrain = TerrainMutation::from_json(config.at("terrain"), where);
+    if (config.contains("terrain")) r.terrain = envs::TerrainMutation::from_json(config.at("terrain"), where);
     r.seed = config.at("poet").value("seed", std::uint64_t{0});
     return r;
   }
@@ -109,11 +110,11 @@ class TrainCommand {
     const auto start = std::chrono::steady_clock::now();
     const std::filesystem::path dir(run_dir_);
     if (settings.learner == "dads") {
-      auto agent = settings.dads.make_learner<BipedalWalker>(settings.seed);
+      auto agent = settings.dads.make_learner<envs::BipedalWalker>(settings.seed);
       auto poet = resume_ ? ROEL<Executor>::resume(dir, agent, executor, extend_iterations())
-                          : ROEL<Executor>(checked(poet_), TerrainEncoding::flat(), agent, executor);
-      const TerrainMutation terrain = settings.terrain;
-      poet.set_mutation([terrain](const TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
+                          : ROEL<Executor>(checked(poet_), envs::TerrainEncoding::flat(), agent, executor);
+      const envs::TerrainMutation terrain = settings.terrain;
+      poet.set_mutation([terrain](const envs::TerrainEncoding& e, Rng& rng) { return e.mutate(rng, terrain); });
       announce("ROEL (POET + DADS)", poet.config(), poet.iteration(), executor);
       poet.run(dir,
                {{"command", "train"},
@@ -123,10 +124,10 @@ class TrainCommand {
                iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
     } else {
-      PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
+      poet::PoetConfig c = resume_ ? poet_ : original_poet_with_overrides();
       auto agent = es_learner(settings.seed);
       auto poet = resume_ ? OriginalPOET<Executor>::resume(dir, agent, executor, extend_iterations())
-                          : OriginalPOET<Executor>(checked(c), TerrainEncoding::flat(), agent, executor);
+                          : OriginalPOET<Executor>(checked(c), envs::TerrainEncoding::flat(), agent, executor);
       announce("original POET (ES)", poet.config(), poet.iteration(), executor);
       poet.run(dir, {{"command", "train"}, {"learner", "es"}}, iteration_callback(poet, on_iteration));
       summary(poet, dir, start);
@@ -143,9 +144,9 @@ class TrainCommand {
         [&poet, callback](const nlohmann::json& line) { callback(line, poet.iteration(), poet.config().iterations); };
   }
 
-  static rl::EsLearner<BipedalWalker> es_learner(std::uint64_t seed) {
+  static rl::EsLearner<envs::BipedalWalker> es_learner(std::uint64_t seed) {
     Rng init = Rng::stream(seed, {0}, Purpose::initialization);
-    return rl::EsLearner<BipedalWalker>(rl::EsConfig{}, init);
+    return rl::EsLearner<envs::BipedalWalker>(rl::EsConfig{}, init);
   }
 
   /// Under mpiexec: rank 0 resolves the settings and sends them to every rank (so all build the
@@ -153,13 +154,13 @@ class TrainCommand {
   /// runs the loop; the other ranks serve jobs.
   int run_mpi() {
 #ifdef ROEL_HAVE_MPI
-    MpiExecutorConfig options;
+    exec::MpiExecutorConfig options;
     options.coordinator_runs_jobs = !coordinator_only_;
     options.lanes_per_rank = lanes_per_rank_;
     options.job_timeout_seconds = job_timeout_;
     if (lanes_per_rank_ == 0) throw Error::invalid("roel train", "lanes-per-rank", 0, "at least 1");
     if (!(job_timeout_ >= 0)) throw Error::invalid("roel train", "job-timeout", job_timeout_, "seconds ≥ 0 (0: none)");
-    MpiExecutor executor(options);
+    exec::MpiExecutor executor(options);
     std::string shared;
     if (executor.is_coordinator()) {
       try {
@@ -174,9 +175,9 @@ class TrainCommand {
     const Resolved settings = Resolved::from_json(message);
     if (!executor.is_coordinator()) {
       if (settings.learner == "dads")
-        executor.serve<BipedalWalker>(settings.dads.make_learner<BipedalWalker>(settings.seed));
+        executor.serve<envs::BipedalWalker>(settings.dads.make_learner<envs::BipedalWalker>(settings.seed));
       else
-        executor.serve<BipedalWalker>(es_learner(settings.seed));
+        executor.serve<envs::BipedalWalker>(es_learner(settings.seed));
       return 0;
     }
     train(executor, settings);
@@ -196,17 +197,17 @@ class TrainCommand {
 
   int extend_iterations() const { return app_->count("--poet.iterations") > 0 ? poet_.iterations : 0; }
 
-  static PoetConfig checked(const PoetConfig& c) {
+  static poet::PoetConfig checked(const poet::PoetConfig& c) {
     c.validate("roel train settings");
     return c;
   }
 
   // Original POET's thresholds are on extrinsic return (poet.md); options given explicitly
   // (flag or config file) still override them.
-  PoetConfig original_poet_with_overrides() const {
-    PoetConfig c = PoetConfig::original_poet();
+  poet::PoetConfig original_poet_with_overrides() const {
+    poet::PoetConfig c = poet::PoetConfig::original_poet();
     c.seed = poet_.seed;
-    PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
+    poet::PoetConfig::for_each_setting([&](const char* key, auto member, const char*) {
       if (std::string_view(key) == "seed") return;  // --seed, taken above
       if (app_->count(std::string("--poet.") + key) > 0) c.*member = poet_.*member;
     });
@@ -214,17 +215,17 @@ class TrainCommand {
   }
 
   template <class Executor>
-  void announce(const char* what, const PoetConfig& c, int iteration, const Executor& executor) const {
+  void announce(const char* what, const poet::PoetConfig& c, int iteration, const Executor& executor) const {
     std::printf("%s on BipedalWalker: %s iteration %d of %d, %d training steps per pair, %s\n", what,
                 resume_ ? "resuming at" : "starting at", iteration, c.iterations, c.training_steps_per_iteration,
                 where_jobs_run(executor).c_str());
     std::fflush(stdout);
   }
-  static std::string where_jobs_run(const ThreadExecutor& e) {
+  static std::string where_jobs_run(const exec::ThreadExecutor& e) {
     return std::to_string(e.workers()) + " threads (a batch of fewer jobs shares them as lanes)";
   }
 #ifdef ROEL_HAVE_MPI
-  std::string where_jobs_run(const MpiExecutor& e) const {
+  std::string where_jobs_run(const exec::MpiExecutor& e) const {
     return std::to_string(e.ranks()) + " MPI ranks (" + std::to_string(e.workers()) + " running jobs, " +
            std::to_string(lanes_per_rank_) + " lanes each)";
   }
@@ -243,9 +244,9 @@ class TrainCommand {
   }
 
   CLI::App* app_ = nullptr;
-  PoetConfig poet_;
+  poet::PoetConfig poet_;
   DadsSettings dads_;
-  TerrainMutation terrain_;
+  envs::TerrainMutation terrain_;
   std::string run_dir_ = "runs/roel";
   std::string learner_ = "dads";
   bool resume_ = false;

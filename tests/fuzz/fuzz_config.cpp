@@ -34,12 +34,12 @@ void refused_or_loaded(Read read) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   refused_or_loaded([&] {
-    const auto e = roel::TerrainEncoding::from_json(text);
-    if (!(roel::TerrainEncoding::from_json(e.to_json()) == e)) fail("TerrainEncoding does not round-trip");
+    const auto e = roel::envs::TerrainEncoding::from_json(text);
+    if (!(roel::envs::TerrainEncoding::from_json(e.to_json()) == e)) fail("TerrainEncoding does not round-trip");
   });
   refused_or_loaded([&] {
-    const auto e = roel::PointMassEncoding::from_json(text);
-    if (!(roel::PointMassEncoding::from_json(e.to_json()) == e)) fail("PointMassEncoding does not round-trip");
+    const auto e = roel::envs::PointMassEncoding::from_json(text);
+    if (!(roel::envs::PointMassEncoding::from_json(e.to_json()) == e)) fail("PointMassEncoding does not round-trip");
   });
   nlohmann::json j;
   try {
@@ -48,8 +48,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;  // the config readers take parsed JSON; their callers report parse errors
   }
   refused_or_loaded([&] {
-    const auto c = roel::PoetConfig::from_json(j, "fuzz.json");
-    if (!(roel::PoetConfig::from_json(c.to_json(), "round trip") == c)) fail("PoetConfig does not round-trip");
+    const auto c = roel::poet::PoetConfig::from_json(j, "fuzz.json");
+    if (!(roel::poet::PoetConfig::from_json(c.to_json(), "round trip") == c)) fail("PoetConfig does not round-trip");
     if (!std::isfinite(c.mc_lower) || !std::isfinite(c.mc_upper)) fail("PoetConfig accepted a non-finite bound");
   });
   refused_or_loaded([&] {
