@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Learning unchanged in bf16 (issue 16): DADS on the walker for STEPS training steps with seeds
+# Does bf16 learn as fp32 does (issue 16)? DADS on the walker for STEPS training steps with seeds
 # 1, 2, 3 in fp32 and in bf16, then the intrinsic-reward curve of each (metrics.jsonl, one line
 # per chunk of CHUNK steps) into docs/precision_curves.tsv and a table in docs/benchmarks.md
 # (between the "precision-curves" markers): is each bf16 curve inside the fp32 seeds' spread,
