@@ -76,7 +76,7 @@ def sac_runs():
                 with open(os.path.join(d, "evaluation.json")) as f:
                     evaluation = json.load(f)
                 with open(os.path.join(d, "curve.csv")) as f:
-                    curve = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+                    curve = [{k: float(v) if v else math.nan for k, v in row.items()} for row in csv.DictReader(f)]
                 runs.setdefault((kind, terrain), []).append((seed, evaluation, curve))
     return runs
 
@@ -99,7 +99,9 @@ def sac_table(runs):
                     m, _ = mean_sd(reached)
                     cells.append(f"{m / 1000:.0f}k ({len(reached)} of {len(done)})")
             final = [e["final"]["mean_return"] for _, e, _ in done]
-            final_cell = "" if not final else "{:.1f} ± {:.1f}".format(*mean_sd(final))
+            # One seed has no spread to show: its return and the count, not "± 0.0".
+            final_cell = ("" if not final else f"{final[0]:.1f} (one seed)" if len(final) == 1
+                          else "{:.1f} ± {:.1f}".format(*mean_sd(final)))
             rows.append(f"| {terrain} | {label} | {len(done)} of {len(seeds)} | " + " | ".join(cells) +
                         f" | {final_cell} |")
     return "\n".join(rows)
@@ -140,7 +142,7 @@ def curve_figures(runs):
             c = colors[kind]
             plots.append(f"'{tsv}' index {i} using 1:($2-$3):($2+$3) with filledcurves fs transparent solid 0.2 "
                          f"lc rgb '{c}' notitle")
-            plots.append(f"'{tsv}' index {i} using 1:2 with lines lw 2 lc rgb '{c}' title '{kinds[kind]} ({n} seeds)'")
+            plots.append(f"'{tsv}' index {i} using 1:2 with lines lw 2 lc rgb '{c}' title '{kinds[kind]} ({n} seed{'s' if n != 1 else ''})'")
         plots.append("300 with lines dt 2 lc rgb '#e6550d' title 'return 300'")
         script = "\n".join([
             "set terminal pngcairo size 900,500 font 'Sans,10'", f"set output '{png}'", "set key bottom right",
