@@ -142,7 +142,8 @@ def curve_figures(runs):
             c = colors[kind]
             plots.append(f"'{tsv}' index {i} using 1:($2-$3):($2+$3) with filledcurves fs transparent solid 0.2 "
                          f"lc rgb '{c}' notitle")
-            plots.append(f"'{tsv}' index {i} using 1:2 with lines lw 2 lc rgb '{c}' title '{kinds[kind]} ({n} seed{'s' if n != 1 else ''})'")
+            seeds = f"{n} seed" + ("s" if n != 1 else "")
+            plots.append(f"'{tsv}' index {i} using 1:2 with lines lw 2 lc rgb '{c}' title '{kinds[kind]} ({seeds})'")
         plots.append("300 with lines dt 2 lc rgb '#e6550d' title 'return 300'")
         script = "\n".join([
             "set terminal pngcairo size 900,500 font 'Sans,10'", f"set output '{png}'", "set key bottom right",

@@ -94,9 +94,6 @@ class EpisodeBatch {
   bool plays_on(const Env& env) const noexcept { return !environments_.empty() && environments_.front() == &env; }
 
   const EpisodeState& state(int c) const { return states_[static_cast<std::size_t>(c)]; }
-  /// The skill copy c acts with.
-  auto skill(int c) { return skills_.col(c); }
-  auto skill(int c) const { return skills_.col(c); }
   bool any_running() const noexcept {
     return std::any_of(states_.begin(), states_.end(), [](const EpisodeState& s) { return s.running; });
   }
