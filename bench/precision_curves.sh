@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Does bf16 learn as fp32 does (issue 16)? DADS on the walker for STEPS training steps with seeds
-# 1, 2, 3 in fp32 and in bf16, then the intrinsic-reward curve of each (metrics.jsonl, one line
-# per chunk of CHUNK steps) into docs/precision_curves.tsv and a table in docs/benchmarks.md
-# (between the "precision-curves" markers): is each bf16 curve inside the fp32 seeds' spread,
-# and do the two precisions' runs differ by more than seeds do (a permutation test)?
+# 1, 2, 3 in fp32, in bf16, and in each half of bf16 (bf16 in SAC's actor and critics alone:
+# --dads.dynamics_precision fp32; in the skill dynamics and eq. 3 alone: --dads.dynamics_precision
+# bf16), then the intrinsic-reward curve of each (metrics.jsonl, one line per chunk of CHUNK
+# steps) into docs/precision_curves.tsv and tables in docs/benchmarks.md (between the
+# "precision-curves" markers): is each bf16 curve inside the fp32 seeds' spread, and do a mode's
+# runs differ from fp32's by more than seeds do (a permutation test)?
 #
 #   bench/precision_curves.sh [STEPS=300] [CHUNK=25]     (ROEL=path/to/roel, default build/)
 #
@@ -15,14 +17,20 @@ steps=${1:-300}
 chunk=${2:-25}
 roel=${ROEL:-build/examples/roel}
 out=${ROEL_CURVES_DIR:-$(mktemp -d)}
-runs=("fp32 1" "fp32 2" "fp32 3" "bf16 1" "bf16 2" "bf16 3")
-for r in "${runs[@]}"; do
-  read -r precision seed <<<"$r"
-  dir="$out/${precision}_seed$seed"
-  echo "precision_curves: $precision seed $seed → $dir" >&2
-  if [[ -d "$dir" ]]; then resume=(--resume); else resume=(); fi
-  "$roel" dads --run-dir "$dir" --steps "$steps" --checkpoint-every "$chunk" --seed "$seed" \
-    --threads 1 --dads.precision "$precision" "${resume[@]}" >/dev/null
+# mode: the precision of the actor and critics, and of the skill dynamics and eq. 3
+declare -A sac_precision=([fp32]=fp32 [bf16]=bf16 [sac_bf16]=bf16 [dynamics_bf16]=fp32)
+declare -A dynamics_precision=([fp32]=fp32 [bf16]=bf16 [sac_bf16]=fp32 [dynamics_bf16]=bf16)
+for mode in fp32 bf16 sac_bf16 dynamics_bf16; do
+  for seed in 1 2 3; do
+    dir="$out/${mode}_seed$seed"
+    echo "precision_curves: $mode seed $seed → $dir" >&2
+    if [[ -d "$dir" ]]; then resume=(--resume); else resume=(); fi
+    # fp32 and bf16 set precision alone: dynamics_precision unset follows it.
+    split=()
+    [[ $mode == *_bf16 ]] && split=(--dads.dynamics_precision "${dynamics_precision[$mode]}")
+    "$roel" dads --run-dir "$dir" --steps "$steps" --checkpoint-every "$chunk" --seed "$seed" \
+      --threads 1 --dads.precision "${sac_precision[$mode]}" "${split[@]}" "${resume[@]}" >/dev/null
+  done
 done
 /usr/bin/python3 - "$out" docs/precision_curves.tsv docs/benchmarks.md "$steps" "$chunk" <<'EOF'
 import itertools, json, os, statistics, sys
@@ -39,45 +47,60 @@ def curve(name):
                 points[j["steps_done"]] = j["intrinsic_reward"]
     return points
 seeds = (1, 2, 3)
-fp32 = [curve(f"fp32_seed{s}") for s in seeds]
-bf16 = [curve(f"bf16_seed{s}") for s in seeds]
-at = sorted(set.intersection(*(set(c) for c in fp32 + bf16)))
-# Per point: is each bf16 run inside the fp32 runs' range?
-inside = [sum(min(c[s] for c in fp32) <= b[s] <= max(c[s] for c in fp32) for s in at) for b in bf16]
-# Per run: the mean intrinsic reward over the points (the curve's height). Exact permutation
-# test over the 20 ways to split the six runs into two groups of three: how often is the
-# difference of the group means at least the observed one (two-sided)?
-height = [statistics.fmean(c[s] for s in at) for c in fp32 + bf16]
-observed = statistics.fmean(height[3:]) - statistics.fmean(height[:3])
+modes = {  # mode: (actor and critics, skill dynamics and eq. 3)
+    "fp32": ("fp32", "fp32"), "bf16": ("bf16", "bf16"),
+    "sac_bf16": ("bf16", "fp32"), "dynamics_bf16": ("fp32", "bf16")}
+curves = {m: [curve(f"{m}_seed{s}") for s in seeds] for m in modes}
+at = sorted(set.intersection(*(set(c) for m in modes for c in curves[m])))
+fp32 = curves["fp32"]
+# Per run: the mean intrinsic reward over the points (the curve's height), and how many of its
+# points lie inside the fp32 runs' range.
+height = {m: [statistics.fmean(c[s] for s in at) for c in curves[m]] for m in modes}
+inside = {m: [sum(min(f[s] for f in fp32) <= c[s] <= max(f[s] for f in fp32) for s in at) for c in curves[m]]
+          for m in modes}
+# Exact permutation test of a mode against fp32 over the 20 ways to split the six runs into two
+# groups of three: how often is the difference of the group means at least the observed one
+# (two-sided)?
 splits = list(itertools.combinations(range(6), 3))
-def difference(group):
-    rest = [height[i] for i in range(6) if i not in group]
-    return statistics.fmean(rest) - statistics.fmean(height[i] for i in group)
-extreme = sum(abs(difference(g)) >= abs(observed) - 1e-12 for g in splits)
+def permutation(mode):
+    h = height["fp32"] + height[mode]
+    observed = statistics.fmean(height[mode]) - statistics.fmean(height["fp32"])
+    def difference(group):
+        return statistics.fmean(h[i] for i in range(6) if i not in group) - statistics.fmean(h[i] for i in group)
+    return observed, sum(abs(difference(g)) >= abs(observed) - 1e-12 for g in splits)
 with open(tsv_path, "w") as f:
-    f.write("# step\t" + "\t".join(f"{p}_seed{s}" for p in ("fp32", "bf16") for s in seeds) + "\n")
+    f.write("# step\t" + "\t".join(f"{m}_seed{s}" for m in modes for s in seeds) + "\n")
     for s in at:
-        f.write(f"{s}\t" + "\t".join(f"{c[s]:.4f}" for c in fp32 + bf16) + "\n")
+        f.write(f"{s}\t" + "\t".join(f"{c[s]:.4f}" for m in modes for c in curves[m]) + "\n")
 lines = [f"Generated by `bench/precision_curves.sh {steps} {chunk}`: intrinsic reward per step (eq. 3) of the "
-         f"DADS walker run, per chunk of {chunk} steps, seeds 1–3 in each precision "
+         f"DADS walker run, per chunk of {chunk} steps, seeds 1–3 in each mode "
          "(data: docs/precision_curves.tsv).", "",
          "| DADS steps | fp32 seed 1 | fp32 seed 2 | fp32 seed 3 | bf16 seed 1 | bf16 seed 2 | bf16 seed 3 "
          "| fp32 mean ± SD | bf16 mean ± SD |",
          "|---|---|---|---|---|---|---|---|---|"]
 for s in at:
-    a, b = [c[s] for c in fp32], [c[s] for c in bf16]
+    a, b = [c[s] for c in fp32], [c[s] for c in curves["bf16"]]
     lines.append(f"| {s} | " + " | ".join(f"{v:.3f}" for v in a + b) +
                  f" | {statistics.fmean(a):.3f} ± {statistics.stdev(a):.3f}"
                  f" | {statistics.fmean(b):.3f} ± {statistics.stdev(b):.3f} |")
-lines += ["",
-          "| per run | fp32 seed 1 | fp32 seed 2 | fp32 seed 3 | bf16 seed 1 | bf16 seed 2 | bf16 seed 3 |",
-          "|---|---|---|---|---|---|---|",
-          "| mean over the points (the curve's height) | " + " | ".join(f"{h:.3f}" for h in height) + " |",
-          f"| points inside the fp32 seeds' range (of {len(at)}) | | | | " + " | ".join(map(str, inside)) + " |",
-          "",
-          f"bf16 − fp32, mean height: {observed:+.3f}; of the {len(splits)} ways to split the six runs into "
-          f"two threes, {extreme} differ at least as much (two-sided permutation p = {extreme}/{len(splits)} "
-          f"= {extreme / len(splits):.2f})."]
+lines += ["", f"Per run: the curve's height (mean over its {len(at)} points), how many of its points lie inside the "
+          "fp32 seeds' range, and the two-sided permutation test of the mode's three heights against fp32's "
+          f"(of the {len(splits)} ways to split the six runs into two threes, how many differ at least as much).", "",
+          "| mode | actor, critics | skill dynamics, eq. 3 | height seed 1 | seed 2 | seed 3 | mean height "
+          f"| points inside fp32's range (of {len(at)}) | mean − fp32's | permutation p |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+summary = []
+for m, (sac, dyn) in modes.items():
+    row = f"| {m} | {sac} | {dyn} | " + " | ".join(f"{v:.3f}" for v in height[m]) + \
+          f" | {statistics.fmean(height[m]):.3f} | "
+    if m == "fp32":
+        row += "| | |"
+    else:
+        observed, extreme = permutation(m)
+        row += " / ".join(map(str, inside[m])) + \
+               f" | {observed:+.3f} | {extreme}/{len(splits)} = {extreme / len(splits):.2f} |"
+        summary.append(f"{m} {observed:+.3f} p={extreme}/{len(splits)}")
+    lines.append(row)
 begin, end = "<!-- precision-curves:begin -->", "<!-- precision-curves:end -->"
 doc = open(doc_path).read()
 if begin not in doc:
@@ -87,6 +110,5 @@ _, tail = rest.split(end, 1)
 with open(doc_path + ".tmp", "w") as f:
     f.write(head + begin + "\n" + "\n".join(lines) + "\n" + end + tail)
 os.replace(doc_path + ".tmp", doc_path)
-print(f"precision_curves: bf16 - fp32 mean height {observed:+.3f}, permutation p = {extreme}/{len(splits)}",
-      file=sys.stderr)
+print("precision_curves: mean height against fp32: " + ", ".join(summary), file=sys.stderr)
 EOF

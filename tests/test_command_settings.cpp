@@ -188,3 +188,41 @@ TEST_CASE("an enum setting is an option by name: a bad name lists the choices, o
   CHECK(message.find("enum.toml") != std::string::npos);
   CHECK(message.find("key 'dads.precision' = fp16: expected fp32 or bf16") != std::string::npos);
 }
+
+TEST_CASE("dads.dynamics_precision sets the skill dynamics' products apart from SAC's; unset it follows precision") {
+  using roel::nn::Precision;
+  // Unset (every config written before the key): the dynamics take `precision`, as before.
+  const roel::cli::DadsSettings s;
+  CHECK(s.to_json().at("dynamics_precision").is_null());
+  CHECK(roel::cli::DadsSettings::from_json({{"precision", "fp32"}}, "config.json").learner_config().dynamics.precision ==
+        Precision::fp32);
+  // An old config.json (no such key) reads, and rewrites itself unchanged but for the new null.
+  nlohmann::json old = s.to_json();
+  old.erase("dynamics_precision");
+  CHECK(roel::settings_to_json(roel::cli::DadsSettings::from_json(old, "config.json")) == s.to_json());
+  // Set, it alone decides the dynamics' precision; the actor's and critics' stay `precision`.
+  const auto explicit_fp32 = roel::cli::DadsSettings::from_json({{"dynamics_precision", "fp32"}}, "config.json");
+  REQUIRE(explicit_fp32.dynamics_precision.has_value());
+  CHECK(explicit_fp32.learner_config().dynamics.precision == Precision::fp32);
+  CHECK(explicit_fp32.learner_config().agent.sac.precision == Precision::fp32);
+  // A bad name is refused naming file, key and value.
+  CHECK_THROWS_WITH_AS(roel::cli::DadsSettings::from_json({{"dynamics_precision", "fp8"}}, "config.json"),
+                       doctest::Contains("'dads.dynamics_precision' = fp8: expected fp32 or bf16"), roel::Error);
+  // On the command line.
+  roel::cli::DadsSettings cli;
+  CLI::App app;
+  roel::cli::add_dads_options(app, cli);
+  const char* args[] = {"roel", "--dads.dynamics_precision", "fp32"};
+  app.parse(3, args);
+  REQUIRE(cli.dynamics_precision.has_value());
+  CHECK(*cli.dynamics_precision == Precision::fp32);
+  if (roel::nn::built_with_onednn() && roel::nn::cpu_has_avx512_bf16()) {
+    const auto split =
+        roel::cli::DadsSettings::from_json({{"precision", "bf16"}, {"dynamics_precision", "fp32"}}, "config.json");
+    CHECK(split.learner_config().agent.sac.precision == Precision::bf16);
+    CHECK(split.learner_config().dynamics.precision == Precision::fp32);
+    const auto other = roel::cli::DadsSettings::from_json({{"dynamics_precision", "bf16"}}, "config.json");
+    CHECK(other.learner_config().agent.sac.precision == Precision::fp32);
+    CHECK(other.learner_config().dynamics.precision == Precision::bf16);
+  }
+}

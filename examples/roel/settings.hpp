@@ -28,6 +28,22 @@ struct IsOptionalSetting : std::false_type {};
 template <class T>
 struct IsOptionalSetting<std::optional<T>> : std::true_type {};
 
+/// An enum option `name` by its names, checked by the setting's codec (a CLI11 error, so that a
+/// TOML file's is named too); `set` receives the value.
+template <class E, class Set>
+CLI::Option* add_enum_option(CLI::App& app, const std::string& name, Set set, const char* help) {
+  return app.add_option_function<std::string>(
+      name,
+      [set, name](const std::string& v) {
+        try {
+          set(SettingCodec<E>::parse(v, "option", name.substr(2)));
+        } catch (const Error& e) {
+          throw CLI::ValidationError(e.what());
+        }
+      },
+      help);
+}
+
 template <SettingsTable S>
 void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) {
   S::for_each_setting([&](const char* key, auto member, const char* help) {
@@ -35,22 +51,18 @@ void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) 
     const std::string name = "--" + prefix + "." + key;
     if constexpr (IsOptionalSetting<T>::value) {
       // Unset until given: the library fills it in (its help says how).
-      auto* option = app.add_option_function<typename T::value_type>(
-          name, [&settings, member](const typename T::value_type& v) { settings.*member = v; }, help);
-      option->default_str((settings.*member) ? std::to_string(*(settings.*member)) : "unset");
+      using V = typename T::value_type;
+      auto set = [&settings, member](const V& v) { settings.*member = v; };
+      if constexpr (std::is_enum_v<V>) {
+        add_enum_option<V>(app, name, set, help)
+            ->default_str((settings.*member) ? SettingCodec<V>::name(*(settings.*member)) : "unset");
+      } else {
+        app.add_option_function<V>(name, set, help)
+            ->default_str((settings.*member) ? std::to_string(*(settings.*member)) : "unset");
+      }
     } else if constexpr (std::is_enum_v<T>) {
-      // By name, checked by the setting's codec; a CLI11 error, so a TOML file's is named too.
-      auto* option = app.add_option_function<std::string>(
-          name,
-          [&settings, member, name](const std::string& v) {
-            try {
-              settings.*member = SettingCodec<T>::parse(v, "option", name.substr(2));
-            } catch (const Error& e) {
-              throw CLI::ValidationError(e.what());
-            }
-          },
-          help);
-      option->default_str(SettingCodec<T>::name(settings.*member));
+      add_enum_option<T>(app, name, [&settings, member](T v) { settings.*member = v; }, help)
+          ->default_str(SettingCodec<T>::name(settings.*member));
     } else {
       app.add_option(name, settings.*member, help)->capture_default_str();
     }

@@ -54,6 +54,9 @@ struct DadsSettings {
   bool reward_once_per_step = library_defaults().reward_once_per_step;  ///< score the buffer once per DADS step
   /// The networks' products: "fp32" (paper) or "bf16" (fp32 accumulation; nn/gemm.hpp).
   nn::Precision precision = library_defaults().agent.sac.precision;
+  /// The skill dynamics' and eq. 3's products when they differ from the actor's and critics'
+  /// (unset, null: `precision`, as every config written before this key).
+  std::optional<nn::Precision> dynamics_precision;
 
   /// The settings as a table: f(key, &DadsSettings::member, help).
   template <class F>
@@ -82,6 +85,8 @@ struct DadsSettings {
     f("precision", &DadsSettings::precision,
       "the networks' products (actor, critics, skill dynamics, eq. 3): fp32 (paper) or bf16 with fp32 "
       "accumulation (CPUs with AVX512_BF16)");
+    f("dynamics_precision", &DadsSettings::dynamics_precision,
+      "the skill dynamics' and eq. 3's products alone: fp32 or bf16 (unset: as precision)");
   }
 
   void validate(const std::string& where) const { (void)learner_config(where); }
@@ -92,7 +97,8 @@ struct DadsSettings {
     if (skills < 2) throw Error::invalid(where, "dads.skills", skills, "at least 2");
     if (dynamics_steps < 0) throw Error::invalid(where, "dads.dynamics_steps", dynamics_steps, "0 or more");
     DadsLearnerConfig c;
-    c.agent.sac.precision = c.dynamics.precision = precision;
+    c.agent.sac.precision = precision;
+    c.dynamics.precision = dynamics_precision.value_or(precision);
     c.agent.collect_steps = collect_steps;
     c.agent.gradient_steps = gradient_steps;
     c.agent.replay_capacity = replay_capacity;
