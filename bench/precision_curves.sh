@@ -90,7 +90,8 @@ for s in at:
     lines.append(f"| {s} | {min(a[:3]):.3f} – {max(a[:3]):.3f} | {min(a):.3f} – {max(a):.3f} | {mean_sd(a)} | " +
                  " | ".join(mean_sd([c[s] for c in curves[m]]) for m in ("bf16", "sac_bf16", "dynamics_bf16")) + " |")
 lines += ["", f"Per run: the curve's height (mean over its {len(at)} points); of the mode's runs, how many points "
-          "lie inside the range of fp32 seeds 1–3 and of all six; the permutation test of the mode's heights "
+          "lie inside the range of fp32 seeds 1–3 (for fp32 itself: seeds 4–6, a calibration of that check) and of "
+          "all six; the permutation test of the mode's heights "
           "against fp32's (two-sided; of the ways to split the nine runs into six and three, how many differ "
           "at least as much).", "",
           "| mode | actor, critics | skill dynamics, eq. 3 | heights, by seed | mean height "
@@ -101,7 +102,9 @@ for m, (sac, dyn, _) in modes.items():
     row = f"| {m} | {sac} | {dyn} | " + " / ".join(f"{v:.3f}" for v in height[m]) + \
           f" | {statistics.fmean(height[m]):.3f} | "
     if m == "fp32":
-        row += "| | | |"
+        # Calibration: fp32's own seeds 4–6 against the range of seeds 1–3 (the issue's check).
+        row += " / ".join("—" for _ in fp32[:3]) + " / " + \
+               " / ".join(str(inside(c, fp32[:3])) for c in fp32[3:]) + " | | | |"
     else:
         observed, extreme, total = permutation(m)
         row += " / ".join(str(inside(c, fp32[:3])) for c in curves[m]) + " | " + \
