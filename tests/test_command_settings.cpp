@@ -194,8 +194,9 @@ TEST_CASE("dads.dynamics_precision sets the skill dynamics' products apart from 
   // Unset (every config written before the key): the dynamics take `precision`, as before.
   const roel::cli::DadsSettings s;
   CHECK(s.to_json().at("dynamics_precision").is_null());
-  CHECK(roel::cli::DadsSettings::from_json({{"precision", "fp32"}}, "config.json").learner_config().dynamics.precision ==
-        Precision::fp32);
+  CHECK(
+      roel::cli::DadsSettings::from_json({{"precision", "fp32"}}, "config.json").learner_config().dynamics.precision ==
+      Precision::fp32);
   // An old config.json (no such key) reads, and rewrites itself unchanged but for the new null.
   nlohmann::json old = s.to_json();
   old.erase("dynamics_precision");

@@ -61,7 +61,8 @@ void add_setting_options(CLI::App& app, S& settings, const std::string& prefix) 
             ->default_str((settings.*member) ? std::to_string(*(settings.*member)) : "unset");
       }
     } else if constexpr (std::is_enum_v<T>) {
-      add_enum_option<T>(app, name, [&settings, member](T v) { settings.*member = v; }, help)
+      add_enum_option<T>(
+          app, name, [&settings, member](T v) { settings.*member = v; }, help)
           ->default_str(SettingCodec<T>::name(settings.*member));
     } else {
       app.add_option(name, settings.*member, help)->capture_default_str();
