@@ -18,24 +18,23 @@ steps=${1:-300}
 chunk=${2:-25}
 roel=${ROEL:-build/examples/roel}
 out=${ROEL_CURVES_DIR:-$(mktemp -d)}
-# mode: the precision of the actor and critics, and of the skill dynamics and eq. 3
-declare -A sac_precision=([fp32]=fp32 [bf16]=bf16 [sac_bf16]=bf16 [dynamics_bf16]=fp32)
-declare -A dynamics_precision=([fp32]=fp32 [bf16]=bf16 [sac_bf16]=fp32 [dynamics_bf16]=bf16)
-for mode in fp32 bf16 sac_bf16 dynamics_bf16; do
-  seeds="1 2 3"
-  [[ $mode == fp32 ]] && seeds="1 2 3 4 5 6"
+# The modes, in one place for the runs and the tables: name, precision of the actor and
+# critics, of the skill dynamics and eq. 3, then the seeds.
+modes=("fp32 fp32 fp32 1 2 3 4 5 6" "bf16 bf16 bf16 1 2 3" "sac_bf16 bf16 fp32 1 2 3" "dynamics_bf16 fp32 bf16 1 2 3")
+for m in "${modes[@]}"; do
+  read -r mode sac dynamics seeds <<<"$m"
+  # dynamics_precision only where it differs: unset, it follows precision (as every older run).
+  split=()
+  [[ $dynamics != "$sac" ]] && split=(--dads.dynamics_precision "$dynamics")
   for seed in $seeds; do
     dir="$out/${mode}_seed$seed"
     echo "precision_curves: $mode seed $seed → $dir" >&2
     if [[ -d "$dir" ]]; then resume=(--resume); else resume=(); fi
-    # fp32 and bf16 set precision alone: dynamics_precision unset follows it.
-    split=()
-    [[ $mode == *_bf16 ]] && split=(--dads.dynamics_precision "${dynamics_precision[$mode]}")
     "$roel" dads --run-dir "$dir" --steps "$steps" --checkpoint-every "$chunk" --seed "$seed" \
-      --threads 1 --dads.precision "${sac_precision[$mode]}" "${split[@]}" "${resume[@]}" >/dev/null
+      --threads 1 --dads.precision "$sac" "${split[@]}" "${resume[@]}" >/dev/null
   done
 done
-/usr/bin/python3 - "$out" docs/precision_curves.tsv docs/benchmarks.md "$steps" "$chunk" <<'EOF'
+/usr/bin/python3 - "$out" docs/precision_curves.tsv docs/benchmarks.md "$steps" "$chunk" "${modes[@]}" <<'EOF'
 import itertools, json, os, statistics, sys
 out, tsv_path, doc_path, steps, chunk = sys.argv[1:6]
 def curve(name):
@@ -49,9 +48,10 @@ def curve(name):
             if "intrinsic_reward" in j:
                 points[j["steps_done"]] = j["intrinsic_reward"]
     return points
-modes = {  # mode: (actor and critics, skill dynamics and eq. 3), seeds
-    "fp32": ("fp32", "fp32", (1, 2, 3, 4, 5, 6)), "bf16": ("bf16", "bf16", (1, 2, 3)),
-    "sac_bf16": ("bf16", "fp32", (1, 2, 3)), "dynamics_bf16": ("fp32", "bf16", (1, 2, 3))}
+modes = {}  # mode: (actor and critics, skill dynamics and eq. 3, seeds), from the script's table
+for spec in sys.argv[6:]:
+    name, sac, dynamics, *seeds = spec.split()
+    modes[name] = (sac, dynamics, tuple(map(int, seeds)))
 curves = {m: [curve(f"{m}_seed{s}") for s in seeds] for m, (_, _, seeds) in modes.items()}
 at = sorted(set.intersection(*(set(c) for m in modes for c in curves[m])))
 fp32 = curves["fp32"]
