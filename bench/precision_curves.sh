@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Does bf16 learn as fp32 does (issue 16)? DADS on the walker for STEPS training steps with seeds
-# 1–6 in fp32 and 1–3 in bf16 and in each half of bf16 (bf16 in SAC's actor and critics alone:
-# --dads.dynamics_precision fp32; in the skill dynamics and eq. 3 alone: --dads.dynamics_precision
-# bf16), then the intrinsic-reward curve of each (metrics.jsonl, one line per chunk of CHUNK
-# steps) into docs/precision_curves.tsv and tables in docs/benchmarks.md (between the
-# "precision-curves" markers): is each bf16 curve inside the spread of fp32 seeds 1–3 (the
-# issue's check) and of all six, and do a mode's runs differ from fp32's by more than seeds do
-# (a permutation test over the six fp32 runs and the mode's three)?
+# 1–10 in fp32 and in bf16, and seeds 1–3 with bf16 in each half alone (the actor and critics:
+# --dads.dynamics_precision fp32; the skill dynamics and eq. 3: --dads.dynamics_precision bf16),
+# then the intrinsic-reward curve of each (metrics.jsonl, one line per chunk of CHUNK steps) into
+# docs/precision_curves.tsv and tables in docs/benchmarks.md (between the "precision-curves"
+# markers): how much of each curve lies inside the spread of fp32 seeds 1–3 (the issue's check as
+# worded) and of all fp32 seeds, and the check the ten-seed runs were planned against: a mode's
+# curve heights neither differ from fp32's detectably (exact permutation test, p >= 0.05) nor by
+# more than fp32's seeds do (90% bootstrap interval of the difference within ± their SD).
 #
 #   bench/precision_curves.sh [STEPS=300] [CHUNK=25]     (ROEL=path/to/roel, default build/)
 #
@@ -20,7 +21,7 @@ roel=${ROEL:-build/examples/roel}
 out=${ROEL_CURVES_DIR:-$(mktemp -d)}
 # The modes, in one place for the runs and the tables: name, precision of the actor and
 # critics, of the skill dynamics and eq. 3, then the seeds.
-modes=("fp32 fp32 fp32 1 2 3 4 5 6" "bf16 bf16 bf16 1 2 3" "sac_bf16 bf16 fp32 1 2 3" "dynamics_bf16 fp32 bf16 1 2 3")
+modes=("fp32 fp32 fp32 1 2 3 4 5 6 7 8 9 10" "bf16 bf16 bf16 1 2 3 4 5 6 7 8 9 10" "sac_bf16 bf16 fp32 1 2 3" "dynamics_bf16 fp32 bf16 1 2 3")
 for m in "${modes[@]}"; do
   read -r mode sac dynamics seeds <<<"$m"
   # dynamics_precision only where it differs: unset, it follows precision (as every older run).
@@ -35,7 +36,7 @@ for m in "${modes[@]}"; do
   done
 done
 /usr/bin/python3 - "$out" docs/precision_curves.tsv docs/benchmarks.md "$steps" "$chunk" "${modes[@]}" <<'EOF'
-import itertools, json, os, statistics, sys
+import itertools, json, os, random, statistics, sys
 out, tsv_path, doc_path, steps, chunk = sys.argv[1:6]
 def curve(name):
     points = {}
@@ -56,21 +57,32 @@ curves = {m: [curve(f"{m}_seed{s}") for s in seeds] for m, (_, _, seeds) in mode
 at = sorted(set.intersection(*(set(c) for m in modes for c in curves[m])))
 fp32 = curves["fp32"]
 # Per run: the mean intrinsic reward over the points (the curve's height), and how many of its
-# points lie inside the range of fp32 seeds 1–3 (the issue's check) and of all six.
+# points lie inside the range of fp32 seeds 1–3 (the issue's check) and of all fp32 seeds.
 height = {m: [statistics.fmean(c[s] for s in at) for c in curves[m]] for m in modes}
 def inside(c, reference):
     return sum(min(f[s] for f in reference) <= c[s] <= max(f[s] for f in reference) for s in at)
-# Exact permutation test of a mode against fp32: over every way to split the nine runs (six fp32,
-# three of the mode) into groups of six and three, how often is the difference of the group
-# means at least the observed one (two-sided)?
+# Exact permutation test of a mode against fp32: over every way to split the pooled runs into
+# groups of fp32's and the mode's sizes, how often is the difference of the group means at least
+# the observed one (two-sided)?
 def permutation(mode):
     h = height["fp32"] + height[mode]
-    k = len(height[mode])
-    splits = list(itertools.combinations(range(len(h)), k))
+    k, total = len(height[mode]), sum(h)
     observed = statistics.fmean(height[mode]) - statistics.fmean(height["fp32"])
     def difference(group):
-        return statistics.fmean(h[i] for i in group) - statistics.fmean(h[i] for i in range(len(h)) if i not in group)
+        s = sum(h[i] for i in group)
+        return s / k - (total - s) / (len(h) - k)
+    splits = list(itertools.combinations(range(len(h)), k))
     return observed, sum(abs(difference(g)) >= abs(observed) - 1e-12 for g in splits), len(splits)
+# Equivalence: a 90% bootstrap interval of the mode's mean height minus fp32's (each group
+# resampled with replacement, fixed seed), to lie within ± one SD of fp32's heights across seeds.
+# With the permutation test's p >= 0.05 this is the check the runs were planned against: a mode
+# learns as fp32 does when it neither differs detectably nor by more than a seed does.
+def bootstrap(mode, resamples=10000):
+    rng = random.Random(16)
+    a, b = height["fp32"], height[mode]
+    d = sorted(statistics.fmean(rng.choices(b, k=len(b))) - statistics.fmean(rng.choices(a, k=len(a)))
+               for _ in range(resamples))
+    return d[int(0.05 * resamples)], d[int(0.95 * resamples) - 1]
 names = [f"{m}_seed{s}" for m, (_, _, seeds) in modes.items() for s in seeds]
 with open(tsv_path, "w") as f:
     f.write("# step\t" + "\t".join(names) + "\n")
@@ -78,39 +90,50 @@ with open(tsv_path, "w") as f:
         f.write(f"{s}\t" + "\t".join(f"{c[s]:.4f}" for m in modes for c in curves[m]) + "\n")
 def mean_sd(values):
     return f"{statistics.fmean(values):.3f} ± {statistics.stdev(values):.3f}"
+def seed_list(seeds):
+    return f"{seeds[0]}–{seeds[-1]}" if list(seeds) == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds))
+n_fp32 = len(fp32)
+others = [m for m in modes if m != "fp32"]
+sd_fp32 = statistics.stdev(height["fp32"])
 lines = [f"Generated by `bench/precision_curves.sh {steps} {chunk}`: intrinsic reward per step (eq. 3) of the "
-         f"DADS walker run, per chunk of {chunk} steps: fp32 seeds 1–6; bf16, and bf16 in one half (sac_bf16: "
-         "the actor and critics; dynamics_bf16: the skill dynamics and eq. 3), seeds 1–3 "
-         "(every run: docs/precision_curves.tsv).", "",
-         "| DADS steps | fp32 seeds 1–3: min – max | fp32 seeds 1–6: min – max | fp32 mean ± SD (6) "
-         "| bf16 mean ± SD (3) | sac_bf16 mean ± SD (3) | dynamics_bf16 mean ± SD (3) |",
-         "|---|---|---|---|---|---|---|"]
+         f"DADS walker run, per chunk of {chunk} steps, for " +
+         "; ".join(f"{m} seeds {seed_list(modes[m][2])}" for m in modes) +
+         " (sac_bf16: bf16 in the actor and critics alone; dynamics_bf16: in the skill dynamics and eq. 3 alone; "
+         "every run: docs/precision_curves.tsv).", "",
+         f"| DADS steps | fp32 seeds 1–3: min – max | fp32 seeds {seed_list(modes['fp32'][2])}: min – max | "
+         f"fp32 mean ± SD ({n_fp32}) | " + " | ".join(f"{m} mean ± SD ({len(curves[m])})" for m in others) + " |",
+         "|---" * (4 + len(others)) + "|"]
 for s in at:
     a = [c[s] for c in fp32]
     lines.append(f"| {s} | {min(a[:3]):.3f} – {max(a[:3]):.3f} | {min(a):.3f} – {max(a):.3f} | {mean_sd(a)} | " +
-                 " | ".join(mean_sd([c[s] for c in curves[m]]) for m in ("bf16", "sac_bf16", "dynamics_bf16")) + " |")
-lines += ["", f"Per run: the curve's height (mean over its {len(at)} points); of the mode's runs, how many points "
-          "lie inside the range of fp32 seeds 1–3 (for fp32 itself: seeds 4–6, a calibration of that check) and of "
-          "all six; the permutation test of the mode's heights "
-          "against fp32's (two-sided; of the ways to split the nine runs into six and three, how many differ "
-          "at least as much).", "",
+                 " | ".join(mean_sd([c[s] for c in curves[m]]) for m in others) + " |")
+lines += ["", f"Per mode: each run's height (the mean of its {len(at)} points, by seed); how many of each run's "
+          "points lie inside the range of fp32 seeds 1–3 (the issue's check as worded; for fp32 itself its "
+          "other seeds, a calibration of that check) and of all fp32 seeds; the mean height's difference from "
+          "fp32's with its 90% bootstrap interval; the exact permutation test of the heights against fp32's "
+          "(two-sided; of the ways to split the pooled runs into groups of the two sizes, how many differ at "
+          f"least as much). fp32's heights have SD {sd_fp32:.3f} across seeds; a mode passes the planned check "
+          "when p ≥ 0.05 and its interval lies within ± that SD.", "",
           "| mode | actor, critics | skill dynamics, eq. 3 | heights, by seed | mean height "
-          f"| points inside fp32 1–3's range (of {len(at)}) | inside fp32 1–6's | mean − fp32's | permutation p |",
-          "|---|---|---|---|---|---|---|---|---|"]
+          f"| points inside fp32 1–3's range (of {len(at)}) | inside all fp32's | mean − fp32's [90% interval] "
+          "| permutation p | planned check |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
 summary = []
 for m, (sac, dyn, _) in modes.items():
     row = f"| {m} | {sac} | {dyn} | " + " / ".join(f"{v:.3f}" for v in height[m]) + \
           f" | {statistics.fmean(height[m]):.3f} | "
     if m == "fp32":
-        # Calibration: fp32's own seeds 4–6 against the range of seeds 1–3 (the issue's check).
         row += " / ".join("—" for _ in fp32[:3]) + " / " + \
-               " / ".join(str(inside(c, fp32[:3])) for c in fp32[3:]) + " | | | |"
+               " / ".join(str(inside(c, fp32[:3])) for c in fp32[3:]) + " | | | | |"
     else:
         observed, extreme, total = permutation(m)
+        low, high = bootstrap(m)
+        p = extreme / total
+        verdict = "passes" if p >= 0.05 and -sd_fp32 <= low and high <= sd_fp32 else "fails"
         row += " / ".join(str(inside(c, fp32[:3])) for c in curves[m]) + " | " + \
                " / ".join(str(inside(c, fp32)) for c in curves[m]) + \
-               f" | {observed:+.3f} | {extreme}/{total} = {extreme / total:.3f} |"
-        summary.append(f"{m} {observed:+.3f} p={extreme}/{total}")
+               f" | {observed:+.3f} [{low:+.3f}, {high:+.3f}] | {extreme}/{total} = {p:.3f} | {verdict} |"
+        summary.append(f"{m} {observed:+.3f} [{low:+.3f}, {high:+.3f}] p={extreme}/{total} {verdict}")
     lines.append(row)
 begin, end = "<!-- precision-curves:begin -->", "<!-- precision-curves:end -->"
 doc = open(doc_path).read()
