@@ -9,7 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libtomlplusplus-dev
   libopenmpi-dev openmpi-bin  # optional MpiExecutor; CI runs its mpiexec tests
   libopenblas-dev libopenblas0-pthread
-  libdnnl-dev  # oneDNN: the bf16 compute mode (include/roel/nn/gemm.hpp)
+  libdnnl-dev ocl-icd-opencl-dev  # oneDNN: the bf16 compute mode (include/roel/nn/gemm.hpp); its CMake config needs OpenCL
   libcairo2-dev
   gnuplot-nox
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests

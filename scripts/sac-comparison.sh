@@ -8,7 +8,7 @@
 #
 # Usage: scripts/sac-comparison.sh ROEL_BINARY RUNS_DIR
 # A lane: start it once per core. Each lane takes the first case no lane holds and none finished
-# (evaluation.json present), resuming started ones (--resume; checkpoints at every learning-curve
+# (evaluation.json present, here or in docs/), resuming started ones (--resume; checkpoints at every learning-curve
 # point) before it starts a new one, and runs it with one thread; `flock` on RUNS_DIR/<name>.lock,
 # held by the run itself, keeps two lanes off one run, and goes with the process, so a lane that
 # dies leaves nothing to clean up. Cases go normal and out-of-sample terrain first (seeds 0–2, each
@@ -60,6 +60,12 @@ run_case() {
     { echo "sac-comparison: $name: could not copy its outputs to $out" >&2; exit 1; }
   echo "sac-comparison: $name done ($(date -u +%H:%M) UTC) -> $out"
 }
+# finished NAME: its evaluation is in RUNS_DIR, or (outside the smoke check) its outputs are
+# already in docs/: a run finished on an earlier machine is not run again on a new one.
+finished() {
+  [[ -f "$runs/$1/evaluation.json" ]] ||
+    [[ $smoke != 1 && -f "$here/docs/data/using_skills/sac/$1/evaluation.json" ]]
+}
 # take: the first case of the pass (started: only those with a config.json) that is unfinished
 # and whose lock this lane gets; it runs with the lock held. Returns 1 when there is none.
 take() {
@@ -67,12 +73,12 @@ take() {
   for c in "${cases[@]}"; do
     read -r kind terrain seed <<<"$c"
     name="${kind}_${terrain}_s${seed}"
-    [[ -f "$runs/$name/evaluation.json" ]] && continue
+    finished "$name" && continue
     [[ $pass == started && ! -f "$runs/$name/config.json" ]] && continue
     exec 9>"$runs/$name.lock"
     if flock -n 9; then
       # Checked again under the lock: another lane may have finished it since.
-      [[ -f "$runs/$name/evaluation.json" ]] || run_case "$kind" "$terrain" "$seed"
+      finished "$name" || run_case "$kind" "$terrain" "$seed"
       exec 9>&-
       return 0
     fi
