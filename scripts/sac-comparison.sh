@@ -14,8 +14,9 @@
 # dies leaves nothing to clean up. Cases go normal and out-of-sample terrain first (seeds 0–2, each
 # scratch, ft_dads, ft_roel), then hardcore fine-tuning, then the three 2M-step hardcore scratch
 # runs: the comparisons that are cheap to complete come first. A run's small outputs
-# (evaluation.json, curve.csv, metrics.jsonl, config.json) go to docs/data/using_skills/sac/<name>/
-# when it finishes, to be committed: the replay buffer in its checkpoints is too big for the repo,
+# (evaluation.json, curve.csv, metrics.jsonl, config.json and its log) go to
+# docs/data/using_skills/sac/<name>/ when it finishes, and scripts/using-skills-report.py redraws
+# docs/results.md's tables, to be committed: the replay buffer in its checkpoints is too big for the repo,
 # so an unfinished run cannot move to another machine.
 # ROEL_SAC_COMPARISON_SMOKE=1: every case on tiny settings (a check of this script; outputs
 # are not copied into docs/).
@@ -56,9 +57,14 @@ run_case() {
     { echo "sac-comparison: $name failed (exit $?; $runs/$name.log)" >&2; exit 1; }
   [[ $smoke == 1 ]] && { echo "sac-comparison: $name done (smoke)"; return; }
   local out="$here/docs/data/using_skills/sac/$name"
-  mkdir -p "$out" && cp "$dir/evaluation.json" "$dir/curve.csv" "$dir/metrics.jsonl" "$dir/config.json" "$out/" ||
+  mkdir -p "$out" && cp "$dir/evaluation.json" "$dir/curve.csv" "$dir/metrics.jsonl" "$dir/config.json" \
+    "$runs/$name.log" "$out/" ||
     { echo "sac-comparison: $name: could not copy its outputs to $out" >&2; exit 1; }
   echo "sac-comparison: $name done ($(date -u +%H:%M) UTC) -> $out"
+  # The tables and figures of docs/results.md follow at once (committing them is left to people);
+  # one lane at a time, since the report rewrites the page. A failed report does not stop the lane.
+  flock "$runs/report.lock" /usr/bin/python3 "$here/scripts/using-skills-report.py" ||
+    echo "sac-comparison: $name: scripts/using-skills-report.py failed; run it by hand" >&2
 }
 # finished NAME: its evaluation is in RUNS_DIR, or (outside the smoke check) its outputs are
 # already in docs/: a run finished on an earlier machine is not run again on a new one.
