@@ -61,12 +61,14 @@ def curve(name):
     return tabulated.get(name)
 modes = {}  # mode: (actor and critics, skill dynamics and eq. 3, seeds run so far), from the script's table
 planned = {}  # mode: how many seeds the script's table gives it
+curves = {}  # mode: the curves of its seeds run so far, in seed order
 for spec in sys.argv[6:]:
     name, sac, dynamics, *seeds = spec.split()
-    done = tuple(s for s in map(int, seeds) if curve(f"{name}_seed{s}") is not None)
-    modes[name] = (sac, dynamics, done)
+    found = {s: curve(f"{name}_seed{s}") for s in map(int, seeds)}
+    done = {s: c for s, c in found.items() if c is not None}
+    modes[name] = (sac, dynamics, tuple(done))
+    curves[name] = list(done.values())
     planned[name] = len(seeds)
-curves = {m: [curve(f"{m}_seed{s}") for s in seeds] for m, (_, _, seeds) in modes.items()}
 at = sorted(set.intersection(*(set(c) for m in modes for c in curves[m])))
 fp32 = curves["fp32"]
 # Per run: the mean intrinsic reward over the points (the curve's height), and how many of its
@@ -110,10 +112,12 @@ def bootstrap(mode, resamples=10000):
                for _ in range(resamples))
     return d[int(0.05 * resamples)], d[int(0.95 * resamples) - 1]
 names = [f"{m}_seed{s}" for m, (_, _, seeds) in modes.items() for s in seeds]
-with open(tsv_path, "w") as f:
+# Whole or not at all: the TSV is where finished runs are kept (a torn one would lose them).
+with open(tsv_path + ".tmp", "w") as f:
     f.write("# step\t" + "\t".join(names) + "\n")
     for s in at:
         f.write(f"{s}\t" + "\t".join(f"{c[s]:.4f}" for m in modes for c in curves[m]) + "\n")
+os.replace(tsv_path + ".tmp", tsv_path)
 def mean_sd(values):
     return f"{statistics.fmean(values):.3f} ± {statistics.stdev(values):.3f}"
 def seed_list(seeds):
@@ -198,4 +202,3 @@ for seed in $(seq 1 25); do
     tabulate
   done
 done
-tabulate
