@@ -6,7 +6,6 @@
 // The run is a roel::run::LearnerRun: chunks of --checkpoint-every DADS steps (40, a POET
 // iteration's training), each with fresh episodes and its own rng stream, a checkpoint after
 // each, so a resumed run equals an uninterrupted one.
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,7 +16,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <roel/core/progress.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/exec/lanes.hpp>
 #include <roel/io/run_directory.hpp>
@@ -120,18 +118,7 @@ class DadsCommand {
     std::fflush(stdout);
     // One learner, one job: its lanes (exec/lanes.hpp) are all the cores there are.
     const exec::LaneScope lane_scope(&lanes);
-    const auto start = std::chrono::steady_clock::now();
-    Progress progress(run.config().steps, run.steps_done());
-    run.run(
-        env,
-        [&](const nlohmann::json& line) {
-          if (on_chunk)
-            on_chunk(line, run.steps_done(), run.config().steps);
-          else
-            progress.update(run.steps_done(), chunk_status(line));
-        },
-        checkpoint_steps_);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = run_reporting(run, env, on_chunk, chunk_status, checkpoint_steps_);
     std::printf("\n%s: %d DADS steps done (%.1f s this session)\n", label.c_str(), run.steps_done(), seconds);
     std::printf("outputs: %s/config.json, %s/metrics.jsonl, %s/checkpoints/\n", dir.c_str(), dir.c_str(), dir.c_str());
     std::printf("next: roel eval --run-dir %s\n", dir.c_str());

@@ -17,7 +17,6 @@
 // equals an uninterrupted one.
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -32,7 +31,6 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <roel/core/progress.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/eval/skill_rollouts.hpp>
 #include <roel/eval/skill_selection.hpp>
@@ -174,18 +172,8 @@ class SacCommand {
                 evaluation.encoding.name().c_str(), static_cast<long long>(run.steps_done()) * per_step,
                 static_cast<long long>(run.config().steps) * per_step, run.config().chunk * per_step);
     std::fflush(stdout);
-    const auto start = std::chrono::steady_clock::now();
-    Progress progress(run.config().steps, run.steps_done());
-    run.run(
-        env,
-        [&](const nlohmann::json& line) {
-          if (on_chunk)
-            on_chunk(line, run.steps_done(), run.config().steps);
-          else
-            progress.update(run.steps_done(), chunk_status(line));
-        },
-        /*checkpoint_every=*/0);  // a replay buffer of 300k transitions: checkpoints at chunk ends only
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // A replay buffer of 300k transitions: checkpoints at chunk ends only (checkpoint_every 0).
+    const double seconds = run_reporting(run, env, on_chunk, chunk_status, /*checkpoint_every=*/0);
 
     // The run's outputs, remade from its files whenever it ends (so also by a --resume of a finished run).
     const std::vector<nlohmann::json> lines = run.directory().read_metrics();
