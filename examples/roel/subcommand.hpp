@@ -26,8 +26,7 @@ using ProgressCallback = std::function<void(const nlohmann::json& line, int done
 /// end, reporting each chunk's metrics line to `on_chunk`, or without one on the progress line
 /// as `status(line)`. Returns the wall seconds this process spent on it.
 template <class Run, class Env, class Status>
-double run_reporting(Run& run, Env& env, const ProgressCallback& on_chunk, const Status& status,
-                     int checkpoint_every) {
+double run_reporting(Run& run, Env& env, const ProgressCallback& on_chunk, const Status& status, int checkpoint_every) {
   const auto start = std::chrono::steady_clock::now();
   Progress progress(run.config().steps, run.steps_done());
   run.run(
