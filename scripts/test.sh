@@ -24,7 +24,7 @@ scripts/install-python.sh "$build_dir"  # `import roel` in Debian's python3 (REA
 expected=(command_end_to_end consumer_project kill_resume python
           mpi_matches_serial mpi_matches_serial_coordinator_only mpi_worker_death command_mpi
           compiles_user_poet compile_fail_environment_step compile_fail_learner_score
-          compile_fail_encoding_distance format layout)
+          compile_fail_encoding_distance format layout report_statistics)
 for source in tests/test_*.cpp; do
   name=${source#tests/test_}
   expected+=("${name%.cpp}")

@@ -114,3 +114,8 @@ set_tests_properties(format PROPERTIES LABELS "style" TIMEOUT 120)
 find_program(ROEL_LAYOUT_PYTHON NAMES python3 REQUIRED)
 add_test(NAME layout COMMAND ${ROEL_LAYOUT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layout.py ${PROJECT_SOURCE_DIR}/include/roel)
 set_tests_properties(layout PROPERTIES LABELS "style" TIMEOUT 60)
+
+# The permutation tests behind docs/results.md's "Using the skills" p-values
+# (scripts/using-skills-report.py) against brute-force oracles (tests/report_statistics.py).
+add_test(NAME report_statistics COMMAND ${ROEL_LAYOUT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_statistics.py)
+set_tests_properties(report_statistics PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""The tests behind docs/results.md's "Using the skills" p-values (scripts/using-skills-report.py):
+its exact permutation test and its stratified one, each against a brute-force oracle written here
+from the definitions (every relabeling enumerated, the statistic recomputed from scratch), and
+against values known by hand. Plain asserts: run by ctest as `report_statistics`."""
+import importlib.util
+import itertools
+import pathlib
+import random
+import statistics
+
+script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "using-skills-report.py"
+spec = importlib.util.spec_from_file_location("using_skills_report", script)
+report = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(report)  # main() runs only as a script
+
+
+def relabelings(a, b):
+    """Every way to call len(a) of the pooled runs 'a' and the rest 'b'."""
+    pooled = a + b
+    for g in itertools.combinations(range(len(pooled)), len(a)):
+        yield [pooled[i] for i in g], [pooled[i] for i in range(len(pooled)) if i not in g]
+
+
+def oracle_two_sample(a, b):
+    observed = abs(statistics.mean(a) - statistics.mean(b))
+    splits = list(relabelings(a, b))
+    return sum(abs(statistics.mean(x) - statistics.mean(y)) >= observed - 1e-9 for x, y in splits), len(splits)
+
+
+def oracle_stratified(strata):
+    def statistic(labels):
+        return statistics.mean((statistics.mean(x) - statistics.mean(y)) / statistics.stdev(a + b)
+                               for (a, b), (x, y) in zip(strata, labels))
+    observed = statistic(strata)
+    combos = list(itertools.product(*[list(relabelings(a, b)) for a, b in strata]))
+    return observed, sum(abs(statistic(c)) >= abs(observed) - 1e-9 for c in combos), len(combos)
+
+
+rng = random.Random(19)
+# Known by hand: fully separated groups of three are the two most extreme of the 20 splits.
+assert report.permutation_p([1.0, 2.0, 3.0], [10.0, 11.0, 12.0]) == (2, 20)
+assert report.permutation_p([1.0, 1.0, 1.0], [1.0, 1.0, 1.0]) == (20, 20)
+for _ in range(100):
+    a = [rng.gauss(0, 1) for _ in range(rng.choice([2, 3]))]
+    b = [rng.gauss(1, 1) for _ in range(rng.choice([2, 3]))]
+    assert report.permutation_p(a, b) == oracle_two_sample(a, b), (a, b)
+    # One terrain: the standardized statistic is a fixed multiple of the difference, so the same p.
+    _, extreme, total = report.stratified_p([(a, b)])
+    assert (extreme, total) == oracle_two_sample(a, b), (a, b)
+
+# Three terrains on scales 1, 10 and 100 (as returns on hardcore, out-of-sample and normal terrain
+# differ): the stratified test against its oracle, statistic and p.
+for shift in (0.0, 0.5, 2.0):
+    strata = [([rng.gauss(0, s) for _ in range(3)], [rng.gauss(shift * s, s) for _ in range(3)]) for s in (1, 10, 100)]
+    statistic, extreme, total = report.stratified_p(strata)
+    o_statistic, o_extreme, o_total = oracle_stratified(strata)
+    assert abs(statistic - o_statistic) < 1e-9 and (extreme, total) == (o_extreme, o_total) == (extreme, 8000), \
+        (statistic, o_statistic, extreme, o_extreme)
+
+# Known by hand: separated in every terrain, in the same direction, gives the two most extreme of
+# the 8000 (all 'a' low, or all 'a' high); separations in opposite directions cancel.
+separated = [([1.0, 2.0, 3.0], [10.0, 11.0, 12.0]), ([-5.0, -4.0, -3.0], [0.0, 1.0, 2.0]), ([0.1, 0.2, 0.3], [0.7, 0.8, 0.9])]
+assert report.stratified_p(separated)[1:] == (2, 8000)
+opposed = [separated[0], (separated[1][1], separated[1][0])]
+assert report.stratified_p(opposed)[1] > 2
+# A terrain whose six runs are equal adds nothing to the statistic or to the splits.
+flat = report.stratified_p(separated[:2] + [([5.0] * 3, [5.0] * 3)])
+assert flat[1:] == report.stratified_p(separated[:2])[1:] == (2, 400)
+print("report_statistics: ok")
