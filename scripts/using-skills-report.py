@@ -175,7 +175,8 @@ def stratified_p(strata):
     terrain's pooled runs, so each terrain weighs the same whatever its scale of returns; labels
     are permuted within each terrain only, where the pooled SD does not change, so the test is
     exact (3 terrains of 3 seeds each: 20³ = 8000 splits). Returns the observed statistic and
-    (extreme, total); a terrain whose runs are all equal adds nothing."""
+    (extreme, total); a terrain whose runs are all equal counts as a difference of 0 and adds no
+    splits."""
     observed, per_stratum = 0.0, []
     for a, b in strata:
         pooled, k = a + b, len(a)

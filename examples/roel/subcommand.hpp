@@ -1,9 +1,8 @@
 #pragma once
 // Running a subcommand of the `roel` command from inside a program (a stage of `roel
 // experiment`, or a call from Python: python/module.cpp), and what a training subcommand reports
-// while it runs. The arguments are parsed by the
-// subcommand's own CLI11 options, so the options, defaults, TOML files and checks are exactly
-// the command line's: there is one place per setting.
+// while it runs. The arguments are parsed by the subcommand's own CLI11 options, so the options,
+// defaults, TOML files and checks are exactly the command line's: there is one place per setting.
 #include <chrono>
 #include <functional>
 #include <string>
