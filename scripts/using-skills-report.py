@@ -16,6 +16,7 @@ Each table is written between its markers in docs/results.md (<!-- using-skills-
 ... <!-- using-skills-NAME:end -->), so the page's numbers are this script's.
 Usage: scripts/using-skills-report.py [DATA_DIR] [RESULTS_MD]
 """
+import collections
 import csv
 import itertools
 import json
@@ -34,6 +35,9 @@ agents = {"dads": "DADS", "roel": "ROEL"}
 kinds = {"scratch": "SAC from scratch", "ft_dads": "fine-tuned DADS skill", "ft_roel": "fine-tuned ROEL skill"}
 seeds = [0, 1, 2]
 thresholds = ["0", "100", "200", "300"]
+# The planner settings of scripts/plan-runs.sh, by the suffix of their directories: the defaults
+# (the reference eval_mppi's horizons: one skill ahead, held 10 steps), and 2 skills of 25 steps.
+planners = {"": "1 × 10", "_horizons_2x25": "2 × 25"}
 walker_time_limit = 2000  # `roel plan`'s walker: POET's time limit (BipedalWalker's default options)
 
 
@@ -51,27 +55,34 @@ def mean_sd(xs):
 
 
 def plan_table():
-    rows = ["| agent | terrain | MPC: mean distance (m) ± SD | MPC episodes without a fall | best single skill | "
+    rows = ["| agent | terrain | planner: skills ahead × steps each | MPC: mean distance (m) ± SD | MPC episodes without a fall | "
+            "skill MPC executed most (share of its choices) | that skill held alone: mean distance (m) | best single skill | "
             "its mean distance (m) ± SD | its episodes without a fall | MPC / best skill |",
-            "|---|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for agent, label in agents.items():
         for terrain in terrains:
-            path = os.path.join(data, "plan", f"{agent}_{terrain}", "plan.json")
-            if not os.path.exists(path):
-                rows.append(f"| {label} | {terrain} | (not run) | | | | | |")
-                continue
-            with open(path) as f:
-                d = json.load(f)
-            mpc, best = d["mpc"], d["single_skill"]["best"]
-            limit = d["max_steps"] or walker_time_limit
-            m, s = mean_sd(mpc["displacements"])
-            bm, bs = mean_sd(best["displacements"])
-            whole = sum(1 for n in mpc["lengths"] if n >= limit)
-            best_whole = sum(1 for n in best["lengths"] if n >= limit)
-            n = len(mpc["lengths"])
-            ratio = m / bm if bm != 0 else float("nan")
-            rows.append(f"| {label} | {terrain} | {m:.2f} ± {s:.2f} | {whole} of {n} | {d['single_skill']['best_skill']} | "
-                        f"{bm:.2f} ± {bs:.2f} | {best_whole} of {len(best['lengths'])} | {ratio:.2f} |")
+            for suffix in planners:
+                path = os.path.join(data, "plan", f"{agent}_{terrain}{suffix}", "plan.json")
+                if not os.path.exists(path):
+                    rows.append(f"| {label} | {terrain} | {planners[suffix]} | (not run) | | | | | | | |")
+                    continue
+                with open(path) as f:
+                    d = json.load(f)
+                mpc, single, planner = d["mpc"], d["single_skill"], d["planner"]
+                best = single["best"]
+                limit = d["max_steps"] or walker_time_limit
+                m, s = mean_sd(mpc["displacements"])
+                bm, bs = mean_sd(best["displacements"])
+                whole = sum(1 for n in mpc["lengths"] if n >= limit)
+                best_whole = sum(1 for n in best["lengths"] if n >= limit)
+                n = len(mpc["lengths"])
+                chosen = collections.Counter(z for episode in mpc["skills_chosen"] for z in episode)
+                most, times = chosen.most_common(1)[0]
+                ratio = m / bm if bm != 0 else float("nan")
+                rows.append(f"| {label} | {terrain} | {planner['planning_horizon']} × {planner['primitive_horizon']} | "
+                            f"{m:.2f} ± {s:.2f} | {whole} of {n} | {most} ({times / sum(chosen.values()):.0%}) | "
+                            f"{single['mean_displacement_per_skill'][most]:.2f} | {single['best_skill']} | "
+                            f"{bm:.2f} ± {bs:.2f} | {best_whole} of {len(best['lengths'])} | {ratio:.2f} |")
     return "\n".join(rows)
 
 

@@ -40,11 +40,12 @@
 
 namespace roel::eval {
 
-/// The planner's sizes; defaults from the reference's eval_mppi where they carry over
-/// (50 candidates, 10 refinements, γ = 10), with the walker's slower skills held 25 steps.
+/// The planner's sizes; defaults from the reference's eval_mppi (one skill ahead held 10 steps,
+/// 50 candidates, 10 refinements, γ = 10). On the walker they went further than 2 skills of 25
+/// steps in 5 of the 6 cases of docs/results.md ("Planning with the skill dynamics").
 struct SkillPlannerConfig {
-  int planning_horizon = 2;    ///< H_P: skills planned ahead
-  int primitive_horizon = 25;  ///< H_Z: environment steps each skill is held
+  int planning_horizon = 1;    ///< H_P: skills planned ahead (reference: 1)
+  int primitive_horizon = 10;  ///< H_Z: environment steps each skill is held (reference: 10)
   int candidates = 50;         ///< skill sequences sampled per refinement (reference: 50)
   int refine_steps = 10;       ///< refinements of the plan before it is executed (reference: 10)
   double mppi_gamma = 10.0;    ///< γ of the MPPI weights (reference: 10)
