@@ -35,9 +35,9 @@ agents = {"dads": "DADS", "roel": "ROEL"}
 kinds = {"scratch": "SAC from scratch", "ft_dads": "fine-tuned DADS skill", "ft_roel": "fine-tuned ROEL skill"}
 seeds = [0, 1, 2]
 thresholds = ["0", "100", "200", "300"]
-# The planner settings of scripts/plan-runs.sh, by the suffix of their directories: the defaults
-# (the reference eval_mppi's horizons: one skill ahead, held 10 steps), and 2 skills of 25 steps.
-planners = {"": "1 × 10", "_horizons_2x25": "2 × 25"}
+# The directories' suffixes of scripts/plan-runs.sh's two planner settings (the defaults, and 2 skills
+# of 25 steps); each plan.json names its own horizons.
+planner_suffixes = ["", "_horizons_2x25"]
 walker_time_limit = 2000  # `roel plan`'s walker: POET's time limit (BipedalWalker's default options)
 
 
@@ -54,6 +54,24 @@ def mean_sd(xs):
     return m, sd
 
 
+def plan_row(label, terrain, d):
+    """One row of plan_table from a plan.json."""
+    mpc, single, planner = d["mpc"], d["single_skill"], d["planner"]
+    best = single["best"]
+    limit = d["max_steps"] or walker_time_limit
+    m, s = mean_sd(mpc["displacements"])
+    bm, bs = mean_sd(best["displacements"])
+    whole = sum(1 for n in mpc["lengths"] if n >= limit)
+    best_whole = sum(1 for n in best["lengths"] if n >= limit)
+    chosen = collections.Counter(z for episode in mpc["skills_chosen"] for z in episode)
+    most, times = chosen.most_common(1)[0]
+    ratio = m / bm if bm != 0 else float("nan")
+    return (f"| {label} | {terrain} | {planner['planning_horizon']} × {planner['primitive_horizon']} | "
+            f"{m:.2f} ± {s:.2f} | {whole} of {len(mpc['lengths'])} | {most} ({times / sum(chosen.values()):.0%}) | "
+            f"{single['mean_displacement_per_skill'][most]:.2f} | {single['best_skill']} | "
+            f"{bm:.2f} ± {bs:.2f} | {best_whole} of {len(best['lengths'])} | {ratio:.2f} |")
+
+
 def plan_table():
     rows = ["| agent | terrain | planner: skills ahead × steps each | MPC: mean distance (m) ± SD | MPC episodes without a fall | "
             "skill MPC executed most (share of its choices) | that skill held alone: mean distance (m) | best single skill | "
@@ -61,28 +79,14 @@ def plan_table():
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for agent, label in agents.items():
         for terrain in terrains:
-            for suffix in planners:
-                path = os.path.join(data, "plan", f"{agent}_{terrain}{suffix}", "plan.json")
+            for suffix in planner_suffixes:
+                name = f"{agent}_{terrain}{suffix}"
+                path = os.path.join(data, "plan", name, "plan.json")
                 if not os.path.exists(path):
-                    rows.append(f"| {label} | {terrain} | {planners[suffix]} | (not run) | | | | | | | |")
+                    rows.append(f"| {label} | {terrain} | (not run: plan/{name}/) | | | | | | | | |")
                     continue
                 with open(path) as f:
-                    d = json.load(f)
-                mpc, single, planner = d["mpc"], d["single_skill"], d["planner"]
-                best = single["best"]
-                limit = d["max_steps"] or walker_time_limit
-                m, s = mean_sd(mpc["displacements"])
-                bm, bs = mean_sd(best["displacements"])
-                whole = sum(1 for n in mpc["lengths"] if n >= limit)
-                best_whole = sum(1 for n in best["lengths"] if n >= limit)
-                n = len(mpc["lengths"])
-                chosen = collections.Counter(z for episode in mpc["skills_chosen"] for z in episode)
-                most, times = chosen.most_common(1)[0]
-                ratio = m / bm if bm != 0 else float("nan")
-                rows.append(f"| {label} | {terrain} | {planner['planning_horizon']} × {planner['primitive_horizon']} | "
-                            f"{m:.2f} ± {s:.2f} | {whole} of {n} | {most} ({times / sum(chosen.values()):.0%}) | "
-                            f"{single['mean_displacement_per_skill'][most]:.2f} | {single['best_skill']} | "
-                            f"{bm:.2f} ± {bs:.2f} | {best_whole} of {len(best['lengths'])} | {ratio:.2f} |")
+                    rows.append(plan_row(label, terrain, json.load(f)))
     return "\n".join(rows)
 
 
