@@ -2,7 +2,8 @@
 """The tests behind docs/results.md's "Using the skills" p-values (scripts/using-skills-report.py):
 its exact permutation test and its stratified one, each against a brute-force oracle written here
 from the definitions (every relabeling enumerated, the statistic recomputed from scratch), and
-against values known by hand. Plain asserts: run by ctest as `report_statistics`."""
+against values known by hand; and its verdict on `roel sac`'s goal, on runs made up here. Plain
+asserts: run by ctest as `report_statistics`."""
 import importlib.util
 import itertools
 import pathlib
@@ -67,4 +68,22 @@ assert report.stratified_p(opposed)[1] > 2
 # A terrain whose six runs are equal adds nothing to the statistic or to the splits.
 flat = report.stratified_p(separated[:2] + [([5.0] * 3, [5.0] * 3)])
 assert flat[1:] == report.stratified_p(separated[:2])[1:] == (2, 400)
+
+# The goal's verdict counts a normal-terrain scratch seed only if its final mean return over its 100
+# episodes is at or above 300 and it took no more than the goal's 500k steps; hardcore has no goal.
+def run(steps, returns):
+    mean = statistics.mean(returns)
+    return {"environment_steps": steps, "thresholds": {"300": None},
+            "final": {"returns": returns, "mean_return": mean, "sd_return": statistics.stdev(returns)}}
+
+
+report.data = "/nonexistent"  # no logs: the wall-time cells stay empty
+made_up = {("scratch", "normal"): [(0, run(500032, [300.0, 301.0]), []), (1, run(500032, [299.0, 300.8]), []),
+                                   (2, run(1000000, [330.0, 330.0]), [])],
+           ("scratch", "hardcore"): [(0, run(2000000, [310.0, 320.0]), [])]}
+table = report.goal_table(made_up)
+assert table.endswith("On normal terrain, 1 of the 3 finished seeds (of 3) have a final return over 100 episodes "
+                      "at or above 300 within 500k environment steps."), table
+assert "| normal | 0 | 500k | 300.5 ± 0.7 | 2 of 2 | not reached |  |" in table, table
+assert "| normal | 1 | 500k | 299.9 ± 1.3 | 1 of 2 |" in table and "| hardcore | 1 | (not finished) |" in table, table
 print("report_statistics: ok")
