@@ -11,7 +11,9 @@ docs/data/using_skills/ (nothing else is read):
   seeds) go to DATA_DIR/sac_curves/<terrain>.tsv and img/using_skills_sac_<terrain>.png beside the page,
   and each method's mean evaluation return over the fine-tuning budget is set against scratch's and
   the fine-tuned ROEL skill's against the fine-tuned DADS skill's (exact permutation tests over seeds),
-  per terrain and over the three terrains at once (a stratified test).
+  per terrain and over the three terrains at once (a stratified test);
+- sac_last_chunk/<name>.tsv (scripts/sac-last-chunk.sh): a finished run's last learning-curve chunk
+  replayed one training step at a time, with the policy's evaluations after each.
 
 Each table is written between its markers in docs/results.md (<!-- using-skills-NAME:begin -->
 ... <!-- using-skills-NAME:end -->), so the page's numbers are this script's.
@@ -133,10 +135,44 @@ def wall_seconds(name):
     return total + last
 
 
+def relapse(curve):
+    """(points below 0, points) of a learning curve after its first point at or above 300: how often
+    a policy that had walked falls in all or most of an evaluation's episodes again ((0, 0) if it
+    never reached 300)."""
+    first = next((i for i, row in enumerate(curve) if row["mean_return"] >= 300), len(curve))
+    after = [row["mean_return"] for row in curve[first + 1:]]
+    return sum(r < 0 for r in after), len(after)
+
+
+def last_chunk_table():
+    """For each run replayed by scripts/sac-last-chunk.sh (DATA/sac_last_chunk/<name>.tsv): the
+    policy's evaluations after each training step of its last learning-curve chunk."""
+    directory = os.path.join(data, "sac_last_chunk")
+    names = sorted(f[:-4] for f in os.listdir(directory) if f.endswith(".tsv")) if os.path.isdir(directory) else []
+    rows = ["| run | training steps after its last chunk's checkpoint | environment steps | evaluation (10 episodes) ± SD | "
+            "final evaluation ± SD | its episodes at or above 300 |", "|---|---|---|---|---|---|"]
+    for name in names:
+        with open(os.path.join(directory, name + ".tsv")) as f:
+            replayed = list(csv.DictReader(f, delimiter="\t"))
+        # The checkpoint's own point, from the run's committed learning curve.
+        with open(os.path.join(data, "sac", name, "curve.csv")) as f:
+            before = [r for r in csv.DictReader(f) if int(r["environment_steps"]) < int(replayed[0]["environment_steps"])]
+        if before:
+            rows.append(f"| {name} | 0 (the checkpoint) | {int(before[-1]['environment_steps']) / 1000:.2f}k | "
+                        f"{float(before[-1]['mean_return']):.1f} ± {float(before[-1]['sd_return']):.1f} | | |")
+        for row in replayed:
+            rows.append(f"| {name} | {row['steps_after_checkpoint']} | {int(row['environment_steps']) / 1000:.2f}k | "
+                        f"{float(row['eval_mean']):.1f} ± {float(row['eval_sd']):.1f} | "
+                        f"{float(row['final_mean']):.1f} ± {float(row['final_sd']):.1f} | "
+                        f"{row['final_episodes_at_or_above_300']} of {row['final_episodes']} |")
+    return "\n".join(rows) if names else "(no run replayed yet)"
+
+
 def sac_table(runs):
     rows = ["| terrain | method | seeds finished | steps to return 0 | to 100 | to 200 | to 300 | "
-            "final return (100 episodes), mean ± SD over seeds | wall time, mean over seeds |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "final return (100 episodes), mean ± SD over seeds | evaluation points below 0 after the first at 300, "
+            "all seeds | wall time, mean over seeds |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for terrain in terrains:
         for kind, label in kinds.items():
             done = runs.get((kind, terrain), [])
@@ -156,8 +192,11 @@ def sac_table(runs):
                           else "{:.1f} ± {:.1f}".format(*mean_sd(final)))
             walls = [w for w in (wall_seconds(f"{kind}_{terrain}_s{seed}") for seed, _, _ in done) if w is not None]
             wall_cell = f"{sum(walls) / len(walls) / 3600:.1f} h ({len(walls)} of {len(done)} logs)" if walls else ""
+            relapses = [relapse(c) for _, _, c in done]
+            relapse_cell = (f"{sum(r for r, _ in relapses)} of {sum(n for _, n in relapses)}"
+                            if done else "")
             rows.append(f"| {terrain} | {label} | {len(done)} of {len(seeds)} | " + " | ".join(cells) +
-                        f" | {final_cell} | {wall_cell} |")
+                        f" | {final_cell} | {relapse_cell} | {wall_cell} |")
     return "\n".join(rows)
 
 
@@ -379,6 +418,8 @@ def main():
                    "mean over the seeds that reached it; wall time: the run's `<name>.log`, summed over the sessions "
                    "it ran in, one thread beside the machine's other work: another lane, and at times builds and other runs, so a cost, not a speed measurement).\n\n" + sac_table(runs) + "\n\n" + sac_comparison_table(early) + "\n\n" + pooled_comparison_table(early) +
                    "".join(f"\n\n![{os.path.basename(p)}]({p})" for p in figures))
+    text = replace(text, "sac-last-chunk", "Generated by `scripts/using-skills-report.py` from "
+                   "docs/data/using_skills/sac_last_chunk/*.tsv (`scripts/sac-last-chunk.sh`).\n\n" + last_chunk_table())
     write_whole(page, text)
     print(f"using-skills-report: {page} updated ({sum(len(v) for v in runs.values())} SAC runs finished)")
 

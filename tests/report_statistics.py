@@ -86,4 +86,12 @@ assert table.endswith("On normal terrain, 1 of the 3 finished seeds (of 3) have 
                       "at or above 300 within 500k environment steps."), table
 assert "| normal | 0 | 500k | 300.5 ± 0.7 | 2 of 2 | not reached |  |" in table, table
 assert "| normal | 1 | 500k | 299.9 ± 1.3 | 1 of 2 |" in table and "| hardcore | 1 | (not finished) |" in table, table
+
+# Relapses: points below 0 after the first at or above 300, which itself does not count.
+def curve(*returns):
+    return [{"mean_return": r} for r in returns]
+
+
+assert report.relapse(curve(-100.0, 250.0, 299.9)) == (0, 0)
+assert report.relapse(curve(-100.0, 300.0, -99.0, 320.0, -0.5, 0.0)) == (2, 4)
 print("report_statistics: ok")

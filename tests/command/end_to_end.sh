@@ -77,6 +77,19 @@ grep -q '"environment_steps": 400' sac/evaluation.json || fail "sac: evaluation.
 for f in metrics.jsonl evaluation.json curve.csv policy/sac.safetensors; do
   cmp -s "sac/$f" "sac_parts/$f" || fail "sac: $f of the resumed run differs from the straight run"
 done
+# scripts/sac-last-chunk.sh replays the last chunk (training steps 15–20) step by step: its last
+# row is the run's own ending, and the run directory is left as it was.
+cp sac/evaluation.json sac_evaluation_before.json
+bash "$src/scripts/sac-last-chunk.sh" "$roel" sac last_chunk.tsv > /dev/null
+[ "$(wc -l < last_chunk.tsv)" -eq 6 ] || fail "sac-last-chunk: last_chunk.tsv should have a header and 5 rows"
+python3 - last_chunk.tsv sac/evaluation.json <<'EOF_PY' || fail "sac-last-chunk: its last row is not the run's ending"
+import csv, json, sys
+last = list(csv.DictReader(open(sys.argv[1]), delimiter="\t"))[-1]
+final = json.load(open(sys.argv[2]))
+assert int(last["environment_steps"]) == final["environment_steps"] == 400, last
+assert abs(float(last["final_mean"]) - final["final"]["mean_return"]) < 1e-3, (last, final["final"])
+EOF_PY
+cmp -s sac/evaluation.json sac_evaluation_before.json || fail "sac-last-chunk: changed the run it replayed"
 "$roel" sac "${sac_tiny[@]}" --steps 100 --from-run dads --skill 1 --run-dir sac_ft > sac_ft.log
 grep -q '"skill": 1' sac_ft/config.json && grep -q '"kind": "DADS"' sac_ft/config.json || fail "sac --from-run: config.json lacks the skill"
 grep -q 'SAC fine-tuning' sac_ft/evaluation.json || fail "sac --from-run: not labelled fine-tuning"
