@@ -38,6 +38,8 @@ agents = {"dads": "DADS", "roel": "ROEL"}
 kinds = {"scratch": "SAC from scratch", "ft_dads": "fine-tuned DADS skill", "ft_roel": "fine-tuned ROEL skill"}
 seeds = [0, 1, 2]
 thresholds = ["0", "100", "200", "300"]
+goal_return = 300  # issue 19's goal for `roel sac` from scratch: "solved" in SB3 zoo's sense
+goal_steps = 500032  # within SB3 zoo's 500k environment steps (the nearest multiple of 64 above)
 # The directories' suffixes of scripts/plan-runs.sh's two planner settings (the defaults, and 2 skills
 # of 25 steps); each plan.json names its own horizons.
 planner_suffixes = ["", "_horizons_2x25"]
@@ -136,10 +138,10 @@ def wall_seconds(name):
 
 
 def relapse(curve):
-    """(points below 0, points) of a learning curve after its first point at or above 300: how often
-    a policy that had walked falls in all or most of an evaluation's episodes again ((0, 0) if it
-    never reached 300)."""
-    first = next((i for i, row in enumerate(curve) if row["mean_return"] >= 300), len(curve))
+    """(points below 0, points) of a learning curve after its first point at or above the goal's
+    return: how often a policy that had walked falls in all or most of an evaluation's episodes
+    again ((0, 0) if it never reached the goal)."""
+    first = next((i for i, row in enumerate(curve) if row["mean_return"] >= goal_return), len(curve))
     after = [row["mean_return"] for row in curve[first + 1:]]
     return sum(r < 0 for r in after), len(after)
 
@@ -170,7 +172,7 @@ def last_chunk_table():
 
 def sac_table(runs):
     rows = ["| terrain | method | seeds finished | steps to return 0 | to 100 | to 200 | to 300 | "
-            "final return (100 episodes), mean ± SD over seeds | evaluation points below 0 after the first at 300, "
+            f"final return (100 episodes), mean ± SD over seeds | evaluation points below 0 after the first at {goal_return}, "
             "all seeds | wall time, mean over seeds |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     for terrain in terrains:
@@ -198,10 +200,6 @@ def sac_table(runs):
             rows.append(f"| {terrain} | {label} | {len(done)} of {len(seeds)} | " + " | ".join(cells) +
                         f" | {final_cell} | {relapse_cell} | {wall_cell} |")
     return "\n".join(rows)
-
-
-goal_return = 300  # issue 19's goal for `roel sac` from scratch: "solved" in SB3 zoo's sense
-goal_steps = 500032  # within SB3 zoo's 500k environment steps (the nearest multiple of 64 above)
 
 
 def goal_table(runs):
