@@ -27,6 +27,8 @@ per_step=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["sac"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 rows="steps_after_checkpoint\tenvironment_steps\teval_mean\teval_sd\tfinal_mean\tfinal_sd\tfinal_episodes\tfinal_episodes_at_or_above_300\n"
+# Each replay starts again from the chunk's start rather than from the previous replay's end: a
+# chunk draws its stream when it starts, so only that reproduces the run's own steps.
 for ((k = 1; k <= to - from; ++k)); do
   copy="$work/k$k"
   mkdir "$copy"
