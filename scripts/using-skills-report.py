@@ -236,6 +236,11 @@ def goal_table(runs):
 
 
 fine_tune_budget = 300032  # steps of a fine-tuning run (scripts/sac-comparison.sh); scratch runs go further
+# The level at which the pooled test's verdict calls a difference shown, declared on 2026-12-24 with
+# 8 of the 27 runs in (normal terrain only), before any out-of-sample or hardcore run had finished.
+alpha = 0.05
+# Whose skills each method starts from, as the verdict says it ("nothing": SAC from scratch).
+starts_from = {"scratch": "nothing (SAC from scratch)", "ft_dads": "DADS' skills", "ft_roel": "ROEL's skills"}
 
 
 def early_return(curve):
@@ -311,7 +316,24 @@ def pooled_comparison_table(early):
             continue
         statistic, extreme, total = stratified_p(strata)
         rows.append(f"| {label} | {', '.join(used)} | {statistic:+.2f} | {extreme}/{total} = {extreme / total:.3f} |")
-    return "\n".join(rows)
+    return "\n".join(rows) + "\n\n" + "\n".join(f"- {pooled_verdict(early, kind, other)}" for kind, other in
+                                                  (("ft_roel", "ft_dads"), ("ft_roel", "scratch"), ("ft_dads", "scratch")))
+
+
+def pooled_verdict(early, kind, other):
+    """Issue 19's "say plainly" for one comparison, from the stratified test over all three terrains:
+    given only once every terrain has all seeds of both methods, and a difference is called shown
+    only at a two-sided p at or below alpha."""
+    runs_in = sum(len(early[(k, t)]) for k in (kind, other) for t in terrains)
+    question = f"Whether {starts_from[kind]} help more than {starts_from[other]}"
+    if runs_in < 2 * len(terrains) * len(seeds):
+        return f"{question} is not decided yet: {runs_in} of its {2 * len(terrains) * len(seeds)} runs are in."
+    statistic, extreme, total = stratified_p([(early[(kind, t)], early[(other, t)]) for t in terrains])
+    evidence = f"{statistic:+.2f} SDs, p = {extreme}/{total} = {extreme / total:.3f}"
+    if extreme / total > alpha:
+        return f"{question} is not shown: {evidence} > {alpha} over the three terrains."
+    return (f"{starts_from[kind][0].upper()}{starts_from[kind][1:]} help {'more' if statistic > 0 else 'less'} than "
+            f"{starts_from[other]}: {evidence} ≤ {alpha} over the three terrains.")
 
 
 def sac_comparison_table(all_early):

@@ -2,7 +2,8 @@
 """The tests behind docs/results.md's "Using the skills" p-values (scripts/using-skills-report.py):
 its exact permutation test and its stratified one, each against a brute-force oracle written here
 from the definitions (every relabeling enumerated, the statistic recomputed from scratch), and
-against values known by hand; and its verdict on `roel sac`'s goal, on runs made up here. Plain
+against values known by hand; and its verdicts on `roel sac`'s goal and on whether the skills help
+(the pooled test's), on runs made up here. Plain
 asserts: run by ctest as `report_statistics`."""
 import importlib.util
 import itertools
@@ -94,4 +95,32 @@ def curve(*returns):
 
 assert report.relapse(curve(-100.0, 250.0, 299.9)) == (0, 0)
 assert report.relapse(curve(-100.0, 300.0, -99.0, 320.0, -0.5, 0.0)) == (2, 4)
+# The pooled verdict: nothing is said until all 9 runs of both methods are in; then a difference is
+# shown only at p <= 0.05, in the direction of the statistic.
+def early(roel, dads, scratch):
+    return {(kind, t): list(xs) for t in report.terrains
+            for kind, xs in (("ft_roel", roel), ("ft_dads", dads), ("scratch", scratch))}
+
+
+low, high = [1.0, 2.0, 3.0], [10.0, 11.0, 12.0]
+separated_runs = early(high, low, low)
+assert report.pooled_verdict(separated_runs, "ft_roel", "ft_dads") == \
+    "ROEL's skills help more than DADS' skills: +1.80 SDs, p = 2/8000 = 0.000 ≤ 0.05 over the three terrains.", \
+    report.pooled_verdict(separated_runs, "ft_roel", "ft_dads")
+assert report.pooled_verdict(separated_runs, "ft_dads", "scratch").startswith(
+    "Whether DADS' skills help more than nothing (SAC from scratch) is not shown: +0.00 SDs, p = 8000/8000")
+assert report.pooled_verdict(early(low, high, high), "ft_roel", "scratch").startswith(
+    "ROEL's skills help less than nothing (SAC from scratch): -1.80 SDs")
+mixed = early(high, low, low)
+mixed[("ft_roel", "hardcore")], mixed[("ft_dads", "hardcore")] = low, high  # one terrain the other way
+verdict = report.pooled_verdict(mixed, "ft_roel", "ft_dads")
+assert verdict.startswith("Whether ROEL's skills help more than DADS' skills is not shown: +0.60 SDs") and \
+    verdict.endswith("> 0.05 over the three terrains."), verdict
+missing = early(high, low, low)
+missing[("ft_roel", "out_of_sample")] = high[:2]
+assert report.pooled_verdict(missing, "ft_roel", "ft_dads") == \
+    "Whether ROEL's skills help more than DADS' skills is not decided yet: 17 of its 18 runs are in."
+assert report.pooled_comparison_table(missing).endswith(
+    "- Whether DADS' skills help more than nothing (SAC from scratch) is not shown: +0.00 SDs, "
+    "p = 8000/8000 = 1.000 > 0.05 over the three terrains.")
 print("report_statistics: ok")
