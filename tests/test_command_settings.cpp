@@ -78,7 +78,7 @@ TEST_CASE("a TOML config refuses wrong types and malformed text with file and li
                        doctest::Contains("config.toml:2: key 'poet.iterations' = 'six': expected an integer"),
                        roel::Error);
   TomlFixture b;
-  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list of an integer"),
+  CHECK_THROWS_WITH_AS(b.parse("[dads]\nhidden = 64\n", {}), doctest::Contains("expected a list, each an integer"),
                        roel::Error);
   TomlFixture c;
   CHECK_THROWS_WITH_AS(c.parse("resume = 1\n", {}), doctest::Contains("expected true or false"), roel::Error);

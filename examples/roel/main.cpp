@@ -21,11 +21,36 @@
 #include "sac.hpp"
 #include "select.hpp"
 #include "summary.hpp"
+#include "toml_config.hpp"
 #include "train.hpp"
 
 #ifdef EIGEN_USE_BLAS
 extern "C" void openblas_set_num_threads(int);
 #endif
+
+namespace {
+
+/// CLI11's "Could not convert: --NAME = VALUE" names the option and the value but not what the
+/// option takes: say it the way roel::Error does, with the subcommand as the place. Any other
+/// wording (another CLI11) is passed on as it is.
+std::string conversion_message(const CLI::App& app, const CLI::ConversionError& e) {
+  const std::string what = e.what(), prefix = "Could not convert: ", separator = " = ";
+  const std::size_t at = what.find(separator);
+  if (what.rfind(prefix, 0) != 0 || at == std::string::npos) return what;
+  const std::string name = what.substr(prefix.size(), at - prefix.size());
+  for (const CLI::App* sub : app.get_subcommands()) {
+    const CLI::Option* op = sub->get_option_no_throw(name);
+    if (op == nullptr) continue;
+    const bool list = op->get_items_expected_max() > 1;
+    return roel::Error::invalid("roel " + sub->get_name(), name.substr(name.find_first_not_of('-')),
+                                what.substr(at + separator.size()),
+                                list ? roel::cli::expected_each(*op) : roel::cli::expected(*op))
+        .what();
+  }
+  return what;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"roel — rewardless open-ended learning (POET + DADS + SAC) on BipedalWalker"};
@@ -94,6 +119,9 @@ int main(int argc, char** argv) {
     if (plan.app()->parsed()) return plan.run();
   } catch (const CLI::Success& e) {
     return app.exit(e);
+  } catch (const CLI::ConversionError& e) {
+    std::fprintf(stderr, "error: %s (see --help)\n", conversion_message(app, e).c_str());
+    return 2;
   } catch (const CLI::ParseError& e) {
     // CLI11's own message names the option; usage errors are bad input too.
     std::fprintf(stderr, "error: %s (see --help)\n", e.what());

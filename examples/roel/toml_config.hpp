@@ -29,6 +29,22 @@
 
 namespace roel::cli {
 
+/// What an option takes, in words, from its CLI11 type name ("INT", "UINT", "FLOAT", "TEXT"): the
+/// "expected" of a config file's bad value and of a command line's.
+inline std::string expected(const CLI::Option& op) {
+  const std::string type = op.get_type_name();
+  // A flag takes no value on the command line (CLI11's own test for one in a config file).
+  if (op.get_expected_min() == 0 || type.empty()) return "true or false";
+  if (type.rfind("UINT", 0) == 0) return "a non-negative integer";
+  if (type.rfind("INT", 0) == 0) return "an integer";
+  if (type.rfind("FLOAT", 0) == 0) return "a number";
+  if (type.rfind("BOOLEAN", 0) == 0) return "true or false";
+  return "a string";
+}
+
+/// expected(op), for an option that takes a list of values.
+inline std::string expected_each(const CLI::Option& op) { return "a list, each " + expected(op); }
+
 class TomlConfig : public CLI::ConfigTOML {
  public:
   /// `app` is the (sub)command whose options the file sets; it must outlive the formatter.
@@ -103,23 +119,11 @@ class TomlConfig : public CLI::ConfigTOML {
         if (!list) throw Error::invalid(where(source, node), name, shown(node), expected(*op) + ", not a list");
         for (const auto& element : *array) item.inputs.push_back(scalar(element, *op, name, source));
       } else {
-        if (list) throw Error::invalid(where(source, node), name, shown(node), "a list of " + expected(*op));
+        if (list) throw Error::invalid(where(source, node), name, shown(node), expected_each(*op));
         item.inputs.push_back(scalar(node, *op, name, source));
       }
       items.push_back(std::move(item));
     }
-  }
-
-  /// What an option takes, in words, from its CLI11 type name ("INT", "UINT", "FLOAT", "TEXT").
-  static std::string expected(const CLI::Option& op) {
-    const std::string type = op.get_type_name();
-    // A flag takes no value on the command line (CLI11's own test for one in a config file).
-    if (op.get_expected_min() == 0 || type.empty()) return "true or false";
-    if (type.rfind("UINT", 0) == 0) return "a non-negative integer";
-    if (type.rfind("INT", 0) == 0) return "an integer";
-    if (type.rfind("FLOAT", 0) == 0) return "a number";
-    if (type.rfind("BOOLEAN", 0) == 0) return "true or false";
-    return "a string";
   }
 
   static std::string scalar(const toml::node& node, const CLI::Option& op, const std::string& name,

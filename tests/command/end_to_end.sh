@@ -175,6 +175,10 @@ expect_bad "from-run" sac --skill 1 --run-dir x11
 expect_bad "skill" sac --from-run dads --skill 9 --run-dir x12
 expect_bad "'sac' (a run made by" sac --resume --run-dir dads
 expect_bad "holds no run to resume" sac --resume --run-dir nowhere
+# A value CLI11 cannot convert: the key, the value and what the option takes.
+expect_bad "roel sac: key 'seed' = 1.5: expected a non-negative integer" sac --seed 1.5 --run-dir x13
+expect_bad "key 'sac.hidden' = 4x,3: expected a list, each an integer" sac --sac.hidden 4x 3 --run-dir x14
+expect_bad "roel train: key 'poet.iterations' = q: expected an integer" train --poet.iterations q --run-dir x15
 expect_bad "key 'steps' = 0" report --run-dir roel --steps 0
 # The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
 # one uninterrupted pipeline, bit for bit.
