@@ -329,7 +329,7 @@ def pooled_verdict(early, kind, other):
     if runs_in < 2 * len(terrains) * len(seeds):
         return f"{question} is not decided yet: {runs_in} of its {2 * len(terrains) * len(seeds)} runs are in."
     statistic, extreme, total = stratified_p([(early[(kind, t)], early[(other, t)]) for t in terrains])
-    evidence = f"{statistic:+.2f} SDs, p = {extreme}/{total} = {extreme / total:.3f}"
+    evidence = f"{statistic:+.2f} SDs, p = {extreme}/{total} = {extreme / total:.4g}"
     if extreme / total > alpha:
         return f"{question} is not shown: {evidence} > {alpha} over the three terrains."
     return (f"{starts_from[kind][0].upper()}{starts_from[kind][1:]} help {'more' if statistic > 0 else 'less'} than "

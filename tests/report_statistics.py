@@ -105,7 +105,7 @@ def early(roel, dads, scratch):
 low, high = [1.0, 2.0, 3.0], [10.0, 11.0, 12.0]
 separated_runs = early(high, low, low)
 assert report.pooled_verdict(separated_runs, "ft_roel", "ft_dads") == \
-    "ROEL's skills help more than DADS' skills: +1.80 SDs, p = 2/8000 = 0.000 ≤ 0.05 over the three terrains.", \
+    "ROEL's skills help more than DADS' skills: +1.80 SDs, p = 2/8000 = 0.00025 ≤ 0.05 over the three terrains.", \
     report.pooled_verdict(separated_runs, "ft_roel", "ft_dads")
 assert report.pooled_verdict(separated_runs, "ft_dads", "scratch").startswith(
     "Whether DADS' skills help more than nothing (SAC from scratch) is not shown: +0.00 SDs, p = 8000/8000")
@@ -122,5 +122,5 @@ assert report.pooled_verdict(missing, "ft_roel", "ft_dads") == \
     "Whether ROEL's skills help more than DADS' skills is not decided yet: 17 of its 18 runs are in."
 assert report.pooled_comparison_table(missing).endswith(
     "- Whether DADS' skills help more than nothing (SAC from scratch) is not shown: +0.00 SDs, "
-    "p = 8000/8000 = 1.000 > 0.05 over the three terrains.")
+    "p = 8000/8000 = 1 > 0.05 over the three terrains.")
 print("report_statistics: ok")
