@@ -12,8 +12,8 @@
 # point) before it starts a new one, and runs it with one thread; `flock` on RUNS_DIR/<name>.lock,
 # held by the run itself, keeps two lanes off one run, and goes with the process, so a lane that
 # dies leaves nothing to clean up. Cases go normal and out-of-sample terrain first (seeds 0–2, each
-# scratch, ft_dads, ft_roel), then hardcore: scratch seed 0, fine-tuning, scratch seeds 1–2
-# (2M steps each): the comparisons that are cheap to complete come first. A run's small outputs
+# scratch, ft_dads, ft_roel), then hardcore: fine-tuning, then scratch seeds 0–2 (2M steps
+# each): the comparisons that are cheap to complete come first. A run's small outputs
 # (evaluation.json, curve.csv, metrics.jsonl, config.json and its log) go to
 # docs/data/using_skills/sac/<name>/ when it finishes, and scripts/using-skills-report.py redraws
 # docs/results.md's tables, to be committed: the replay buffer in its checkpoints is too big for the repo,
@@ -32,11 +32,11 @@ for terrain in normal out_of_sample; do
     for kind in scratch ft_dads ft_roel; do cases+=("$kind $terrain $seed"); done
   done
 done
-# Hardcore: one 2M-step scratch run before the six fine-tuning runs and two after, so that two
-# lanes end nearly together instead of one running a 2M-step run alone at the end.
-cases+=("scratch hardcore 0")
+# Hardcore: the six fine-tuning runs (≈ 2.5 h each) before the three 2M-step scratch runs
+# (≈ 6.7 h each): a fine-tuning run fits in one sitting, so a machine that does not outlive the
+# sitting loses little; a scratch run spans sittings whatever the order.
 for seed in 0 1 2; do for kind in ft_dads ft_roel; do cases+=("$kind hardcore $seed"); done; done
-for seed in 1 2; do cases+=("scratch hardcore $seed"); done
+for seed in 0 1 2; do cases+=("scratch hardcore $seed"); done
 mkdir -p "$runs"
 smoke=${ROEL_SAC_COMPARISON_SMOKE:-0}
 # run_case KIND TERRAIN SEED: one run, start or resume, with the lock held on fd 9.
