@@ -16,9 +16,8 @@
 # each): the comparisons that are cheap to complete come first. A run's small outputs
 # (evaluation.json, curve.csv, metrics.jsonl, config.json and its log) go to
 # docs/data/using_skills/sac/<name>/ when it finishes, and scripts/using-skills-report.py redraws
-# docs/results.md's tables, to be committed. An unfinished run moves to another machine as a pack in
-# carry/ (scripts/run-carry.sh pack RUNS_DIR NAME, by hand before a stop): a lane unpacks the packs
-# whose runs RUNS_DIR lacks before it takes a case, and drops a run's pack when the run finishes.
+# docs/results.md's tables, to be committed: the replay buffer in its checkpoints is too big for the repo,
+# so an unfinished run cannot move to another machine.
 # ROEL_SAC_COMPARISON_SMOKE=1: every case on tiny settings (a check of this script; outputs
 # are not copied into docs/).
 set -euo pipefail
@@ -40,10 +39,6 @@ for seed in 0 1 2; do for kind in ft_dads ft_roel; do cases+=("$kind hardcore $s
 for seed in 0 1 2; do cases+=("scratch hardcore $seed"); done
 mkdir -p "$runs"
 smoke=${ROEL_SAC_COMPARISON_SMOKE:-0}
-if [[ $smoke != 1 ]]; then
-  flock "$runs/carry.lock" bash "$here/scripts/run-carry.sh" unpack "$runs" ||
-    { echo "sac-comparison: scripts/run-carry.sh unpack $runs failed" >&2; exit 1; }
-fi
 # run_case KIND TERRAIN SEED: one run, start or resume, with the lock held on fd 9.
 run_case() {
   local kind=$1 terrain=$2 seed=$3 name="$1_$2_s$3" steps args
@@ -68,7 +63,6 @@ run_case() {
   mkdir -p "$out" && cp "$dir/evaluation.json" "$dir/curve.csv" "$dir/metrics.jsonl" "$dir/config.json" \
     "$runs/$name.log" "$out/" ||
     { echo "sac-comparison: $name: could not copy its outputs to $out" >&2; exit 1; }
-  bash "$here/scripts/run-carry.sh" drop "$name"
   echo "sac-comparison: $name done ($(date -u +%H:%M) UTC) -> $out"
   # The tables and figures of docs/results.md follow at once (committing them is left to people);
   # one lane at a time, since the report rewrites the page. A failed report does not stop the lane.

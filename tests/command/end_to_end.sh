@@ -77,32 +77,6 @@ grep -q '"environment_steps": 400' sac/evaluation.json || fail "sac: evaluation.
 for f in metrics.jsonl evaluation.json curve.csv policy/sac.safetensors; do
   cmp -s "sac/$f" "sac_parts/$f" || fail "sac: $f of the resumed run differs from the straight run"
 done
-# scripts/run-carry.sh carries a run stopped half-way to another machine's run folder through a
-# pack: resumed there, it ends as the straight run; a damaged pack or a non-run is refused.
-mkdir -p carry_here carry_there
-"$roel" sac "${sac_tiny[@]}" --steps 200 --threads 1 --run-dir carry_here/sac_c > carry_here/sac_c.log
-ROEL_CARRY_DIR=$work/packs bash "$src/scripts/run-carry.sh" pack carry_here sac_c > /dev/null
-ROEL_CARRY_DIR=$work/packs bash "$src/scripts/run-carry.sh" unpack carry_there > /dev/null
-[ -s carry_there/sac_c.log ] || fail "run-carry: the run's log did not travel with it"
-grep -q '"steps_done": 10' "carry_there/sac_c/checkpoints/$(cat carry_there/sac_c/checkpoints/latest)/state.json" ||
-  fail "run-carry: the carried run is not at its half-way checkpoint (10 of 20 steps)"
-"$roel" sac --resume --steps 400 --threads 1 --run-dir carry_there/sac_c > /dev/null
-for f in metrics.jsonl evaluation.json curve.csv policy/sac.safetensors; do
-  cmp -s "sac/$f" "carry_there/sac_c/$f" || fail "run-carry: $f of the carried run differs from the straight run"
-done
-expect_bad_carry() {
-  local pattern=$1; shift
-  set +e
-  ROEL_CARRY_DIR=$work/packs bash "$src/scripts/run-carry.sh" "$@" > bad.out 2> bad.err
-  local rc=$?
-  set -e
-  [ "$rc" -eq 2 ] && [ "$(wc -l < bad.err)" -eq 1 ] && grep -q -- "$pattern" bad.err ||
-    fail "run-carry $*: expected exit 2 and one line with '$pattern' (got $rc: $(cat bad.err))"
-}
-expect_bad_carry "not a run directory" pack carry_here nothing_here
-head -c 1000 packs/sac_c.tar.xz.00 > packs/sac_c.tar.xz.00.cut && mv packs/sac_c.tar.xz.00.cut packs/sac_c.tar.xz.00
-expect_bad_carry "damaged pack" unpack carry_elsewhere
-[ ! -e carry_elsewhere/sac_c ] || fail "run-carry: a damaged pack left a half-unpacked run"
 # scripts/sac-last-chunk.sh replays the last chunk (training steps 15–20) step by step: its last
 # row is the run's own ending, and the run directory is left as it was.
 cp sac/evaluation.json sac_evaluation_before.json
