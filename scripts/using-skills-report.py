@@ -7,8 +7,10 @@ docs/data/using_skills/ (nothing else is read):
 - sac/<kind>_<terrain>_s<seed>/{evaluation.json,curve.csv} (`roel sac`, scripts/sac-comparison.sh):
   `roel sac`'s goal from scratch (issue 19 item 1: each seed's final return), and SAC from scratch
   against SAC fine-tuning DADS' and ROEL's selected skills; a run that has not
-  finished has no directory and is counted as missing. Their curves (mean ± SD over the finished
-  seeds) go to DATA_DIR/sac_curves/<terrain>.tsv and img/using_skills_sac_<terrain>.png beside the page,
+  finished has no evaluation.json there and is counted as missing. A 2M-step run's first stage,
+  sac/<name>/first_300k/ (scripts/sac-comparison.sh), stands in for it in the comparison, which
+  reads a run's first 300k steps only; nothing else reads a stage. Their curves (mean ± SD over the
+  seeds in) go to DATA_DIR/sac_curves/<terrain>.tsv and img/using_skills_sac_<terrain>.png beside the page,
   and each method's mean evaluation return over the fine-tuning budget is set against scratch's and
   the fine-tuned ROEL skill's against the fine-tuned DADS skill's (exact permutation tests over seeds),
   per terrain and over the three terrains at once (a stratified test);
@@ -95,17 +97,21 @@ def plan_table():
     return "\n".join(rows)
 
 
-def sac_runs():
-    """{(kind, terrain): [(seed, evaluation, curve rows)]} for the finished runs."""
+def sac_runs(stage=""):
+    """{(kind, terrain): [(seed, evaluation, curve rows)]} for the finished runs, or with `stage`
+    "first_300k" for the 2M-step runs' finished first stages."""
     runs = {}
     for kind in kinds:
         for terrain in terrains:
             for seed in seeds:
-                d = os.path.join(data, "sac", f"{kind}_{terrain}_s{seed}")
+                d = os.path.join(data, "sac", f"{kind}_{terrain}_s{seed}", stage)
                 if not os.path.exists(os.path.join(d, "evaluation.json")):
                     continue
                 with open(os.path.join(d, "evaluation.json")) as f:
                     evaluation = json.load(f)
+                if stage and evaluation["environment_steps"] != first_stage_steps:
+                    sys.exit(f"using-skills-report: {d}/evaluation.json: environment_steps "
+                             f"{evaluation['environment_steps']}, expected a first stage's {first_stage_steps}")
                 with open(os.path.join(d, "curve.csv")) as f:
                     curve = [{k: float(v) if v else math.nan for k, v in row.items()} for row in csv.DictReader(f)]
                 runs.setdefault((kind, terrain), []).append((seed, evaluation, curve))
@@ -236,11 +242,27 @@ def goal_table(runs):
 
 
 fine_tune_budget = 300032  # steps of a fine-tuning run (scripts/sac-comparison.sh); scratch runs go further
+# A 2M-step run's first stage (scripts/sac-comparison.sh): its learning-curve points within the budget.
+first_stage_steps = 299520
 # The level at which the pooled test's verdict calls a difference shown, declared on 2026-12-24 with
 # 8 of the 27 runs in (normal terrain only), before any out-of-sample or hardcore run had finished.
 alpha = 0.05
 # Whose skills each method starts from, as the verdict says it ("nothing": SAC from scratch).
 starts_from = {"scratch": "nothing (SAC from scratch)", "ft_dads": "DADS' skills", "ft_roel": "ROEL's skills"}
+
+
+def comparison_runs(runs, stages):
+    """The runs the comparison reads: each finished run, and for a seed whose run has not finished,
+    its first stage (`stages`: sac_runs("first_300k")), whose curve is the finished run's up to
+    first_stage_steps, so it has the same early_return. Entries: (seed, evaluation, curve, whole),
+    `whole` False for a stage."""
+    out = {}
+    for key in set(runs) | set(stages):
+        done = {seed: (seed, e, c, True) for seed, e, c in runs.get(key, [])}
+        for seed, e, c in stages.get(key, []):
+            done.setdefault(seed, (seed, e, c, False))
+        out[key] = [done[seed] for seed in sorted(done)]
+    return out
 
 
 def early_return(curve):
@@ -291,9 +313,10 @@ def stratified_p(strata):
     return observed / n, extreme, math.prod(len(x) for x in per_stratum)
 
 
-def early_returns(runs):
-    """(kind, terrain): the early_return of each finished seed, for both comparison tables."""
-    return {(kind, terrain): [early_return(c) for _, _, c in runs.get((kind, terrain), [])]
+def early_returns(compared):
+    """(kind, terrain): the early_return of each seed in, for both comparison tables (`compared`:
+    comparison_runs())."""
+    return {(kind, terrain): [early_return(c) for _, _, c, _ in compared.get((kind, terrain), [])]
             for kind in kinds for terrain in terrains}
 
 
@@ -336,8 +359,11 @@ def pooled_verdict(early, kind, other):
             f"{starts_from[other]}: {evidence} ≤ {alpha} over the three terrains.")
 
 
-def sac_comparison_table(all_early):
-    rows = [f"| terrain | method | seeds finished | mean evaluation return over the first {fine_tune_budget // 1000}k steps, "
+def sac_comparison_table(compared, all_early):
+    """Per terrain and method, the mean evaluation return over the fine-tuning budget, and each
+    fine-tuned method against scratch and ROEL's against DADS' (`compared`: comparison_runs(), for
+    how many seeds are in at a first stage only; `all_early`: early_returns())."""
+    rows = [f"| terrain | method | seeds in (at a 2M-step run's first stage) | mean evaluation return over the first {fine_tune_budget // 1000}k steps, "
             "mean ± SD over seeds | − SAC from scratch's (permutation p) | − fine-tuned DADS skill's (permutation p) |",
             "|---|---|---|---|---|---|"]
     for terrain in terrains:
@@ -356,24 +382,28 @@ def sac_comparison_table(all_early):
                 else:
                     extreme, total = permutation_p(xs, ys)
                     against.append(f"{mean_sd(xs)[0] - mean_sd(ys)[0]:+.1f} (p = {extreme}/{total} = {extreme / total:.2f})")
-            rows.append(f"| {terrain} | {label} | {len(xs)} of {len(seeds)} | {cell} | " + " | ".join(against) + " |")
+            staged = sum(not whole for *_, whole in compared.get((kind, terrain), []))
+            seeds_cell = f"{len(xs)} of {len(seeds)}" + (f" ({staged})" if staged else "")
+            rows.append(f"| {terrain} | {label} | {seeds_cell} | {cell} | " + " | ".join(against) + " |")
     return "\n".join(rows)
 
 
-def curve_figures(runs):
-    """Per terrain, each method's evaluation return (mean ± SD over its finished seeds) against
-    environment steps: a TSV under DATA/sac_curves/ and a PNG under docs/img/ drawn by gnuplot."""
+def curve_figures(compared):
+    """Per terrain, each method's evaluation return (mean ± SD over its seeds in, at the steps all
+    of them have: a first stage's 300k while one is in only so far) against environment steps: a
+    TSV under DATA/sac_curves/ and a PNG under docs/img/ drawn by gnuplot (`compared`:
+    comparison_runs())."""
     made = []
     for terrain in terrains:
         series = {}
         for kind in kinds:
-            done = runs.get((kind, terrain), [])
+            done = compared.get((kind, terrain), [])
             if not done:
                 continue
-            common = set.intersection(*[{row["environment_steps"] for row in c} for _, _, c in done])
+            common = set.intersection(*[{row["environment_steps"] for row in c} for _, _, c, _ in done])
             points = []
             for x in sorted(common):
-                ys = [next(row["mean_return"] for row in c if row["environment_steps"] == x) for _, _, c in done]
+                ys = [next(row["mean_return"] for row in c if row["environment_steps"] == x) for _, _, c, _ in done]
                 points.append((x, *mean_sd(ys)))
             series[kind] = (len(done), points)
         if not series:
@@ -423,8 +453,9 @@ def main():
     if len(sys.argv) > 2:
         page = sys.argv[2]
     runs = sac_runs()
-    early = early_returns(runs)
-    figures = curve_figures(runs)
+    compared = comparison_runs(runs, sac_runs("first_300k"))
+    early = early_returns(compared)
+    figures = curve_figures(compared)
     with open(page) as f:
         text = f.read()
     text = replace(text, "plan", "Generated by `scripts/using-skills-report.py` from docs/data/using_skills/plan/*/plan.json "
@@ -436,7 +467,7 @@ def main():
     text = replace(text, "sac", "Generated by `scripts/using-skills-report.py` from docs/data/using_skills/sac/*/ "
                    "(`evaluation.json`: steps to a return = the first evaluation point, 10 episodes, at or above it; "
                    "mean over the seeds that reached it; wall time: the run's `<name>.log`, summed over the sessions "
-                   "it ran in, one thread beside the machine's other work: another lane, and at times builds and other runs, so a cost, not a speed measurement).\n\n" + sac_table(runs) + "\n\n" + sac_comparison_table(early) + "\n\n" + pooled_comparison_table(early) +
+                   "it ran in, one thread beside the machine's other work: another lane, and at times builds and other runs, so a cost, not a speed measurement).\n\n" + sac_table(runs) + "\n\n" + sac_comparison_table(compared, early) + "\n\n" + pooled_comparison_table(early) +
                    "".join(f"\n\n![{os.path.basename(p)}]({p})" for p in figures))
     text = replace(text, "sac-last-chunk", "Generated by `scripts/using-skills-report.py` from "
                    "docs/data/using_skills/sac_last_chunk/*.tsv (`scripts/sac-last-chunk.sh`).\n\n" + last_chunk_table(runs))

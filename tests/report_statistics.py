@@ -2,14 +2,19 @@
 """The tests behind docs/results.md's "Using the skills" p-values (scripts/using-skills-report.py):
 its exact permutation test and its stratified one, each against a brute-force oracle written here
 from the definitions (every relabeling enumerated, the statistic recomputed from scratch), and
-against values known by hand; and its verdicts on `roel sac`'s goal and on whether the skills help
-(the pooled test's), on runs made up here. Plain
-asserts: run by ctest as `report_statistics`."""
+against values known by hand; its verdicts on `roel sac`'s goal and on whether the skills help
+(the pooled test's), on runs made up here; and a 2M-step run's first stage standing in for it in
+the comparison. Plain asserts: run by ctest as `report_statistics`."""
 import importlib.util
 import itertools
+import json
+import os
 import pathlib
 import random
 import statistics
+import subprocess
+import sys
+import tempfile
 
 script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "using-skills-report.py"
 spec = importlib.util.spec_from_file_location("using_skills_report", script)
@@ -123,4 +128,36 @@ assert report.pooled_verdict(missing, "ft_roel", "ft_dads") == \
 assert report.pooled_comparison_table(missing).endswith(
     "- Whether DADS' skills help more than nothing (SAC from scratch) is not shown: +0.00 SDs, "
     "p = 8000/8000 = 1 > 0.05 over the three terrains.")
+# A 2M-step run's first stage stands in for it in the comparison only, with the early return the
+# whole run will have (the points within the fine-tuning budget are the same); a finished run wins
+# over its stage; a stage that is not at the first stage's steps is a clear error.
+whole_curve = [{"environment_steps": float(9984 * i), "mean_return": float(i)} for i in range(1, 201)]
+stage_curve = [row for row in whole_curve if row["environment_steps"] <= report.first_stage_steps]
+assert len(stage_curve) == 30 and report.early_return(stage_curve) == report.early_return(whole_curve) == 15.5
+finished = {("scratch", "hardcore"): [(1, {"whole": 1}, whole_curve)]}
+stages = {("scratch", "hardcore"): [(0, {}, stage_curve), (1, {}, stage_curve)]}
+compared = report.comparison_runs(finished, stages)
+assert [(seed, whole) for seed, _, _, whole in compared[("scratch", "hardcore")]] == [(0, False), (1, True)]
+assert report.early_returns(compared)[("scratch", "hardcore")] == [15.5, 15.5]
+assert "| hardcore | SAC from scratch | 2 of 3 (1) | 15.5 ± 0.0 |" in \
+    report.sac_comparison_table(compared, report.early_returns(compared))
+with tempfile.TemporaryDirectory() as d:
+    stage = os.path.join(d, "sac", "scratch_hardcore_s2", "first_300k")
+    os.makedirs(stage)
+    with open(os.path.join(stage, "curve.csv"), "w") as f:
+        f.write("environment_steps,mean_return\n" + "".join(f"{9984 * i},{i}\n" for i in range(1, 31)))
+    for steps in (report.first_stage_steps, 309504):
+        with open(os.path.join(stage, "evaluation.json"), "w") as f:
+            json.dump({"environment_steps": steps}, f)
+        report.data = d
+        if steps == report.first_stage_steps:
+            read = report.sac_runs("first_300k")[("scratch", "hardcore")]
+            assert [seed for seed, _, _ in read] == [2] and report.early_return(read[0][2]) == 15.5
+            assert report.sac_runs() == {}  # a stage is not a finished run
+        else:
+            result = subprocess.run([sys.executable, str(script), d, os.path.join(d, "results.md")],
+                                    capture_output=True, text=True)
+            assert result.returncode == 1 and result.stderr.strip() == (
+                f"using-skills-report: {stage}/evaluation.json: environment_steps 309504, "
+                "expected a first stage's 299520"), result.stderr
 print("report_statistics: ok")
