@@ -8,24 +8,25 @@
 #
 # Usage: scripts/sac-comparison.sh ROEL_BINARY RUNS_DIR
 # A lane: start it once per core. Each lane takes the first case no lane holds and none finished
-# (its evaluation.json present, here or in docs/), resuming started ones (--resume; checkpoints at every learning-curve
-# point) before it starts a new one, and runs it with one thread; `flock` on RUNS_DIR/<name>.lock,
-# held by the run itself, keeps two lanes off one run, and goes with the process, so a lane that
-# dies leaves nothing to clean up. Cases go normal and out-of-sample terrain first (seeds 0–2, each
-# scratch, ft_dads, ft_roel), then hardcore: fine-tuning, then scratch seeds 0–2 (2M steps
-# each): the comparisons that are cheap to complete come first. A run's small outputs
-# (evaluation.json, curve.csv, metrics.jsonl, config.json and its log) go to
-# docs/data/using_skills/sac/<name>/ when it finishes, and scripts/using-skills-report.py redraws
-# docs/results.md's tables, to be committed: the replay buffer in its checkpoints is too big for the repo,
-# so an unfinished run cannot move to another machine.
+# (its evaluation.json present, here or in docs/), resuming started ones (--resume; checkpoints at
+# every learning-curve point) before it starts a new one, and runs it with one thread; `flock` on
+# RUNS_DIR/<name>.lock, held by the run itself, keeps two lanes off one run, and goes with the
+# process, so a lane that dies leaves nothing to clean up. Cases go normal and out-of-sample
+# terrain first (seeds 0–2, each scratch, ft_dads, ft_roel), then hardcore (fine-tuning, and
+# scratch seeds 0–2 of 2M steps each, in the order below): the comparisons that are cheap to
+# complete come first. A run's small outputs (evaluation.json, curve.csv, metrics.jsonl,
+# config.json and its log) go to docs/data/using_skills/sac/<name>/ when it finishes, and
+# scripts/using-skills-report.py redraws docs/results.md's tables, to be committed: the replay
+# buffer in its checkpoints is too big for the repo, so an unfinished run cannot move to another
+# machine.
 #
 # A 2M-step run spans sittings, and machines, which do not always outlive them. So it runs in two
 # stages: first to 299,520 steps (30 learning-curve points, the last within the fine-tuning runs'
-# 300k: all the comparison reads of it), its outputs then going to <name>/first_300k/, and, after
-# every seed's first stage in the order below, on to 2M (`--resume --steps 2000000`; a run continued
-# from a learning-curve point equals an uninterrupted one, bit for bit). The stages are one run: a machine
-# that starts the second without the first's run directory runs it from step 0. A metrics.jsonl
-# over 2 MB (a 2M-step run's is ≈ 7.5 MB) goes to docs/ as metrics.jsonl.xz.
+# 300k: all the comparison reads of it), its outputs then going to <name>/first_300k/, and later
+# (the order below) on to 2M (`--resume --steps 2000000`; a run continued from a learning-curve
+# point equals an uninterrupted one, bit for bit). The stages are one run: a machine that starts
+# the second without the first's run directory runs it from step 0. A metrics.jsonl over 2 MB (a
+# 2M-step run's is ≈ 7.5 MB) goes to docs/ as metrics.jsonl.xz.
 # ROEL_SAC_COMPARISON_SMOKE=1: every case on tiny settings (a check of this script; outputs
 # are not copied into docs/).
 set -euo pipefail
@@ -43,12 +44,13 @@ for terrain in normal out_of_sample; do
     for kind in scratch ft_dads ft_roel; do cases+=("$kind $terrain $seed all"); done
   done
 done
-# Hardcore: the six fine-tuning runs (≈ 2.5 h each) before the three 2M-step scratch runs
-# (≈ 6.7 h each): a fine-tuning run fits in one sitting, so a machine that does not outlive the
-# sitting loses little; then the scratch runs' first stages (≈ 1 h each), which complete the
-# comparison, before their second stages.
+# Hardcore, the shortest first, so that a sitting finishes what it starts and a machine that does
+# not outlive it loses little: the scratch runs' first stages (≈ 1 h each), the six fine-tuning
+# runs (≈ 2–2.5 h each; with the first stages they complete the comparison), then the second
+# stages (≈ 5.7 h each, spanning sittings whatever the order).
+for seed in 0 1 2; do cases+=("scratch hardcore $seed first_300k"); done
 for seed in 0 1 2; do for kind in ft_dads ft_roel; do cases+=("$kind hardcore $seed all"); done; done
-for stage in first_300k all; do for seed in 0 1 2; do cases+=("scratch hardcore $seed $stage"); done; done
+for seed in 0 1 2; do cases+=("scratch hardcore $seed all"); done
 first_stage_steps=299520  # 30 learning-curve points of 9984 steps
 [[ $smoke == 1 ]] && first_stage_steps=64  # one point of 64
 mkdir -p "$runs"
