@@ -56,9 +56,10 @@ first_stage_steps=299520  # 30 learning-curve points of 9984 steps
 mkdir -p "$runs"
 # steps KIND TERRAIN STAGE: the environment steps the case runs to.
 steps() {
-  if [[ $smoke == 1 ]]; then [[ $3 == first_300k ]] && echo 64 || echo 128; return; fi
+  [[ $3 == first_300k ]] && { echo $first_stage_steps; return; }
+  [[ $smoke == 1 ]] && { echo 128; return; }
   case $1 in
-    scratch) [[ $3 == first_300k ]] && echo $first_stage_steps || { [[ $2 == hardcore ]] && echo 2000000 || echo 500000; } ;;
+    scratch) [[ $2 == hardcore ]] && echo 2000000 || echo 500000 ;;
     *) echo 300000 ;;
   esac
 }
