@@ -125,11 +125,17 @@ finished() {
     [[ $smoke != 1 && -f "$(out "$name" "$4")/evaluation.json" ]] ||
     { [[ $4 == first_300k ]] && (($(progress "$name") > first_stage_steps)); }
 }
+# staged KIND TERRAIN SEED: the case list runs this run in two stages (it has a first_300k case).
+staged() {
+  local c
+  for c in "${cases[@]}"; do [[ $c == "$1 $2 $3 first_300k" ]] && return 0; done
+  return 1
+}
 # started KIND TERRAIN SEED STAGE: the run has begun this case: it has a config.json, and for a
 # second stage a checkpoint past the first (a run waiting at its first stage's end has not).
 started() {
   [[ -f "$runs/$1_$2_s$3/config.json" ]] || return 1
-  [[ $1 == scratch && $2 == hardcore && $4 == all ]] || return 0
+  [[ $4 == all ]] && staged "$1" "$2" "$3" || return 0
   (($(progress "$1_$2_s$3") > first_stage_steps))
 }
 # take: the first case of the pass (started: only those started()) that is unfinished
