@@ -20,6 +20,23 @@ if(ROEL_TEST_EXCLUDE)
   set(_roel_test_args "--test-case-exclude=${ROEL_TEST_EXCLUDE}")
 endif()
 
+# One precompiled header for every suite, of the stable headers they all parse (the standard
+# library, Eigen, JSON, oneDNN, doctest: ≈ 4 of test_io's 20 CPU-s). roel's own headers stay out:
+# editing one then rebuilds no PCH, and each suite still checks that the roel headers it includes
+# include what they use.
+set(_roel_test_pch_headers <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream>
+  <functional> <map> <memory> <optional> <random> <span> <sstream> <string> <string_view>
+  <utility> <vector> <Eigen/Core> <nlohmann/json.hpp> <doctest/doctest.h>)
+if(ROEL_HAVE_DNNL)
+  list(APPEND _roel_test_pch_headers <oneapi/dnnl/dnnl.hpp>)
+endif()
+# CMake builds a PCH only for a target with a source: an empty one, written once (file(CONFIGURE)
+# leaves an unchanged file alone, so a new configure rebuilds nothing).
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/roel_test_pch.cpp CONTENT "// builds the suites' PCH\n")
+add_library(roel_test_pch OBJECT ${CMAKE_CURRENT_BINARY_DIR}/roel_test_pch.cpp)
+target_link_libraries(roel_test_pch PRIVATE roel_doctest_main)
+target_precompile_headers(roel_test_pch PRIVATE ${_roel_test_pch_headers})
+
 file(GLOB _roel_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # roel_unit_tests builds every suite in one make/ninja invocation, so `-j` compiles them side by
 # side (a list of --target names is built one target after another).
@@ -30,6 +47,7 @@ foreach(source IN LISTS _roel_test_sources)
   add_executable(roel_test_${area} ${source})
   add_dependencies(roel_unit_tests roel_test_${area})
   target_link_libraries(roel_test_${area} PRIVATE roel_doctest_main)
+  target_precompile_headers(roel_test_${area} REUSE_FROM roel_test_pch)  # CMake adds -Winvalid-pch
   add_test(NAME ${area} COMMAND roel_test_${area} ${_roel_test_args})
   set_tests_properties(${area} PROPERTIES LABELS "unit" TIMEOUT 900)
 endforeach()
