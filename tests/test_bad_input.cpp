@@ -167,6 +167,10 @@ std::vector<BadInput> bad_inputs() {
           R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
           "abcd"),
       {"overlaps"});
+  // Found by the safetensors fuzzer: it loaded, and saving it back threw.
+  tensors(c, "empty tensor name",
+          safetensors_with_header(R"({"":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", "abcd"),
+          {"tensor name", "non-empty name"});
   tensors(c, "metadata not strings", safetensors_with_header(R"({"__metadata__":{"k":1}})"), {"__metadata__", "'k'"});
   return c;
 }

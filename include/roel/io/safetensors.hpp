@@ -50,6 +50,9 @@ struct TensorFile {
 };
 
 namespace detail {
+/// The names a tensor may have, in writing and in reading: "__metadata__" is the header's
+/// metadata entry, and "" would load but not save back.
+inline bool is_tensor_name(std::string_view name) { return !name.empty() && name != "__metadata__"; }
 inline void append_u64_le(std::string& out, std::uint64_t value) {
   for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((value >> (8 * i)) & 0xFF));
 }
@@ -79,7 +82,7 @@ inline std::string serialize_safetensors(const TensorFile& file) {
   }
   std::uint64_t offset = 0;
   for (const auto& t : file.tensors) {
-    if (t.name.empty() || t.name == "__metadata__")
+    if (!detail::is_tensor_name(t.name))
       throw Error::invalid("safetensors", "tensor name", '"' + t.name + '"',
                            "a non-empty name other than __metadata__");
     if (static_cast<std::int64_t>(t.data.size()) != t.element_count())
@@ -137,6 +140,7 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
       }
       continue;
     }
+    if (!detail::is_tensor_name(name)) throw fail("tensor name \"\": expected a non-empty name");
     if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") || !entry.contains("data_offsets"))
       throw fail("tensor '" + name + "' lacks dtype, shape or data_offsets");
     if (entry["dtype"] != "F32")
