@@ -12,6 +12,7 @@ packages=(
   libdnnl-dev ocl-icd-opencl-dev  # oneDNN: the bf16 compute mode (include/roel/nn/gemm.hpp); its CMake config needs OpenCL
   libcairo2-dev
   gnuplot-nox
+  time  # /usr/bin/time: scripts/compile-times.sh
   xz-utils  # a 2M-step SAC run's metrics.jsonl in docs/ (scripts/sac-comparison.sh)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   chromium  # the report page's test in a real browser (tests/python/test_report.py)

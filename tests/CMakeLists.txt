@@ -21,9 +21,9 @@ if(ROEL_TEST_EXCLUDE)
 endif()
 
 # One precompiled header for every suite, of the stable headers they all parse (the standard
-# library, Eigen, JSON, oneDNN, doctest: ≈ 4 of test_io's 20 CPU-s). roel's own headers stay out:
-# editing one then rebuilds no PCH, and each suite still checks that the roel headers it includes
-# include what they use.
+# library, Eigen, JSON, oneDNN, doctest: test_io parses in 4.5 CPU-s instead of 7.1, see
+# docs/reliability.md "CI time"). roel's own headers stay out: editing one then rebuilds no PCH,
+# and each suite still checks that the roel headers it includes include what they use.
 set(_roel_test_pch_headers <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream>
   <functional> <map> <memory> <optional> <random> <span> <sstream> <string> <string_view>
   <utility> <vector> <Eigen/Core> <nlohmann/json.hpp> <doctest/doctest.h>)
