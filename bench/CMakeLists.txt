@@ -1,6 +1,7 @@
-# Google Benchmark programs: bench/bench_<area>.cpp → roel_bench_<area> (Eigen's own GEMM) and,
-# when OpenBLAS is found, roel_bench_<area>_blas (the same code with EIGEN_USE_BLAS), so one
-# compare.sh run shows both backends beside the raw sgemm peak and the PyTorch reference.
+# Google Benchmark programs: bench/bench_<area>.cpp → roel_bench_<area>, built as roel::roel is
+# (OpenBLAS under Eigen with ROEL_USE_BLAS, the default; Eigen's own GEMM with -DROEL_USE_BLAS=OFF).
+# An Eigen-only tree adds, when OpenBLAS is installed, roel_bench_<area>_blas twins (the same code
+# with EIGEN_USE_BLAS), so one tree shows both backends; bench/compare.sh builds two trees instead.
 find_package(benchmark REQUIRED)
 set(BLA_VENDOR OpenBLAS)
 find_package(BLAS QUIET)

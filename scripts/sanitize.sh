@@ -18,7 +18,8 @@ flags="-O0 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-re
 # The bf16 twins of the learning tests ("SAC in bf16 learns Pendulum …", "DADS in bf16 discovers
 # distinguishable …") match the same patterns.
 exclude="*learns Pendulum*,*discovers distinguishable*,*bars fail for a learner*,*fixed unit variance discovers*,*ES improves*,*learns a known linear*,*short run of the generic loop*"
-# test_eval trains a PointMass DADS learner (150 steps) for these three: minutes under ASan.
+# Three test_eval cases train a PointMass DADS learner (150 steps) first, and test_models'
+# check evaluation runs the shipped agents: minutes each under ASan.
 exclude+=",*lockstep rollouts*,*explains a demonstration*,*own episodes better*,*committed check evaluation*"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DROEL_TEST_EXCLUDE="$exclude" \
