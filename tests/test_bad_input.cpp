@@ -172,6 +172,23 @@ std::vector<BadInput> bad_inputs() {
           safetensors_with_header(R"({"":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", "abcd"),
           {"tensor name", "non-empty name"});
   tensors(c, "metadata not strings", safetensors_with_header(R"({"__metadata__":{"k":1}})"), {"__metadata__", "'k'"});
+  // Found by reading the readers against their writers: each loaded, and could not be saved back
+  // (a dimension that became -1), kept one of two tensors silently, or overflowed the stack.
+  tensors(c, "dimension above int64 after a zero one",
+          safetensors_with_header(R"({"a":{"dtype":"F32","shape":[0,18446744073709551615],"data_offsets":[0,0]}})"),
+          {"'a'", "shape overflows"});
+  tensors(
+      c, "one name twice",
+      safetensors_with_header(
+          R"({"a":{"dtype":"F32","shape":[0],"data_offsets":[0,0]},"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})",
+          "abcd"),
+      {"'a'", "each key once"});
+  tensors(c, "a dtype nested a million levels",
+          safetensors_with_header("{\"a\":{\"dtype\":" + std::string(1000000, '[') + std::string(1000000, ']') +
+                                  ",\"shape\":[0],\"data_offsets\":[0,0]}}"),
+          {"'nesting'", "at most 64 levels"});
+  terrain(c, "{\"pit_gap\": " + std::string(1000000, '[') + std::string(1000000, ']') + "}", {"'nesting'"});
+  terrain(c, R"({"pit_gap": [1, 2], "pit_gap": [3, 4]})", {"'pit_gap'", "each key once"});
   return c;
 }
 

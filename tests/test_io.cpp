@@ -1,13 +1,21 @@
 // Parameter files: the safetensors format byte for byte, MLP save → load, and clear errors for
-// truncated, corrupted or mismatched files.
+// truncated, corrupted or mismatched files; the readers and writers under every file roel
+// keeps (whole-file reads, JSON with its limits, run directories, SHA256SUMS).
 #include <doctest/doctest.h>
 
 #include <unistd.h>
 
 #include <filesystem>
+#include <random>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include <roel/core/json.hpp>
+#include <roel/envs/terrain_encoding.hpp>
+#include <roel/io/run_directory.hpp>
 #include <roel/io/safetensors.hpp>
+#include <roel/io/sha256sums.hpp>
 #include <roel/nn/mlp_io.hpp>
 
 #include "support/fixtures.hpp"
@@ -174,4 +182,187 @@ TEST_CASE("an atomic write that fails leaves the previous file intact") {
   for (const auto& entry : fs::directory_iterator(dir))
     if (entry.path().filename().string().find(".tmp.") != std::string::npos) ++leftovers;
   CHECK(leftovers == 0);
+}
+
+TEST_CASE("a failed read is a roel::Error naming the file: a directory, an I/O error") {
+  const fs::path dir = temp_dir("read");
+  CHECK_THROWS_WITH_AS(roel::io::read_file(dir),
+                       doctest::Contains((dir.string() + ": cannot read: Is a directory").c_str()), roel::Error);
+  // Address 0 of a process is never mapped: reading /proc/self/mem there fails with EIO, as a
+  // damaged disk would (the stream it replaced threw std::ios_base::failure without the path).
+  CHECK_THROWS_WITH_AS(roel::io::read_file("/proc/self/mem"), doctest::Contains("/proc/self/mem: read failed"),
+                       roel::Error);
+  // Files whose size stat does not know (0 for /proc files) and files longer than one read.
+  CHECK(roel::io::read_file("/proc/self/status").find("Pid:") != std::string::npos);
+  std::string big(1 << 20, '\0');
+  for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i * 7919 % 251);
+  roel::io::write_file_atomically(dir / "big", big);
+  CHECK(roel::io::read_file(dir / "big") == big);
+  roel::io::write_file_atomically(dir / "empty", "");
+  CHECK(roel::io::read_file(dir / "empty").empty());
+}
+
+TEST_CASE("JSON from a file nests at most 64 levels and names each key once per object") {
+  auto nested = [](int levels) { return std::string(levels, '[') + std::string(levels, ']'); };
+  CHECK(roel::parse_json(nested(64), "f.json").is_array());
+  CHECK_THROWS_WITH_AS(roel::parse_json(nested(65), "f.json"),
+                       doctest::Contains("f.json: key 'nesting' = 65: expected at most 64 levels"), roel::Error);
+  // A million levels fit in 2 MB; nlohmann parses them, but a dump or copy would overflow the stack.
+  CHECK_THROWS_AS(roel::parse_json(nested(1000000), "f.json"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::parse_json(R"({"a": {"b": 1, "c": 2, "b": 3}})", "f.json"),
+                       doctest::Contains("f.json: key 'b' = (given twice): expected each key once in an object"),
+                       roel::Error);
+  // The same key in different objects, and in objects inside arrays, is fine.
+  const auto j = roel::parse_json(R"({"b": {"b": 1}, "l": [{"b": 2}, {"b": 3}]})", "f.json");
+  CHECK(j["l"][1]["b"] == 3);
+  // A long or odd key is shown escaped and cut short: the message stays one line.
+  const std::string key = "line\\nbreak" + std::string(200, 'k');
+  try {
+    roel::parse_json("{\"" + key + "\": 1, \"" + key + "\": 2}", "f.json");
+    FAIL("a repeated key was accepted");
+  } catch (const roel::Error& e) {
+    const std::string message = e.what();
+    CHECK(message.find('\n') == std::string::npos);
+    CHECK(message.find("line\\nbreak") != std::string::npos);
+    CHECK(message.size() < 200);
+  }
+  // Malformed JSON is still nlohmann's parse_error, which each reader words for its file.
+  CHECK_THROWS_AS(roel::parse_json("{", "f.json"), nlohmann::json::parse_error);
+  // Through a reader: a terrain encoding nested a million levels deep, or with a key twice.
+  CHECK_THROWS_WITH_AS(roel::envs::TerrainEncoding::from_json("{\"pit_gap\": " + nested(1000000) + "}"),
+                       doctest::Contains("TerrainEncoding: key 'nesting'"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::envs::TerrainEncoding::from_json(R"({"pit_gap": [1, 2], "pit_gap": [3, 4]})"),
+                       doctest::Contains("key 'pit_gap' = (given twice)"), roel::Error);
+}
+
+TEST_CASE("is_utf8 accepts exactly the strings nlohmann's JSON parser accepts") {
+  // The oracle: nlohmann validates UTF-8 in every string it parses (RFC 3629).
+  auto parses = [](const std::string& bytes) { return nlohmann::json::accept("\"" + bytes + "\""); };
+  for (const std::string s :
+       {"", "plain", "caf\xc3\xa9", "\xe2\x82\xac", "\xf0\x9f\x98\x80", "\xf4\x8f\xbf\xbf", "caf\xe9", "\xc0\x80",
+        "\xc1\xbf", "\xe0\x80\x80", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xf5\x80\x80\x80", "\xe2\x82", "\x80", "\xff"})
+    CHECK_MESSAGE(roel::is_utf8(s) == parses(s),
+                  "bytes: ", nlohmann::json(std::vector<unsigned char>(s.begin(), s.end())).dump());
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> length(0, 6), byte(0x80, 0xFF), ascii(0x20, 0x7E), pick(0, 3);
+  int valid = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    std::string s;
+    for (int n = length(rng); n > 0; --n) {
+      int b = pick(rng) == 0 ? ascii(rng) : byte(rng);
+      if (b == '"' || b == '\\') b = 'x';  // JSON escapes are not the question here
+      s.push_back(static_cast<char>(b));
+    }
+    const bool ours = roel::is_utf8(s);
+    if (ours != parses(s)) {
+      FAIL_CHECK("disagree on ", nlohmann::json(std::vector<unsigned char>(s.begin(), s.end())).dump());
+      break;
+    }
+    valid += ours ? 1 : 0;
+  }
+  CHECK(valid > 1000);  // the random strings reach the multi-byte branches, not only ASCII
+}
+
+TEST_CASE("the safetensors writer refuses what its reader would refuse, and the reader what cannot be saved back") {
+  auto refused = [](roel::io::Tensor t) {
+    roel::io::TensorFile f;
+    f.tensors.push_back(std::move(t));
+    CHECK_THROWS_AS(roel::io::serialize_safetensors(f), roel::Error);
+  };
+  refused({"w", {-1, -1}, {1.0f}});                 // negative dimensions multiply to 1
+  refused({"w", {0, -1}, {}});                      // a zero hides the negative one from the count
+  refused({"w", {std::int64_t(1) << 62, 16}, {}});  // a byte size beyond 64 bits
+  refused({"w\xff", {1}, {1.0f}});                  // not UTF-8: the header is JSON
+  refused({"w", {2}, {1.0f}});                      // fewer values than the shape holds
+  roel::io::TensorFile meta;
+  meta.metadata["k"] = "v\xc3";
+  CHECK_THROWS_WITH_AS(roel::io::serialize_safetensors(meta), doctest::Contains("__metadata__"), roel::Error);
+  auto with_header = [](const std::string& json) { return u64_le(json.size()) + json; };
+  // A dimension above int64 after a zero one: it loaded as -1, and the file saved back was refused.
+  CHECK_THROWS_WITH_AS(
+      roel::io::parse_safetensors(
+          with_header(R"({"a":{"dtype":"F32","shape":[0,18446744073709551615],"data_offsets":[0,0]}})"), "f"),
+      doctest::Contains("shape overflows"), roel::Error);
+  // A name twice: nlohmann kept the second silently; the writer refuses it.
+  CHECK_THROWS_WITH_AS(
+      roel::io::parse_safetensors(
+          with_header(
+              R"({"a":{"dtype":"F32","shape":[0],"data_offsets":[0,0]},"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})") +
+              "abcd",
+          "f"),
+      doctest::Contains("key 'a' = (given twice)"), roel::Error);
+  // What does load saves back to the same bytes.
+  const std::string good = roel::io::serialize_safetensors(small_file());
+  CHECK(roel::io::serialize_safetensors(roel::io::parse_safetensors(good, "f")) == good);
+}
+
+TEST_CASE("a run directory refuses what it cannot write or read back, naming the file and key") {
+  const fs::path root = temp_dir("run") / "r";
+  roel::io::RunDirectory run(root);
+  // Linux paths are bytes: a config holding one that is not UTF-8 cannot be JSON.
+  const nlohmann::json bad_config = {{"run", {{"from_run", std::string("runs/caf\xe9")}}}};
+  CHECK_THROWS_WITH_AS(run.create(bad_config), doctest::Contains("key 'run.from_run' = (bytes that are not UTF-8)"),
+                       roel::Error);
+  CHECK_FALSE(fs::exists(root));  // refused before anything was created
+  run.create({{"seed", 1}});
+  CHECK_THROWS_WITH_AS(run.append_metrics({{"iteration", 0}, {"note", std::string("\xc3")}}),
+                       doctest::Contains("key 'note'"), roel::Error);
+  CHECK_THROWS_WITH_AS(run.write_checkpoint(0, {{"note", std::string("\xff")}}, small_file()),
+                       doctest::Contains("state.json: key 'note'"), roel::Error);
+  CHECK(run.checkpoint_names().empty());
+  // A manifest whose format is not a string (nlohmann's type_error escaped before).
+  run.write_checkpoint(0, {{"iteration", 0}}, small_file());
+  const fs::path manifest = root / "checkpoints" / "iteration_000000" / "manifest.json";
+  auto m = nlohmann::json::parse(roel::io::read_file(manifest));
+  for (const nlohmann::json& format : {nlohmann::json(1), nlohmann::json::array()}) {
+    m["format"] = format;
+    roel::io::write_file_atomically(manifest, m.dump(1));
+    CHECK_THROWS_WITH_AS(run.read_latest_checkpoint(),
+                         doctest::Contains((manifest.string() + ": key 'format'").c_str()), roel::Error);
+  }
+  roel::io::write_file_atomically(manifest, "[]");
+  CHECK_THROWS_WITH_AS(run.read_latest_checkpoint(), doctest::Contains("key 'format' = (missing)"), roel::Error);
+}
+
+TEST_CASE("metrics lines of a later iteration go on resume, even beyond int; damaged ones stay") {
+  const fs::path root = temp_dir("metrics") / "r";
+  roel::io::RunDirectory run(root);
+  run.create({{"seed", 1}});
+  for (int i = 0; i < 3; ++i) run.append_metrics({{"iteration", i}});
+  roel::io::write_file_atomically(root / "metrics.jsonl", roel::io::read_file(root / "metrics.jsonl") +
+                                                              "{\"iteration\": 4294967296}\n7\n"
+                                                              "{\"iteration\": 18446744073709551615}\n");
+  run.truncate_metrics_after(1);
+  // 4294967296 wrapped to 0 as an int and was kept; the uint64 maximum wrapped to -1.
+  CHECK(roel::io::read_file(root / "metrics.jsonl") == "{\"iteration\":0}\n{\"iteration\":1}\n7\n");
+}
+
+TEST_CASE("listing the checkpoints of a run whose checkpoints/ is a file is a roel::Error") {
+  const fs::path root = temp_dir("listing") / "r";
+  fs::create_directories(root);
+  roel::io::write_file_atomically(root / "checkpoints", "not a directory");
+  CHECK_THROWS_WITH_AS(roel::io::RunDirectory(root).checkpoint_names(),
+                       doctest::Contains("checkpoints: cannot list the checkpoints"), roel::Error);
+}
+
+TEST_CASE("SHA256SUMS: an empty list, a path the system refuses and a file the list leaves out are errors") {
+  const fs::path dir = temp_dir("sums");
+  fs::create_directories(dir / "agent");
+  roel::io::write_file_atomically(dir / "agent" / "config.json", "{}");
+  roel::io::write_file_atomically(dir / "agent" / "weights", "w");
+  const std::string config_line = roel::io::sha256_hex("{}") + "  agent/config.json\n";
+  const std::string weights_line = roel::io::sha256_hex("w") + "  agent/weights\n";
+  const fs::path sums = dir / "SHA256SUMS";
+  roel::io::write_file_atomically(sums, config_line + weights_line);
+  CHECK(roel::io::verify_sha256sums(sums, "agent", {"config.json", "weights"}) == 2);
+  roel::io::write_file_atomically(sums, "");
+  CHECK_THROWS_WITH_AS(roel::io::verify_sha256sums(sums, "agent"), doctest::Contains("key 'entries' = 0"), roel::Error);
+  // A truncated list: the weights' line is gone, so they would load unchecked.
+  roel::io::write_file_atomically(sums, config_line);
+  CHECK_THROWS_WITH_AS(roel::io::verify_sha256sums(sums, "agent", {"config.json", "weights"}),
+                       doctest::Contains("(none for agent/weights)"), roel::Error);
+  CHECK(roel::io::verify_sha256sums(sums, "agent", {"config.json", "absent"}) == 1);  // only files that are there
+  // A name longer than the file system allows (std::filesystem threw filesystem_error).
+  roel::io::write_file_atomically(sums, config_line + std::string(64, 'a') + "  agent/" + std::string(300, 'n') + "\n");
+  CHECK_THROWS_WITH_AS(roel::io::verify_sha256sums(sums, "agent"), doctest::Contains("but missing"), roel::Error);
 }

@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <roel/core/json.hpp>
 #include <roel/core/progress.hpp>
 #include <roel/eval/paper_evaluation.hpp>
 #include <roel/exec/threads.hpp>
@@ -85,7 +86,7 @@ class EvalCommand {
     if (add_ && std::filesystem::exists(out / "summary.json")) {
       const std::string where = (out / "summary.json").string();
       try {
-        nlohmann::json earlier = nlohmann::json::parse(io::read_file(out / "summary.json"));
+        nlohmann::json earlier = parse_json(io::read_file(out / "summary.json"), where);
         if (earlier.at("settings") != settings)
           throw Error::invalid(
               where, "settings", earlier.at("settings").dump(),

@@ -17,6 +17,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <roel/core/json.hpp>
 #include <roel/roel.hpp>
 #include <roel/run/pipeline.hpp>
 
@@ -240,7 +241,7 @@ class ExperimentCommand {
                                   std::to_string(cores)};
     ctx.progress(0, 1, "figures 3 and 4: " + std::to_string(episodes_) + " episodes per skill, 3 agents, 2 terrains");
     run_subcommand<EvalCommand>(args);
-    return nlohmann::json::parse(io::read_file(out / "summary.json"));
+    return parse_json(io::read_file(out / "summary.json"), (out / "summary.json").string());
   }
 
   nlohmann::json render_stage(const run::StageContext& ctx) const {

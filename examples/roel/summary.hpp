@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <roel/core/json.hpp>
 #include <roel/io/atomic_file.hpp>
 #include <roel/io/run_directory.hpp>
 
@@ -50,7 +51,7 @@ class SummaryCommand {
     const auto read_json = [](const std::filesystem::path& p) {
       if (!std::filesystem::exists(p)) throw Error(p.string() + ": missing (has that stage run to its end?)");
       try {
-        return nlohmann::json::parse(io::read_file(p));
+        return parse_json(io::read_file(p), p.string());
       } catch (const nlohmann::json::exception& e) {
         throw Error(p.string() + ": not valid JSON: " + e.what());
       }

@@ -25,6 +25,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
@@ -231,7 +232,7 @@ class DadsLearner {
     const auto it = file.metadata.find(prefix + ".reward_rng");
     if (it == file.metadata.end()) throw Error(where + ": reward_rng is missing");
     try {
-      copy.agent_.sac().reward().rng().set_state(rng_state_from_json(nlohmann::json::parse(it->second)));
+      copy.agent_.sac().reward().rng().set_state(rng_state_from_json(parse_json(it->second, where)));
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": malformed reward_rng: " + e.what());
     }

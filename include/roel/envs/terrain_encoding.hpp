@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
 
@@ -331,7 +332,7 @@ struct TerrainEncoding {
   static TerrainEncoding from_json(const std::string& text) {
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(text);
+      j = parse_json(text, settings_name);
     } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range for a number overflow
       throw Error(std::string("TerrainEncoding: invalid JSON: ") + error.what());
     }

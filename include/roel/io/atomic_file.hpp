@@ -11,8 +11,6 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <string_view>
 
@@ -20,11 +18,39 @@
 
 namespace roel::io {
 
+/// The whole file. POSIX reads rather than a stream: libstdc++'s filebuf reports a failed read
+/// (EIO from a damaged disk, EISDIR) as std::ios_base::failure without the path, from inside the
+/// iterator, while every reader of roel promises a roel::Error naming the file.
 inline std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot open for reading: " + std::strerror(errno));
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(path.string() + ": read failed");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path.string() + ": cannot open for reading: " + std::strerror(errno));
+  auto fail = [&](const std::string& what) {
+    const int saved = errno;
+    ::close(fd);
+    return Error(path.string() + ": " + what + ": " + std::strerror(saved));
+  };
+  struct stat info {};
+  if (::fstat(fd, &info) != 0) throw fail("cannot stat");
+  if (S_ISDIR(info.st_mode)) {
+    errno = EISDIR;
+    throw fail("cannot read");
+  }
+  std::string bytes;
+  // st_size is a hint only (0 for /proc files, stale if the file grows): read until EOF.
+  bytes.resize(S_ISREG(info.st_mode) && info.st_size > 0 ? static_cast<std::size_t>(info.st_size) + 1 : 4096);
+  std::size_t filled = 0;
+  for (;;) {
+    if (filled == bytes.size()) bytes.resize(2 * bytes.size());
+    const ssize_t n = ::read(fd, bytes.data() + filled, bytes.size() - filled);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw fail("read failed");
+    }
+    if (n == 0) break;
+    filled += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  bytes.resize(filled);
   return bytes;
 }
 

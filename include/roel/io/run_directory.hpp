@@ -18,9 +18,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -29,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/io/atomic_file.hpp"
 #include "roel/io/safetensors.hpp"
 #include "roel/io/sha256.hpp"
@@ -48,18 +51,19 @@ class RunDirectory {
   /// Creates the directory for a new run; refuses to reuse one that already holds a run, so
   /// nothing on disk is overwritten by mistake (resume it instead).
   void create(const nlohmann::json& config) {
+    const std::string text = dump_json(config, config_path().string(), 2) + "\n";  // refused before anything exists
     std::error_code ec;
     std::filesystem::create_directories(checkpoints(), ec);
     if (ec) throw Error(root_.string() + ": cannot create the run directory: " + ec.message());
     if (std::filesystem::exists(config_path()) || std::filesystem::exists(checkpoints() / "latest"))
       throw Error(root_.string() + ": already holds a run (config.json exists); resume it or choose another directory");
-    io::write_file_atomically(config_path(), config.dump(2) + "\n");
+    io::write_file_atomically(config_path(), text);
   }
 
   nlohmann::json read_config() const {
     const std::string text = io::read_file(config_path());
     try {
-      return nlohmann::json::parse(text);
+      return parse_json(text, config_path().string());
     } catch (const nlohmann::json::exception& e) {
       throw Error(config_path().string() + ": not valid JSON: " + e.what());
     }
@@ -69,7 +73,7 @@ class RunDirectory {
   /// filling disk does: then the rest, until it fails), then fsyncs: a crash or a full disk can
   /// at worst leave an incomplete last line, which `read_metrics` skips and a resume drops.
   void append_metrics(const nlohmann::json& line) const {
-    const std::string text = line.dump() + "\n";
+    const std::string text = dump_json(line, metrics_path().string()) + "\n";
     const bool created = !std::filesystem::exists(metrics_path());
     const int fd = ::open(metrics_path().c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (fd < 0) throw Error(metrics_path().string() + ": cannot open: " + std::strerror(errno));
@@ -100,8 +104,9 @@ class RunDirectory {
     std::vector<nlohmann::json> lines;
     for (const auto& text : metrics_lines()) {
       try {
-        lines.push_back(nlohmann::json::parse(text));
+        lines.push_back(parse_json(text, metrics_path().string()));
       } catch (const nlohmann::json::exception&) {
+      } catch (const Error&) {  // nested too deep or a key twice: damaged like any other line
       }
     }
     return lines;
@@ -113,10 +118,17 @@ class RunDirectory {
     if (!std::filesystem::exists(metrics_path())) return;
     std::string kept;
     for (const auto& text : metrics_lines()) {
-      int line_iteration = -1;
+      std::int64_t line_iteration = -1;  // a line without one (damaged) is kept
       try {
-        line_iteration = nlohmann::json::parse(text).value("iteration", -1);
+        const nlohmann::json line = parse_json(text, metrics_path().string());
+        const auto it = line.find("iteration");
+        if (it != line.end() && it->is_number_unsigned())  // compared as numbers, never wrapped
+          line_iteration = static_cast<std::int64_t>(
+              std::min<std::uint64_t>(it->get<std::uint64_t>(), std::numeric_limits<std::int64_t>::max()));
+        else if (it != line.end() && it->is_number_integer())
+          line_iteration = it->get<std::int64_t>();
       } catch (const nlohmann::json::exception&) {
+      } catch (const Error&) {
       }
       if (line_iteration <= iteration) kept.append(text).push_back('\n');
     }
@@ -136,11 +148,12 @@ class RunDirectory {
     const std::string name = checkpoint_name(iteration);
     const auto final_dir = checkpoints() / name;
     const auto staging = checkpoints() / ("." + name + ".staging");
+    // Serialized first: a value that cannot be written is refused before anything is on disk.
+    const std::string agents_bytes = io::serialize_safetensors(agents);
+    const std::string state_bytes = dump_json(state, (final_dir / "state.json").string(), 1) + "\n";
     std::error_code ec;
     std::filesystem::create_directories(staging, ec);
     if (ec) throw Error(staging.string() + ": cannot create: " + ec.message());
-    const std::string agents_bytes = io::serialize_safetensors(agents);
-    const std::string state_bytes = state.dump(1) + "\n";
     nlohmann::json manifest{{"format", "roel.checkpoint"},
                             {"format_version", 1},
                             {"library_version", roel::version},
@@ -151,7 +164,8 @@ class RunDirectory {
       io::write_file_atomically(staging / file, *bytes);
       manifest["files"][file] = {{"bytes", bytes->size()}, {"sha256", io::sha256_hex(*bytes)}};
     }
-    io::write_file_atomically(staging / "manifest.json", manifest.dump(1) + "\n");
+    io::write_file_atomically(staging / "manifest.json",
+                              dump_json(manifest, (final_dir / "manifest.json").string(), 1) + "\n");
     // A checkpoint of this iteration already in place (a resumed run redoing it) moves aside
     // first: rename is atomic, removal is not.
     if (std::filesystem::exists(final_dir)) retire(final_dir);
@@ -172,9 +186,12 @@ class RunDirectory {
   std::vector<std::string> checkpoint_names() const {
     std::vector<std::string> names;
     if (!std::filesystem::exists(checkpoints())) return names;
-    for (const auto& entry : std::filesystem::directory_iterator(checkpoints())) {
+    std::error_code ec;
+    std::filesystem::directory_iterator entries(checkpoints(), ec);
+    if (ec) throw Error(checkpoints().string() + ": cannot list the checkpoints: " + ec.message());
+    for (const auto& entry : entries) {
       const std::string n = entry.path().filename().string();
-      if (entry.is_directory() && n.rfind("iteration_", 0) == 0) names.push_back(n);
+      if (entry.is_directory(ec) && n.rfind("iteration_", 0) == 0) names.push_back(n);
     }
     std::sort(names.begin(), names.end());
     return names;
@@ -205,7 +222,7 @@ class RunDirectory {
     const auto files = verified_files(c.directory);
     const auto state_path = c.directory / "state.json";
     try {
-      c.state = nlohmann::json::parse(files.state);
+      c.state = parse_json(files.state, state_path.string());
     } catch (const nlohmann::json::exception& e) {
       throw Error(state_path.string() + ": not valid JSON: " + e.what());
     }
@@ -242,12 +259,13 @@ class RunDirectory {
       throw Error(where + ": missing: the checkpoint is incomplete or was written by roel < 0.1 (no checksums)");
     nlohmann::json manifest;
     try {
-      manifest = nlohmann::json::parse(io::read_file(manifest_path));
+      manifest = parse_json(io::read_file(manifest_path), where);
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": not valid JSON (damaged checkpoint): " + e.what());
     }
-    if (!manifest.is_object() || manifest.value("format", "") != "roel.checkpoint")
-      throw Error::invalid(where, "format", manifest.is_object() ? manifest.value("format", "") : manifest.dump(),
+    if (const auto format = manifest.is_object() ? manifest.find("format") : manifest.end();
+        format == manifest.end() || *format != "roel.checkpoint")
+      throw Error::invalid(where, "format", format == manifest.end() ? std::string("(missing)") : format->dump(),
                            "\"roel.checkpoint\"");
     if (!manifest.contains("library_version") || !manifest["library_version"].is_string())
       throw Error::invalid(where, "library_version", "(missing)", "a version string");

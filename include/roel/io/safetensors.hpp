@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/io/atomic_file.hpp"
 
 namespace roel::io {
@@ -50,9 +51,18 @@ struct TensorFile {
 };
 
 namespace detail {
-/// The names a tensor may have, in writing and in reading: "__metadata__" is the header's
-/// metadata entry, and "" would load but not save back.
-inline bool is_tensor_name(std::string_view name) { return !name.empty() && name != "__metadata__"; }
+/// The rules of writing and of reading, in one place each, so that whatever loads saves back.
+/// A tensor's name: "__metadata__" is the header's metadata entry, "" would load but not save
+/// back, and the header is JSON, whose strings are UTF-8.
+inline bool is_tensor_name(std::string_view name) { return !name.empty() && name != "__metadata__" && is_utf8(name); }
+/// Multiplies the element count `count` by the next dimension `dim`: false when the dimension
+/// exceeds int64 (Tensor::shape's type) or the tensor's byte size would exceed uint64.
+inline bool extend_count(std::uint64_t& count, std::uint64_t dim) {
+  if (dim > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) return false;
+  if (dim != 0 && count > std::numeric_limits<std::uint64_t>::max() / 4 / dim) return false;
+  count *= dim;
+  return true;
+}
 inline void append_u64_le(std::string& out, std::uint64_t value) {
   for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((value >> (8 * i)) & 0xFF));
 }
@@ -77,15 +87,24 @@ inline std::string serialize_safetensors(const TensorFile& file) {
   nlohmann::ordered_json header = nlohmann::ordered_json::object();
   if (!file.metadata.empty()) {
     nlohmann::ordered_json meta = nlohmann::ordered_json::object();
-    for (const auto& [k, v] : file.metadata) meta[k] = v;
+    for (const auto& [k, v] : file.metadata) {
+      if (!is_utf8(k) || !is_utf8(v))
+        throw Error::invalid("safetensors", "__metadata__", "(a key or value that is not UTF-8)", "UTF-8 text");
+      meta[k] = v;
+    }
     header["__metadata__"] = meta;
   }
   std::uint64_t offset = 0;
   for (const auto& t : file.tensors) {
     if (!detail::is_tensor_name(t.name))
-      throw Error::invalid("safetensors", "tensor name", '"' + t.name + '"',
-                           "a non-empty name other than __metadata__");
-    if (static_cast<std::int64_t>(t.data.size()) != t.element_count())
+      throw Error::invalid("safetensors", "tensor name", '"' + (is_utf8(t.name) ? t.name : "(not UTF-8)") + '"',
+                           "a non-empty UTF-8 name other than __metadata__");
+    std::uint64_t count = 1;
+    for (const auto d : t.shape)
+      if (d < 0 || !detail::extend_count(count, static_cast<std::uint64_t>(d)))
+        throw Error::invalid("safetensors", t.name + " shape", d,
+                             "non-negative dimensions whose tensor's byte size fits in 64 bits");
+    if (t.data.size() != count)
       throw Error::invalid("safetensors", t.name, t.data.size(), "as many values as the shape holds");
     if (header.contains(t.name)) throw Error::invalid("safetensors", "tensor name", t.name, "unique names");
     const std::uint64_t bytes = 4 * static_cast<std::uint64_t>(t.data.size());
@@ -115,7 +134,7 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
                std::to_string(bytes.size()) + " (truncated?)");
   nlohmann::json header;
   try {
-    header = nlohmann::json::parse(bytes.substr(8, header_size));
+    header = parse_json(bytes.substr(8, header_size), where);
   } catch (const nlohmann::json::exception& e) {
     throw fail(std::string("header is not JSON: ") + e.what());
   }
@@ -140,11 +159,15 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
       }
       continue;
     }
-    if (!detail::is_tensor_name(name)) throw fail("tensor name \"\": expected a non-empty name");
+    if (!detail::is_tensor_name(name))
+      throw fail("tensor name \"\": expected a non-empty name");  // JSON keys are UTF-8
     if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") || !entry.contains("data_offsets"))
       throw fail("tensor '" + name + "' lacks dtype, shape or data_offsets");
-    if (entry["dtype"] != "F32")
-      throw fail("tensor '" + name + "' has dtype " + entry["dtype"].dump() + ", roel reads only F32");
+    if (entry["dtype"] != "F32") {
+      std::string dtype = entry["dtype"].dump();  // escaped: one line
+      if (dtype.size() > 40) dtype = "(" + std::to_string(dtype.size()) + " bytes of JSON)";
+      throw fail("tensor '" + name + "' has dtype " + dtype + ", roel reads only F32");
+    }
     const auto& shape = entry["shape"];
     const auto& offsets = entry["data_offsets"];
     if (!shape.is_array()) throw fail("tensor '" + name + "' shape is not an array");
@@ -157,9 +180,9 @@ inline TensorFile parse_safetensors(std::string_view bytes, const std::string& w
     for (const auto& d : shape) {
       if (!d.is_number_unsigned()) throw fail("tensor '" + name + "' has a non-integer dimension");
       const std::uint64_t dim = d.get<std::uint64_t>();
-      if (dim != 0 && count > std::numeric_limits<std::uint64_t>::max() / 4 / dim)
-        throw fail("tensor '" + name + "' shape overflows");
-      count *= dim;
+      if (!detail::extend_count(count, dim))
+        throw fail("tensor '" + name + "' shape overflows: dimension " + std::to_string(dim) +
+                   ", expected at most 2^63 - 1 and a byte size that fits in 64 bits");
       t.shape.push_back(static_cast<std::int64_t>(dim));
     }
     const std::uint64_t begin = offsets[0].get<std::uint64_t>();

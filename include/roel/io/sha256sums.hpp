@@ -2,6 +2,7 @@
 /// A `sha256sum`-format list of digests (SHA256SUMS: "<64 hex>  <path>" per line, paths
 /// relative to the list's directory), read and checked: how shipped files (models/) are
 /// verified before anything loads them.
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -37,15 +38,24 @@ inline std::vector<Sha256Entry> read_sha256sums(const std::filesystem::path& sum
 
 /// Checks every entry of `sums` whose path lies under `under` (a folder name relative to the
 /// list; empty: every entry). Returns how many were checked; a missing or changed file is an
-/// Error naming it, both digests and how to restore it.
-inline int verify_sha256sums(const std::filesystem::path& sums, const std::string& under = "") {
+/// Error naming it, both digests and how to restore it. A list with no entry at all is damaged
+/// (an Error); so is one that covers `under` but leaves out a file of `must_list` (names in
+/// `under`) that is there: a truncated list would otherwise let the file load unchecked.
+inline int verify_sha256sums(const std::filesystem::path& sums, const std::string& under = "",
+                             const std::vector<std::string>& must_list = {}) {
   const std::filesystem::path base = sums.parent_path();
+  const auto entries = read_sha256sums(sums);
+  if (entries.empty()) throw Error::invalid(sums.string(), "entries", 0, "at least one '<digest>  <path>' line");
   int checked = 0;
-  for (const auto& entry : read_sha256sums(sums)) {
+  std::vector<std::string> listed;
+  for (const auto& entry : entries) {
     if (!under.empty() && entry.path.rfind(under + "/", 0) != 0) continue;
     const std::filesystem::path file = base / entry.path;
-    if (!std::filesystem::is_regular_file(file))
-      throw Error(file.string() + ": listed in " + sums.string() + " but missing");
+    std::error_code ec;  // a name too long or a symlink loop: reported as the file's, not thrown
+    if (!std::filesystem::is_regular_file(file, ec))
+      throw Error(file.string() + ": listed in " + sums.string() + " but missing" +
+                  (ec ? " (" + ec.message() + ")" : std::string()));
+    listed.push_back(entry.path);
     const std::string actual = sha256_hex(read_file(file));
     if (actual != entry.digest)
       throw Error::invalid(file.string(), "sha256", actual,
@@ -54,6 +64,14 @@ inline int verify_sha256sums(const std::filesystem::path& sums, const std::strin
                                "` restores a shipped one)");
     ++checked;
   }
+  if (!under.empty() && checked > 0)
+    for (const auto& name : must_list) {
+      const std::string path = under + "/" + name;
+      std::error_code ec;
+      if (std::filesystem::exists(base / path, ec) && std::find(listed.begin(), listed.end(), path) == listed.end())
+        throw Error::invalid(sums.string(), "entries", "(none for " + path + ")",
+                             "a digest for " + path + ", as for the other files of " + under + "/ it lists");
+    }
   return checked;
 }
 

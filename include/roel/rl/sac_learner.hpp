@@ -19,6 +19,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
@@ -311,7 +312,7 @@ class SacLearner {
     if (const auto e = file.metadata.find(prefix + ".episode"); e != file.metadata.end()) {
       const io::Tensor* a = file.find(prefix + ".episode_actions");
       try {
-        const auto j = nlohmann::json::parse(e->second);
+        const auto j = parse_json(e->second, where);
         reset_rng.set_state(rng_state_from_json(j.at("reset_rng")));
         const auto z = j.at("skill").get<std::vector<float>>();
         if (static_cast<Eigen::Index>(z.size()) != skill.size())

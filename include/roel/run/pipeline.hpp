@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/io/atomic_file.hpp"
 #include "roel/io/directory_lock.hpp"
 #include "roel/version.hpp"
@@ -158,13 +159,13 @@ class Pipeline {
       return {{"format", "roel.pipeline"}, {"config", config_}, {"stages", nlohmann::json::object()}};
     nlohmann::json state;
     try {
-      state = nlohmann::json::parse(io::read_file(state_path()));
+      state = parse_json(io::read_file(state_path()), state_path().string());
     } catch (const nlohmann::json::exception& e) {
       throw Error(state_path().string() + ": not valid JSON: " + e.what());
     }
-    if (!state.is_object() || state.value("format", "") != "roel.pipeline")
-      throw Error::invalid(state_path().string(), "format", state.is_object() ? state.value("format", "") : "?",
-                           "\"roel.pipeline\"");
+    if (const auto format = state.find("format"); format == state.end() || *format != "roel.pipeline")
+      throw Error::invalid(state_path().string(), "format",
+                           format == state.end() ? std::string("(missing)") : format->dump(), "\"roel.pipeline\"");
     if (state["config"] != config_)
       throw Error(state_path().string() + ": this directory holds an experiment with other settings (" +
                   state["config"].dump().substr(0, 200) +
@@ -172,7 +173,9 @@ class Pipeline {
     if (!state["stages"].is_object()) state["stages"] = nlohmann::json::object();
     return state;
   }
-  void save_state(const nlohmann::json& state) const { io::write_file_atomically(state_path(), state.dump(1) + "\n"); }
+  void save_state(const nlohmann::json& state) const {
+    io::write_file_atomically(state_path(), dump_json(state, state_path().string(), 1) + "\n");
+  }
 
   static double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();

@@ -56,7 +56,7 @@ inline TrainedRun open_trained_run(const std::filesystem::path& dir) {
     throw Error(dir.string() + ": not a run directory (no config.json)");
   const std::filesystem::path canonical = std::filesystem::weakly_canonical(dir);
   if (const auto sums = canonical.parent_path() / "SHA256SUMS"; std::filesystem::exists(sums))
-    io::verify_sha256sums(sums, canonical.filename().string());
+    io::verify_sha256sums(sums, canonical.filename().string(), {"config.json", evaluation_weights_file});
   TrainedRun r;
   r.dir = dir;
   r.config = directory.read_config();
