@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -303,9 +304,14 @@ class RunDirectory {
   }
 
   /// Checkpoints keep their format within a major.minor version.
+  /// "major.minor[...]" of this format. from_chars, not sscanf: a number beyond int is an
+  /// error it reports, where sscanf's behaviour is undefined.
   static bool same_format_version(const std::string& version) {
     int major = -1, minor = -1;
-    if (std::sscanf(version.c_str(), "%d.%d", &major, &minor) != 2) return false;
+    const char* end = version.data() + version.size();
+    const auto [dot, major_error] = std::from_chars(version.data(), end, major);
+    if (major_error != std::errc() || dot == end || *dot != '.') return false;
+    if (std::from_chars(dot + 1, end, minor).ec != std::errc()) return false;
     return major == version_major && minor == version_minor;
   }
 
