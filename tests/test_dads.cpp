@@ -426,6 +426,41 @@ TEST_CASE("Skill dynamics save and load round-trip weights, statistics and optim
   std::filesystem::remove(path);
 }
 
+TEST_CASE("Skill dynamics refuses a negative variance or step count, naming file and key, and changes nothing") {
+  Rng rng(7);
+  SkillDynamics<float> dynamics(small_config(3, 2, {4}), rng);
+  roel::io::TensorFile good;
+  dynamics.save(good, "sd");
+  // A good input mean before a bad target variance: the mean must not be committed.
+  roel::io::TensorFile bad = good;
+  for (auto& t : bad.tensors) {
+    if (t.name == "sd.input_normalizer.mean") t.data.assign(t.data.size(), 5.0f);
+    if (t.name == "sd.target_normalizer.variance") t.data[0] = -1.0f;
+  }
+  CHECK_THROWS_WITH_AS(dynamics.load(bad, "sd", "dyn.safetensors"),
+                       "dyn.safetensors: key 'sd.target_normalizer.variance' = -1: expected non-negative variances",
+                       roel::Error);
+  CHECK(dynamics.input_normalizer().mean().isZero());
+  CHECK(dynamics.target_normalizer().variance().isOnes());
+  // A negative Adam step count would make the bias correction 1 − β^0 = 0.
+  for (const std::string steps : {"-1", "-1 junk", "3 junk", " 3", "", "99999999999999999999"}) {
+    roel::io::TensorFile file = good;
+    file.metadata["sd.optimizer.steps"] = steps;
+    CHECK_THROWS_WITH_AS(
+        dynamics.load(file, "sd", "dyn.safetensors"),
+        ("dyn.safetensors: key 'sd.optimizer.steps' = " + steps + ": expected a non-negative integer").c_str(),
+        roel::Error);
+  }
+  CHECK(dynamics.optimizer().steps() == 0);
+  // The same file without the bad variance loads the mean: the checks above refused, not ignored.
+  for (auto& t : bad.tensors)
+    if (t.name == "sd.target_normalizer.variance") t.data[0] = 1.0f;
+  bad.metadata["sd.optimizer.steps"] = "12";
+  dynamics.load(bad, "sd", "dyn.safetensors");
+  CHECK(dynamics.input_normalizer().mean()(0) == 5.0f);
+  CHECK(dynamics.optimizer().steps() == 12);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The reward kernel (eq. 3)
 

@@ -17,11 +17,14 @@
 /// The x-y prior trick: `input_dimensions` / `predicted_dimensions` restrict which observation
 /// entries the dynamics sees and predicts (e.g. {0, 1} for an agent's x-y position).
 #include <algorithm>
+#include <charconv>
 #include <cstdint>
 #include <filesystem>
 #include <numeric>
 #include <string>
+#include <system_error>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -379,12 +382,18 @@ class SkillDynamics {
     const Vec second = with_optimizer ? vector_tensor("optimizer.second_moment", p) : adam_.second_moment();
     std::int64_t steps = with_optimizer ? 0 : adam_.steps();
     if (const auto it = file.metadata.find(prefix + ".optimizer.steps"); it != file.metadata.end()) {
-      try {
-        steps = std::stoll(it->second);
-      } catch (const std::logic_error&) {
-        throw Error::invalid(where, prefix + ".optimizer.steps", it->second, "an integer");
-      }
+      // The whole text, not a prefix ("-1 junk"); a negative count would make the next step's bias
+      // correction 1 − β^0 = 0.
+      const std::string& text = it->second;
+      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), steps);
+      if (error != std::errc() || end != text.data() + text.size() || steps < 0)
+        throw Error::invalid(where, prefix + ".optimizer.steps", text, "a non-negative integer");
     }
+    // Checked here, not by set_statistics, so that nothing is committed before every check.
+    for (const auto& [name, variance] : {std::pair{"input_normalizer.variance", &input_variance},
+                                         std::pair{"target_normalizer.variance", &target_variance}})
+      for (const Scalar v : *variance)
+        if (!(v >= Scalar(0))) throw Error::invalid(where, prefix + "." + name, v, "non-negative variances");
     // Everything read: commit.
     input_normalizer_.set_statistics(input_mean, input_variance);
     target_normalizer_.set_statistics(target_mean, target_variance);
