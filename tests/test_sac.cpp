@@ -293,6 +293,42 @@ TEST_CASE("Replay buffer samples whole transitions uniformly from the filled par
   CHECK_THROWS_AS(empty.sample(rng, b), roel::Error);
 }
 
+TEST_CASE("Replay buffer load refuses a ring position that its size and count do not give, and changes nothing") {
+  ReplayBuffer buffer(4, 1, 0, 1);
+  auto add = [](ReplayBuffer& b, float t) {
+    b.add(Vector::Constant(1, t), Vector(0), Vector::Constant(1, t), t, Vector::Constant(1, t), false);
+  };
+  add(buffer, 1.0f);
+  add(buffer, 2.0f);
+  roel::io::TensorFile good;
+  buffer.save(good, "replay");
+  REQUIRE(good.metadata.at("replay.ring") == "2 2 2");
+  // Not full, a ring writes at `size`: "2 3 2" would add at slot 3 and sample the unwritten slot 2.
+  for (const std::string ring : {"2 3 2", "2 0 2", "2 2 5", "2 2 2 junk", "2 2 -2", "2 2 99999999999999999999"}) {
+    CAPTURE(ring);
+    roel::io::TensorFile file = good;
+    file.metadata["replay.ring"] = ring;
+    ReplayBuffer target(4, 1, 0, 1);
+    add(target, 9.0f);
+    CHECK_THROWS_WITH_AS(target.load(file, "replay", "replay.safetensors"),
+                         doctest::Contains(("replay.safetensors: key 'replay.ring' = " + ring + ": expected").c_str()),
+                         roel::Error);
+    CHECK(target.size() == 1);
+    CHECK(target.added() == 1);
+  }
+  // Full, the ring may stand anywhere: where the count puts it.
+  for (int t = 3; t <= 5; ++t) add(buffer, float(t));
+  roel::io::TensorFile full;
+  buffer.save(full, "replay");
+  REQUIRE(full.metadata.at("replay.ring") == "4 1 5");
+  ReplayBuffer target(4, 1, 0, 1);
+  target.load(full, "replay", "replay.safetensors");
+  CHECK(target.size() == 4);
+  full.metadata["replay.ring"] = "4 2 5";
+  CHECK_THROWS_WITH_AS(target.load(full, "replay", "replay.safetensors"), doctest::Contains("'replay.ring' = 4 2 5"),
+                       roel::Error);
+}
+
 TEST_CASE("ExtrinsicReward relabels a batch with its stored environment rewards") {
   TransitionBatch batch(2, 0, 1, 3);
   batch.rewards << 1.0f, -2.0f, 0.5f;
@@ -501,6 +537,45 @@ TEST_CASE("SAC save/load restores networks, optimizers, alpha and noise stream e
   roel::rl::Sac<> mismatched(3, 2, 1, other, other_rng);
   CHECK_THROWS_AS(mismatched.load(dir), roel::Error);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("SAC load refuses a negative step count and numbers its fields cannot hold, and changes nothing") {
+  Rng rng(31), data_rng(8), other_rng(99);
+  roel::rl::Sac<> sac(3, 2, 1, small_config(), rng);
+  sac.update(random_batch(32, data_rng));
+  roel::io::TensorFile good;
+  sac.save(good, "");
+  const auto state = nlohmann::json::parse(good.metadata.at("sac"));
+  struct Case {
+    const char* pointer;
+    nlohmann::json value;
+    const char* message;
+  };
+  const std::vector<Case> cases{
+      // A negative Adam step count makes the next step's bias correction 1 − β^0 = 0.
+      {"/adam_steps/actor", -1, "sac.safetensors: key 'adam_steps.actor' = -1: expected a non-negative integer"},
+      {"/adam_steps/alpha", -5, "sac.safetensors: key 'adam_steps.alpha' = -5: expected a non-negative integer"},
+      {"/updates", 1.5, "sac.safetensors: key 'updates' = 1.5: expected a non-negative integer"},
+      // get<int> of 1e20 is undefined behaviour (float-to-int out of range).
+      {"/observation_dim", 1e20, "sac.safetensors: key 'observation_dim' = 1e+20: expected an integer"},
+      {"/log_alpha", 1e300, "sac.safetensors: key 'log_alpha' = 1e+300: expected a finite float"},
+      {"/alpha_second_moment", -1e40, "sac.safetensors: key 'alpha_second_moment' = -1e+40: expected a finite float"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.pointer);
+    nlohmann::json bad = state;
+    bad[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    roel::io::TensorFile file = good;
+    file.metadata["sac"] = bad.dump();
+    roel::rl::Sac<> target(3, 2, 1, small_config(), other_rng);
+    const Vector actor = target.actor().parameters();
+    CHECK_THROWS_WITH_AS(target.load(file, "", "sac.safetensors"), c.message, roel::Error);
+    CHECK(target.actor().parameters() == actor);
+    CHECK(target.updates() == 0);
+  }
+  roel::rl::Sac<> target(3, 2, 1, small_config(), other_rng);
+  target.load(good, "", "sac.safetensors");
+  CHECK(target.actor().parameters() == sac.actor().parameters());
 }
 
 TEST_CASE("SAC with a fixed alpha keeps the paper's 0.1 through updates") {

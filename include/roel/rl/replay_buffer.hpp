@@ -7,9 +7,11 @@
 /// `terminated` is stored: a time-limit truncation is not an end of the MDP, and SAC
 /// bootstraps through it. The stored environment reward is kept for `ExtrinsicReward` and for
 /// logging; `DadsReward` recomputes rewards for every sampled batch.
+#include <algorithm>
+#include <charconv>
 #include <cstdint>
-#include <cstdio>
 #include <string>
+#include <system_error>
 
 #include <Eigen/Core>
 
@@ -171,11 +173,25 @@ class ReplayBuffer {
   void load(const io::TensorFile& file, const std::string& prefix, const std::string& where) {
     const auto ring = file.metadata.find(prefix + ".ring");
     if (ring == file.metadata.end()) throw Error(where + ": replay buffer '" + prefix + "' is missing");
-    long long size = -1, next = -1, added = -1;
-    if (std::sscanf(ring->second.c_str(), "%lld %lld %lld", &size, &next, &added) != 3 || size < 0 ||
-        size > capacity() || next < 0 || next >= capacity() || added < size)
-      throw Error::invalid(where, prefix + ".ring", ring->second,
-                           "'size next added' within capacity " + std::to_string(capacity()));
+    // Three non-negative integers, the whole text (sscanf took "2 2 2 junk" and overflowed on
+    // 20 digits); then the ring as `add` leaves it: size = min(added, capacity) and next =
+    // added % capacity, so a buffer not yet full writes at `size` (else it would sample unwritten
+    // slots).
+    std::int64_t size = -1, next = -1, added = -1;
+    const std::string& text = ring->second;
+    const char* at = text.data();
+    const char* const end = text.data() + text.size();
+    bool parsed = true;
+    for (std::int64_t* field : {&size, &next, &added}) {
+      if (field != &size) parsed = parsed && at != end && *at++ == ' ';
+      const auto result = std::from_chars(at, end, *field);
+      parsed = parsed && result.ec == std::errc() && *field >= 0;
+      at = result.ptr;
+    }
+    if (!parsed || at != end || size != std::min<std::int64_t>(added, capacity()) || next != added % capacity())
+      throw Error::invalid(where, prefix + ".ring", text,
+                           "'size next added' as a ring of capacity " + std::to_string(capacity()) +
+                               " leaves them: size = min(added, capacity), next = added % capacity");
     // An empty buffer (an archived agent's) stays unallocated until something is added.
     TransitionBatch loaded = size == 0 ? TransitionBatch(observation_dim(), skill_dim(), action_dim(), 0)
                              : storage_.size() == capacity_

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -538,7 +539,8 @@ class Sac {
       using SizeField = std::pair<const char*, int>;
       for (const SizeField& field : {SizeField{"observation_dim", observation_dim_}, SizeField{"skill_dim", skill_dim_},
                                      SizeField{"action_dim", action_dim_}})
-        if (const int found = state.at(field.first).get<int>(); found != field.second)
+        if (const int found = SettingCodec<int>::from_json(state.at(field.first), where, field.first);
+            found != field.second)
           throw Error::invalid(where, field.first, found, std::to_string(field.second) + " (this SAC's size)");
       // Load into copies first so a bad file leaves this SAC unchanged.
       auto nets = networks_mutable();
@@ -554,14 +556,14 @@ class Sac {
         opt_copies.push_back(*opt);
         load_vector(file, p + "adam." + name + ".first_moment", opt_copies.back().first_moment(), where);
         load_vector(file, p + "adam." + name + ".second_moment", opt_copies.back().second_moment(), where);
-        opt_copies.back().set_steps(state.at("adam_steps").at(name).get<std::int64_t>());
+        opt_copies.back().set_steps(count(state.at("adam_steps").at(name), where, "adam_steps." + name));
       }
       nn::Adam<float> alpha_optimizer = alpha_optimizer_;
-      alpha_optimizer.first_moment()[0] = state.at("alpha_first_moment").get<float>();
-      alpha_optimizer.second_moment()[0] = state.at("alpha_second_moment").get<float>();
-      alpha_optimizer.set_steps(state.at("adam_steps").at("alpha").get<std::int64_t>());
-      const float log_alpha = state.at("log_alpha").get<float>();
-      const auto updates = state.at("updates").get<std::int64_t>();
+      alpha_optimizer.first_moment()[0] = real(state.at("alpha_first_moment"), where, "alpha_first_moment");
+      alpha_optimizer.second_moment()[0] = real(state.at("alpha_second_moment"), where, "alpha_second_moment");
+      alpha_optimizer.set_steps(count(state.at("adam_steps").at("alpha"), where, "adam_steps.alpha"));
+      const float log_alpha = real(state.at("log_alpha"), where, "log_alpha");
+      const std::int64_t updates = count(state.at("updates"), where, "updates");
       const Rng::State rs = rng_state_from_json(state.at("noise_rng"));
       // Everything parsed: commit.
       for (std::size_t i = 0; i < nets.size(); ++i) *nets[i].second = std::move(net_copies[i]);
@@ -618,6 +620,20 @@ class Sac {
   }
   static void append_vector(io::TensorFile& file, const std::string& name, const Vector& v) {
     file.tensors.push_back({name, {v.size()}, std::vector<float>(v.data(), v.data() + v.size())});
+  }
+  /// A count in the SAC state: a non-negative integer. get<std::int64_t> would take −1 (a
+  /// negative Adam step count divides by 1 − β^0 = 0 next step) and 1e20 (undefined behaviour).
+  static std::int64_t count(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_number_unsigned() ||
+        v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+      throw Error::invalid(where, key, v.dump(), "a non-negative integer");
+    return v.get<std::int64_t>();
+  }
+  /// A float in the SAC state: get<float> of a number beyond float's range is undefined behaviour.
+  static float real(const nlohmann::json& v, const std::string& where, const std::string& key) {
+    if (!v.is_number() || !(std::abs(v.get<double>()) <= std::numeric_limits<float>::max()))
+      throw Error::invalid(where, key, v.dump(), "a finite float");
+    return static_cast<float>(v.get<double>());
   }
   static void load_vector(const io::TensorFile& file, const std::string& name, Vector& v, const std::string& where) {
     const io::Tensor* t = file.find(name);
