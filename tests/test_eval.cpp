@@ -304,6 +304,43 @@ TEST_CASE("the DADS-DR region spans the visited encodings and every draw lies in
   CHECK(roel::envs::EncodingRegion::from_json(region.to_json(), "test").high == region.high);
 }
 
+TEST_CASE("a DADS-DR region is refused where a low exceeds its high or a draw could lack an obstacle's ranges") {
+  const auto region = [](const std::string& low, const std::string& high, const std::string& fractions) {
+    return [=] {
+      roel::envs::EncodingRegion::from_json(
+          nlohmann::json::parse(R"({"low": )" + low + R"(, "high": )" + high + ", " + fractions + "}"), "config.json");
+    };
+  };
+  const std::string none = R"("pit_fraction": 0, "stump_fraction": 0, "stair_fraction": 0)";
+  // std::clamp(x, 5, 1) in sample() is undefined behaviour.
+  CHECK_THROWS_WITH_AS(region(R"({"ground_roughness": 5})", R"({"ground_roughness": 1})", none)(),
+                       "config.json: key 'low.ground_roughness' = 5: expected at most high.ground_roughness = 1",
+                       roel::Error);
+  CHECK_THROWS_WITH_AS(region(R"({"pit_gap": [2, 3]})", R"({"pit_gap": [1, 3]})", none)(),
+                       "config.json: key 'low.pit_gap' = [2, 3]: expected bounds at most high.pit_gap = [1, 3]",
+                       roel::Error);
+  CHECK_THROWS_WITH_AS(region(R"({"pit_gap": [1, 4]})", R"({"pit_gap": [1, 3]})", none)(),
+                       "config.json: key 'low.pit_gap' = [1, 4]: expected bounds at most high.pit_gap = [1, 3]",
+                       roel::Error);
+  // Stumps in high only: a draw takes stump_width from [0, 2], so [0, 0] (a partial stump) can come out.
+  const std::string stumps = R"({"stump_width": [1, 2], "stump_height": [0, 0.4], "stump_float": [0, 1]})";
+  CHECK_THROWS_WITH_AS(
+      region("{}", stumps, R"("pit_fraction": 0, "stump_fraction": 1, "stair_fraction": 0)")(),
+      "config.json: key 'low.stump_width' = [0, 0]: expected stumps configured in low, as stump_fraction = 1 draws them",
+      roel::Error);
+  CHECK_THROWS_WITH_AS(region(stumps, "{}", none)(),
+                       "config.json: key 'low.stump_width' = [1, 2]: expected bounds at most high.stump_width = [0, 0]",
+                       roel::Error);
+  // What spanned_by makes is accepted, and a region without a type's draws may leave it out of low.
+  CHECK_NOTHROW(region("{}", stumps, none)());
+  CHECK_NOTHROW(region(stumps, stumps, R"("pit_fraction": 0, "stump_fraction": 0.5, "stair_fraction": 0)")());
+  // A region made in code is checked by the walker before its first reset draws from it.
+  roel::envs::EncodingRegion made;
+  made.low.ground_roughness = 2.0;
+  CHECK_THROWS_WITH_AS(roel::envs::DomainRandomizedWalker{made},
+                       doctest::Contains("DomainRandomizedWalker region: key 'low.ground_roughness' = 2"), roel::Error);
+}
+
 TEST_CASE("the DomainRandomizedWalker draws a new encoding from its region at every reset") {
   roel::envs::TerrainEncoding rough = roel::envs::TerrainEncoding::normal();
   rough.ground_roughness = 3.0;

@@ -15,7 +15,9 @@
 #include <initializer_list>
 #include <optional>
 #include <span>
+#include <sstream>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -121,16 +123,53 @@ struct EncodingRegion {
     f("stump_fraction", &EncodingRegion::stump_fraction, "share of visited encodings with stumps");
     f("stair_fraction", &EncodingRegion::stair_fraction, "share of visited encodings with stairs");
   }
-  /// Throws roel::Error naming a share outside [0, 1].
+  /// Throws roel::Error naming a share outside [0, 1], a field whose low exceeds its high (per
+  /// bound of a range), or an obstacle type drawn (fraction > 0) that low lacks: so that
+  /// `sample` can only draw valid encodings. (`low` and `high` are valid encodings each.)
   void validate(const std::string& where) const {
     for (const auto& [key, value] :
          {std::pair{"pit_fraction", pit_fraction}, std::pair{"stump_fraction", stump_fraction},
           std::pair{"stair_fraction", stair_fraction}})
       if (!(value >= 0.0 && value <= 1.0)) throw Error::invalid(where, key, value, "a share in [0, 1]");
+    // sample() clamps to [low, high] (std::clamp needs low <= high) and draws a range's bounds
+    // from [low.low, high.high].
+    if (!(low.ground_roughness <= high.ground_roughness))
+      throw Error::invalid(where, "low.ground_roughness", low.ground_roughness,
+                           "at most high.ground_roughness = " + format_number(high.ground_roughness));
+    TerrainEncoding::for_each_setting([&](const char* key, auto member, const char*) {
+      if constexpr (std::is_same_v<decltype(member), TerrainRange TerrainEncoding::*>) {
+        const TerrainRange &lo = low.*member, &hi = high.*member;
+        if (!(lo.low <= hi.low && lo.high <= hi.high))
+          throw Error::invalid(where, std::string("low.") + key, format_range(lo),
+                               "bounds at most high." + std::string(key) + " = " + format_range(hi));
+      }
+    });
+    // A type drawn from a low without it could draw [0, 0] for one of its ranges (a partial
+    // type); with it in low (and low <= high) every draw of the type is configured.
+    const auto drawn = [&](const char* fraction_key, double fraction, bool in_low, const char* first_key,
+                           const TerrainRange& first, const char* type) {
+      if (fraction > 0.0 && !in_low)
+        throw Error::invalid(where, std::string("low.") + first_key, format_range(first),
+                             std::string(type) + " configured in low, as " + fraction_key + " = " +
+                                 format_number(fraction) + " draws them");
+    };
+    drawn("pit_fraction", pit_fraction, low.has_pits(), "pit_gap", low.pit_gap, "pits");
+    drawn("stump_fraction", stump_fraction, low.has_stumps(), "stump_width", low.stump_width, "stumps");
+    drawn("stair_fraction", stair_fraction, low.has_stairs(), "stair_height", low.stair_height, "stairs");
   }
   nlohmann::json to_json() const { return settings_to_json(*this); }
   static EncodingRegion from_json(const nlohmann::json& j, const std::string& where) {
     return settings_from_json<EncodingRegion>(j, where);
+  }
+
+ private:
+  static std::string format_number(double x) {
+    std::ostringstream out;
+    out << x;
+    return out.str();
+  }
+  static std::string format_range(const TerrainRange& r) {
+    return "[" + format_number(r.low) + ", " + format_number(r.high) + "]";
   }
 };
 
@@ -144,7 +183,9 @@ class DomainRandomizedWalker {
   static constexpr int action_dim = BipedalWalker::action_dim;
 
   explicit DomainRandomizedWalker(EncodingRegion region, BipedalWalkerOptions options = {})
-      : region_(std::move(region)), options_(std::move(options)) {}
+      : region_(std::move(region)), options_(std::move(options)) {
+    region_.validate("DomainRandomizedWalker region");  // a region made in code, not read: before a reset draws from it
+  }
 
   void reset(Rng& rng) {
     const TerrainEncoding encoding = region_.sample(rng);
