@@ -312,6 +312,23 @@ TEST_CASE("JSON round-trip preserves the encoding exactly") {
   CHECK(PointMassEncoding::from_json(enc.to_json()) == enc);
 }
 
+TEST_CASE("an encoding equal to its -0 twin has the same name and JSON") {
+  const auto zero = PointMassEncoding::from_json(
+      R"({"box_size": 2, "friction": 0, "goal": {"x": 0, "y": 0.5, "radius": 0.1},
+          "walls": [{"orientation": "vertical", "position": 0, "from": -0.5, "to": 0}]})");
+  const auto negative_zero = PointMassEncoding::from_json(
+      R"({"box_size": 2, "friction": -0.0, "goal": {"x": -0.0, "y": 0.5, "radius": 0.1},
+          "walls": [{"orientation": "vertical", "position": -0.0, "from": -0.5, "to": -0.0}]})");
+  REQUIRE(zero == negative_zero);
+  CHECK(negative_zero.name() == zero.name());
+  CHECK(negative_zero.to_json() == zero.to_json());
+  // Mutation rounds to the 0.01 grid, where -0.004 becomes -0: built in code, the same holds.
+  PointMassEncoding built = zero;
+  built.goal.x = PointMassEncoding::quantize(-0.004);
+  REQUIRE(std::signbit(built.goal.x));
+  CHECK(built.name() == zero.name());
+}
+
 TEST_CASE("from_json refuses an out-of-range value naming the key, value and range") {
   PointMassEncoding enc;
   auto json = nlohmann::json::parse(enc.to_json());

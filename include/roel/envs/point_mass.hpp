@@ -187,14 +187,28 @@ struct PointMassEncoding {
   /// Stable and readable: the scalar fields, the wall count, and a hash of the canonical JSON
   /// (so encodings that print alike but differ, e.g. in a wall, get different names).
   std::string name() const {
+    const PointMassEncoding e = canonical();
     char text[128];
-    std::snprintf(text, sizeof text, "pm_b%.2f_f%.2f_g%+.2f%+.2fr%.2f_w%zu_%012llx", box_size, friction, goal.x, goal.y,
-                  goal.radius, walls.size(), static_cast<unsigned long long>(fnv1a(to_json()) & 0xFFFFFFFFFFFFull));
+    std::snprintf(text, sizeof text, "pm_b%.2f_f%.2f_g%+.2f%+.2fr%.2f_w%zu_%012llx", e.box_size, e.friction, e.goal.x,
+                  e.goal.y, e.goal.radius, e.walls.size(),
+                  static_cast<unsigned long long>(fnv1a(e.to_json()) & 0xFFFFFFFFFFFFull));
     return text;
   }
 
   /// Canonical JSON: sorted keys, shortest round-trip numbers (from_json(to_json()) == *this).
-  std::string to_json() const { return settings_to_json(*this).dump(); }
+  std::string to_json() const { return settings_to_json(canonical()).dump(); }
+
+  /// This encoding with every −0 as 0: −0 == 0, so the two are one encoding with one name and
+  /// one JSON (as TerrainEncoding reads them); mutation's rounding makes −0 from −0.004.
+  PointMassEncoding canonical() const {
+    PointMassEncoding e = *this;
+    for (double* x : {&e.box_size, &e.friction, &e.goal.x, &e.goal.y, &e.goal.radius})
+      if (*x == 0.0) *x = 0.0;
+    for (auto& wall : e.walls)
+      for (double* x : {&wall.position, &wall.from, &wall.to})
+        if (*x == 0.0) *x = 0.0;
+    return e;
+  }
 
   /// Parses and validates; unknown keys are refused too (a typo must not silently become a
   /// default). Throws `roel::Error` naming the key, the value found and what was expected.
