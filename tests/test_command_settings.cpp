@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "poet_history.hpp"
 #include "settings.hpp"
 #include "support/fixtures.hpp"
 #include "toml_config.hpp"
@@ -226,4 +227,31 @@ TEST_CASE("dads.dynamics_precision sets the skill dynamics' products apart from 
     CHECK(other.learner_config().agent.sac.precision == Precision::fp32);
     CHECK(other.learner_config().dynamics.precision == Precision::bf16);
   }
+}
+
+TEST_CASE("a POET history skips metrics lines that parse but are not a POET iteration's, as it skips damage") {
+  const auto line = [](const char* text) { return nlohmann::json::parse(text); };
+  const std::vector<nlohmann::json> lines{
+      line("7"),  // a damaged line that still parses, first: the start's pairs come from the first good line
+      line(R"({"iteration": 0, "annecs": 0, "pairs": [{"id": 0, "name": "r0", "encoding": {}}], "archive": []})"),
+      line(R"({"iteratioN": 1})"),
+      line(R"({"iteration": "1"})"),
+      line(R"({"iteration": 1, "pairs": [{"id": "zero", "name": "r0"}]})"),
+      line(R"({"iteration": 1, "reproduction": {"admitted": [{"id": 1}]}})"),
+      line(R"({"iteration": 1, "annecs": 1, "archive": [0],
+               "pairs": [{"id": 0, "name": "r0", "encoding": {}}, {"id": 1, "name": "r1", "encoding": {}}],
+               "reproduction": {"admitted": [{"id": 1, "name": "r1", "parent": 0}]}})"),
+      line("[1, 2]"),  // a damaged last line: the archive comes from the last good line
+  };
+  const nlohmann::json history = roel::cli::poet_history(lines);
+  CHECK(history.at("iterations").size() == 2);
+  CHECK(history.at("iterations").at(1).at("annecs") == 1);
+  CHECK(history.at("iterations").at(1).at("admitted") == 1);
+  const auto& tree = history.at("tree");
+  REQUIRE(tree.size() == 2);
+  CHECK(tree.at(0).at("name") == "r0");
+  CHECK(tree.at(0).at("archived") == true);
+  CHECK(tree.at(1).at("parent") == 0);
+  CHECK(tree.at(1).at("created") == 1);
+  CHECK(tree.at(1).at("archived") == false);
 }

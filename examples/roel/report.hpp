@@ -11,9 +11,11 @@
 // The page and its pictures are written into --out (default DIR/report): index.html, img/.
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -83,9 +85,11 @@ class ReportCommand {
                            const std::vector<std::filesystem::path>& figure_dirs) const {
     io::RunDirectory run(dir);
     const nlohmann::json config = run.read_config();
-    const std::vector<nlohmann::json> lines = run.read_metrics();
     const std::string command = config.value("command", std::string());
     const bool poet = config.contains("poet") && command != "dads";
+    // A line of another shape than its run's is damage, skipped as read_metrics skips one that
+    // does not parse (poet_history.hpp).
+    const std::vector<nlohmann::json> lines = poet ? poet_lines(run.read_metrics()) : learner_lines(run.read_metrics());
     std::string label = poet ? (config.value("learner", std::string("dads")) == "es" ? "original POET (ES)" : "ROEL")
                              : (config.value("domain_randomization", nlohmann::json()).is_null() ? "DADS" : "DADS-DR");
     if (!poet && command != "dads") label = "run";
@@ -117,6 +121,22 @@ class ReportCommand {
          << body.str() << "<footer>Written by <code>roel report --run-dir " << escaped(dir.string())
          << "</code> from the files on disk; run it again to refresh.</footer>\n</body>\n</html>\n";
     return html.str();
+  }
+
+  /// A single learner's metrics lines: objects whose "steps_done" (a count) and "iteration" (a
+  /// number), where present, are what progress_text and the curves read.
+  static std::vector<nlohmann::json> learner_lines(const std::vector<nlohmann::json>& lines) {
+    std::vector<nlohmann::json> kept;
+    for (const auto& line : lines) {
+      if (!line.is_object()) continue;
+      const auto steps = line.find("steps_done"), iteration = line.find("iteration");
+      if (steps != line.end() && !(steps->is_number_unsigned() &&
+                                   steps->get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max())))
+        continue;
+      if (iteration != line.end() && !iteration->is_number()) continue;
+      kept.push_back(line);
+    }
+    return kept;
   }
 
   static std::string progress_text(const nlohmann::json& config, const std::vector<nlohmann::json>& lines, bool poet) {
