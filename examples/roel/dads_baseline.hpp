@@ -70,6 +70,8 @@ class DadsCommand {
   int run(const ProgressCallback& on_chunk = {}) {
     apply_toml_config(*app_);
     exec::LanePool lanes(threads_ == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads_);
+    if (resume_ && app_->count("--steps") > 0 && steps_ <= 0)  // a new run's check is settings_check()
+      throw Error::invalid("roel dads", "steps", steps_, "a positive number of steps");
     return train(lanes, resume_ ? std::optional<int>(app_->count("--steps") > 0 ? steps_ : 0) : std::nullopt, on_chunk);
   }
 

@@ -354,6 +354,8 @@ class SacCommand {
     Rng init = Rng::stream(0, {0}, Purpose::initialization);  // overwritten by the checkpoint
     Learner learner(settings.learner_config(where, !fine_tune.is_null()), init, rl::ExtrinsicReward{},
                     eval::FixedSkill{skill});
+    if (app_->count("--steps") > 0 && steps_ <= 0)
+      throw Error::invalid("roel sac", "steps", steps_, "a positive number of environment steps");
     const int steps =
         app_->count("--steps") > 0 ? static_cast<int>((steps_ + settings.train_freq - 1) / settings.train_freq) : 0;
     return Run::resume(dir, std::move(learner), steps);

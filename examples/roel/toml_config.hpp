@@ -13,6 +13,7 @@
 ///
 /// Needs CLI11 and toml++ (Debian: libcli11-dev, libtomlplusplus-dev): the command's alone, not
 /// the library's, which depends on neither.
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -112,6 +113,10 @@ class TomlConfig : public CLI::ConfigTOML {
         throw Error::invalid(where(source, node), name, shown(node),
                              "a setting of " + command + did_you_mean(name, known_keys()));
       }
+      // A quoted dotted key ("poet.iterations" = 4) and a table's key ([poet] iterations = 5)
+      // name one setting: the second would be dropped without a word.
+      if (std::any_of(items.begin(), items.end(), [&](const CLI::ConfigItem& i) { return i.name == name; }))
+        throw Error::invalid(where(source, node), name, shown(node), "each setting once in the file");
       CLI::ConfigItem item;
       item.name = name;
       const bool list = op->get_items_expected_max() > 1;

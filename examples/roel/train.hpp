@@ -98,7 +98,9 @@ class TrainCommand {
     const auto config = io::RunDirectory(dir).read_config();
     const std::string where = (dir / "config.json").string();
     Resolved r;
-    r.learner = config.value("learner", std::string("dads"));
+    const auto learner = config.find("learner");  // runs made before --learner have none: ROEL's
+    r.learner = learner == config.end() ? "dads" : learner->is_string() ? learner->get<std::string>() : learner->dump();
+    if (r.learner != "dads" && r.learner != "es") throw Error::invalid(where, "learner", r.learner, "'dads' or 'es'");
     if (r.learner == "dads") r.dads = DadsSettings::from_json(config.at("dads"), where);
     if (config.contains("terrain")) r.terrain = envs::TerrainMutation::from_json(config.at("terrain"), where);
     r.seed = config.at("poet").value("seed", std::uint64_t{0});
@@ -195,7 +197,13 @@ class TrainCommand {
 #endif
   }
 
-  int extend_iterations() const { return app_->count("--poet.iterations") > 0 ? poet_.iterations : 0; }
+  /// --poet.iterations on --resume: how far to run the run (0: its own length).
+  int extend_iterations() const {
+    if (app_->count("--poet.iterations") == 0) return 0;
+    if (poet_.iterations <= 0)
+      throw Error::invalid("roel train", "poet.iterations", poet_.iterations, "a positive number of iterations");
+    return poet_.iterations;
+  }
 
   static poet::PoetConfig checked(const poet::PoetConfig& c) {
     c.validate("roel train settings");

@@ -180,6 +180,13 @@ expect_bad "roel sac: key 'seed' = 1.5: expected a non-negative integer" sac --s
 expect_bad "key 'sac.hidden' = 4x,3: expected a list, each an integer" sac --sac.hidden 4x 3 --run-dir x14
 expect_bad "roel train: key 'poet.iterations' = q: expected an integer" train --poet.iterations q --run-dir x15
 expect_bad "key 'steps' = 0" report --run-dir roel --steps 0
+# A setting given twice in one TOML file (a quoted dotted key and a table's key): one was dropped.
+printf '"poet.iterations" = 4\n[poet]\niterations = 5\n' > twice.toml
+expect_bad "key 'poet.iterations' = [45]: expected each setting once" train --config twice.toml --run-dir x16
+# How far to run, on --resume: a value that is no length was ignored without a word.
+expect_bad "roel train: key 'poet.iterations' = -5" train --resume --poet.iterations -5 --run-dir roel
+expect_bad "roel dads: key 'steps' = 0" dads --resume --steps 0 --run-dir dads
+expect_bad "roel sac: key 'steps' = -400" sac --resume --steps -400 --run-dir sac
 # The whole comparison as one pipeline, killed (-9) twice and continued: the same finals as
 # one uninterrupted pipeline, bit for bit.
 cp "$src/tests/support/tiny_experiment.toml" exp.toml

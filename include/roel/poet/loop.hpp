@@ -151,9 +151,13 @@ class POET {
     const nlohmann::json stored = dir.read_config();
     if (!stored.contains("poet")) throw Error(dir.config_path().string() + ": no 'poet' settings");
     PoetConfig config = PoetConfig::from_json(stored.at("poet"), dir.config_path().string());
-    if (stored.value("novelty", std::string()) != Novelty::name)
-      throw Error::invalid(dir.config_path().string(), "novelty", stored.value("novelty", std::string()),
+    if (const auto novelty = stored.find("novelty"); novelty == stored.end() || *novelty != Novelty::name)
+      throw Error::invalid(dir.config_path().string(), "novelty",
+                           novelty == stored.end() ? std::string("(missing)") : novelty->dump(),
                            std::string("'") + Novelty::name + "' (the novelty this program runs)");
+    if (iterations < 0)
+      throw Error::invalid(run_dir.string(), "iterations", iterations,
+                           "a positive number to run to (0 keeps the run's own)");
     const auto checkpoint = dir.read_latest_checkpoint();
     if (iterations > 0) config.iterations = iterations;
     POET poet(config, Encoding{}, agent_template, executor);

@@ -96,6 +96,8 @@ class LearnerRun {
     const std::string where = run.config_path().string();
     if (!stored.contains("run")) throw Error(where + ": no 'run' settings (not a single-learner run)");
     LearnerRunConfig config = LearnerRunConfig::from_json(stored.at("run"), where);
+    if (steps < 0)
+      throw Error::invalid(dir.string(), "steps", steps, "a positive number of training steps (0 keeps the run's own)");
     if (steps > 0) config.steps = steps;
     int done = 0;
     std::optional<Chunk> chunk;
