@@ -11,6 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <roel/core/rng.hpp>
+#include <roel/core/settings.hpp>
 #include <roel/core/suggest.hpp>
 #include <roel/envs/domain_randomization.hpp>
 #include <roel/envs/point_mass.hpp>
@@ -189,6 +191,17 @@ std::vector<BadInput> bad_inputs() {
           {"'nesting'", "at most 64 levels"});
   terrain(c, "{\"pit_gap\": " + std::string(1000000, '[') + std::string(1000000, ']') + "}", {"'nesting'"});
   terrain(c, R"({"pit_gap": [1, 2], "pit_gap": [3, 4]})", {"'pit_gap'", "each key once"});
+  // Values the JSON types allow but the C++ ones cannot hold (the conversion was undefined
+  // behaviour) or a state cannot be.
+  c.push_back({"a float setting of 1e300",
+               [] { roel::SettingCodec<float>::from_json(nlohmann::json(1e300), "settings.json", "scale"); },
+               {"settings.json", "'scale'", "magnitude at most 3.4e+38"}});
+  for (const char* words : {"[1e30, 1, 2, 3]", "[0, 0, 0, 0]", "[1, 2, 3]", "[-1, 2, 3, 4]"}) {
+    const std::string state = std::string(R"({"words": )") + words + R"(, "has_spare": false, "spare": 0})";
+    c.push_back({std::string("an rng state with words ") + words,
+                 [state] { roel::rng_state_from_json(nlohmann::json::parse(state), "agents.safetensors"); },
+                 {"agents.safetensors", "'words'", "four unsigned 64-bit integers, not all zero"}});
+  }
   return c;
 }
 

@@ -3,6 +3,9 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <roel/envs/point_mass.hpp>
 #include <roel/rl/es.hpp>
@@ -89,6 +92,25 @@ TEST_CASE("EsLearner save then load restores the learner exactly") {
   back.train_step(env, b);
   CHECK(back.policy().parameters() == es.policy().parameters());
   CHECK_THROWS_AS(back.load(roel::io::parse_safetensors(bytes, "mem"), "pair4"), roel::Error);
+  // Damaged metadata is refused naming the key, and the refused load changes nothing (the policy
+  // was loaded into the learner before the metadata was read; std::stod and std::stoll took
+  // prefixes such as "-1 junk").
+  const roel::Vector before = back.policy().parameters();
+  for (const auto& [key, text] : std::vector<std::pair<std::string, std::string>>{{"adam_steps", "-1 junk"},
+                                                                                  {"adam_steps", "-3"},
+                                                                                  {"sigma", "0.1x"},
+                                                                                  {"sigma", "nan"},
+                                                                                  {"sigma", "-0.5"},
+                                                                                  {"learning_rate", "inf"}}) {
+    CAPTURE(key);
+    CAPTURE(text);
+    auto damaged = roel::io::parse_safetensors(bytes, "mem");
+    damaged.tensors[0].data[0] += 1.0f;  // a policy that differs, so a partial load would show
+    damaged.metadata["pair3." + key] = text;
+    CHECK_THROWS_WITH_AS(back.load(damaged, "pair3"), doctest::Contains(("key 'pair3." + key + "' = " + text).c_str()),
+                         roel::Error);
+    CHECK(back.policy().parameters() == before);
+  }
 }
 
 TEST_CASE("ES settings out of range are refused naming the key") {

@@ -861,4 +861,12 @@ TEST_CASE("SacLearner is a POET Learner: save then load continues training exact
   roel::Rng sa(4), sb(4);
   CHECK(restored.score(env_a, sa) == learner.score(env_b, sb));
   CHECK_THROWS_AS(restored.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair8"), roel::Error);
+  // The environment step count is the whole text, a count (std::stoll took "-1 junk" as -1).
+  for (const std::string text : {"-1 junk", "-1", " 3", "3x", "99999999999999999999"}) {
+    CAPTURE(text);
+    auto damaged = roel::io::parse_safetensors(bytes, "checkpoint");
+    damaged.metadata["pair7.environment_steps"] = text;
+    const std::string expected = "key 'environment_steps' = " + text + ": expected a non-negative integer";
+    CHECK_THROWS_WITH_AS(restored.load(damaged, "pair7"), doctest::Contains(expected.c_str()), roel::Error);
+  }
 }

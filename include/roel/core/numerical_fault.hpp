@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "roel/core/json.hpp"
+
 namespace roel {
 
 /// One detected and handled fault.
@@ -50,7 +52,7 @@ class NumericalFaultLog {
   }
   void parse(const std::string& text) {
     std::vector<NumericalFault> faults;
-    for (const auto& j : nlohmann::json::parse(text)) faults.push_back(NumericalFault::from_json(j));
+    for (const auto& j : parse_json(text, "numerical faults")) faults.push_back(NumericalFault::from_json(j));
     faults_ = std::move(faults);
   }
 

@@ -12,6 +12,7 @@
 #include <initializer_list>
 #include <limits>
 #include <string>
+#include <string_view>
 
 #include "roel/core/error.hpp"
 
@@ -143,11 +144,24 @@ inline nlohmann::json to_json(const Rng::State& s) {
   return {{"words", s.words}, {"has_spare", s.has_spare}, {"spare", s.spare}};
 }
 /// Reads `to_json`'s form; throws nlohmann::json::exception on a malformed one (callers name the file).
-inline Rng::State rng_state_from_json(const nlohmann::json& j) {
+/// The state `rng_state_to_json` wrote. A missing key or a wrong type is nlohmann's exception
+/// (each caller words it for its file); what the types allow but a state cannot be is a
+/// roel::Error: a word that is not an unsigned integer (nlohmann would convert 1e30 with
+/// undefined behaviour), all words zero (the one state xoshiro never leaves), a spare that is not finite.
+inline Rng::State rng_state_from_json(const nlohmann::json& j, std::string_view where = "Rng state") {
   Rng::State s;
-  s.words = j.at("words").get<std::array<std::uint64_t, 4>>();
+  const auto& words = j.at("words");
+  bool valid = words.is_array() && words.size() == 4;
+  for (std::size_t i = 0; valid && i < 4; ++i) valid = words[i].is_number_unsigned();
+  if (valid) s.words = words.get<std::array<std::uint64_t, 4>>();
+  if (!valid || s.words == std::array<std::uint64_t, 4>{}) {
+    std::string shown = words.dump(-1, ' ', true);  // ASCII, so it can be cut anywhere
+    if (shown.size() > 80) shown = shown.substr(0, 77) + "...";
+    throw Error::invalid(where, "words", shown, "four unsigned 64-bit integers, not all zero");
+  }
   s.has_spare = j.at("has_spare").get<bool>();
   s.spare = j.at("spare").get<double>();
+  if (!std::isfinite(s.spare)) throw Error::invalid(where, "spare", s.spare, "a finite number");
   return s;
 }
 

@@ -10,8 +10,10 @@
 /// line. Reading is strict: an unknown key is refused with the closest known one, a value of the wrong type (or an
 /// integer that does not fit) names key, value and the type expected.
 #include <algorithm>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <string>
@@ -61,7 +63,15 @@ struct SettingCodec<T> {
   static nlohmann::json to_json(T v) { return v; }
   static T from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (!v.is_number()) throw Error::invalid(where, key, v.dump(), "a number");
-    return v.get<T>();
+    // Read wide, then narrowed: a double beyond T's range (1e300 for a float) converts with
+    // undefined behaviour.
+    const double wide = v.get<double>();
+    if (!(std::abs(wide) <= static_cast<double>(std::numeric_limits<T>::max()))) {
+      char limit[32];
+      std::snprintf(limit, sizeof limit, "%.2g", static_cast<double>(std::numeric_limits<T>::max()));
+      throw Error::invalid(where, key, v.dump(), std::string("a number of magnitude at most ") + limit);
+    }
+    return static_cast<T>(wide);
   }
 };
 

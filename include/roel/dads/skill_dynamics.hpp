@@ -17,12 +17,10 @@
 /// The x-y prior trick: `input_dimensions` / `predicted_dimensions` restrict which observation
 /// entries the dynamics sees and predicts (e.g. {0, 1} for an agent's x-y position).
 #include <algorithm>
-#include <charconv>
 #include <cstdint>
 #include <filesystem>
 #include <numeric>
 #include <string>
-#include <system_error>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -31,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/numbers.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
 #include "roel/io/safetensors.hpp"
@@ -384,10 +383,9 @@ class SkillDynamics {
     if (const auto it = file.metadata.find(prefix + ".optimizer.steps"); it != file.metadata.end()) {
       // The whole text, not a prefix ("-1 junk"); a negative count would make the next step's bias
       // correction 1 − β^0 = 0.
-      const std::string& text = it->second;
-      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), steps);
-      if (error != std::errc() || end != text.data() + text.size() || steps < 0)
-        throw Error::invalid(where, prefix + ".optimizer.steps", text, "a non-negative integer");
+      const auto count = parse_count(it->second);
+      if (!count) throw Error::invalid(where, prefix + ".optimizer.steps", it->second, "a non-negative integer");
+      steps = *count;
     }
     // Checked here, not by set_statistics, so that nothing is committed before every check.
     for (const auto& [name, variance] : {std::pair{"input_normalizer.variance", &input_variance},

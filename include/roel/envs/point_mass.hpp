@@ -31,6 +31,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
 #include "roel/core/types.hpp"
@@ -215,7 +216,7 @@ struct PointMassEncoding {
   static PointMassEncoding from_json(const std::string& text) {
     nlohmann::json json;
     try {
-      json = nlohmann::json::parse(text);
+      json = parse_json(text, settings_name);
     } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range for a number overflow
       throw Error(std::string(settings_name) + ": not valid JSON: " + error.what());
     }

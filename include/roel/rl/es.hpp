@@ -20,6 +20,7 @@
 
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
+#include "roel/core/numbers.hpp"
 #include "roel/core/ranks.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
@@ -166,8 +167,17 @@ class EsLearner {
     file.metadata[prefix + ".adam_steps"] = std::to_string(adam_.steps());
   }
 
+  /// Loads into a copy first: a refused file changes nothing.
   void load(const io::TensorFile& file, const std::string& prefix) {
-    nn::load_tensors(policy_, file, prefix + ".policy", "EsLearner '" + prefix + "'");
+    EsLearner copy = *this;
+    copy.load_into(file, prefix);
+    *this = std::move(copy);
+  }
+
+ private:
+  void load_into(const io::TensorFile& file, const std::string& prefix) {
+    const std::string where = "EsLearner '" + prefix + "'";
+    nn::load_tensors(policy_, file, prefix + ".policy", where);
     auto vec = [&](const std::string& name, Vector& v) {
       const io::Tensor* t = file.find(prefix + "." + name);
       if (t == nullptr || static_cast<Eigen::Index>(t->data.size()) != v.size())
@@ -178,19 +188,23 @@ class EsLearner {
     vec("adam.second_moment", adam_.second_moment());
     auto meta = [&](const std::string& key) {
       const auto it = file.metadata.find(prefix + "." + key);
-      if (it == file.metadata.end()) throw Error("EsLearner '" + prefix + "': metadata " + key + " is missing");
+      if (it == file.metadata.end()) throw Error(where + ": metadata " + key + " is missing");
       return it->second;
     };
-    try {
-      sigma_ = std::stod(meta("sigma"));
-      adam_.options().learning_rate = std::stod(meta("learning_rate"));
-      adam_.set_steps(std::stoll(meta("adam_steps")));
-    } catch (const std::logic_error&) {
-      throw Error("EsLearner '" + prefix + "': malformed optimizer metadata");
-    }
+    auto positive = [&](const std::string& key) {
+      const std::string text = meta(key);
+      const auto value = parse_finite(text);
+      if (!value || *value <= 0) throw Error::invalid(where, prefix + "." + key, text, "a positive number");
+      return *value;
+    };
+    sigma_ = positive("sigma");
+    adam_.options().learning_rate = positive("learning_rate");
+    const std::string steps = meta("adam_steps");
+    const auto count = parse_count(steps);
+    if (!count) throw Error::invalid(where, prefix + ".adam_steps", steps, "a non-negative integer");
+    adam_.set_steps(*count);
   }
 
- private:
   static std::string exact(double x) {
     char buffer[40];
     std::snprintf(buffer, sizeof buffer, "%.17g", x);

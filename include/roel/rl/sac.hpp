@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roel/core/error.hpp"
+#include "roel/core/json.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/settings.hpp"
 #include "roel/core/suggest.hpp"
@@ -529,7 +530,7 @@ class Sac {
     if (meta == file.metadata.end()) throw Error(where + ": no SAC state under '" + p + "sac'");
     nlohmann::json state;
     try {
-      state = nlohmann::json::parse(meta->second);
+      state = parse_json(meta->second, where);
     } catch (const nlohmann::json::exception& e) {
       throw Error(where + ": SAC state is not valid JSON: " + e.what());
     }

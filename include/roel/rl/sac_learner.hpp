@@ -20,6 +20,7 @@
 #include "roel/concepts.hpp"
 #include "roel/core/error.hpp"
 #include "roel/core/json.hpp"
+#include "roel/core/numbers.hpp"
 #include "roel/core/numerical_fault.hpp"
 #include "roel/core/rng.hpp"
 #include "roel/core/types.hpp"
@@ -296,12 +297,9 @@ class SacLearner {
                              std::string("a JSON list of faults (") + e.what() + ")");
       }
     }
-    std::int64_t count = 0;
-    try {
-      count = std::stoll(steps->second);
-    } catch (const std::logic_error&) {
-      throw Error::invalid(where, "environment_steps", steps->second, "an integer");
-    }
+    const auto parsed_count = parse_count(steps->second);  // the whole text: "-1 junk" is no count
+    if (!parsed_count) throw Error::invalid(where, "environment_steps", steps->second, "a non-negative integer");
+    const std::int64_t count = *parsed_count;
     // The episode in progress, if the checkpoint was taken during one.
     bool journaled = false;
     Rng reset_rng;
