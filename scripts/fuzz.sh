@@ -25,24 +25,12 @@ else
 fi
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
-# libFuzzer runs on one thread: the targets run side by side, one per core, each for its own
-# full time (on 2 cores the 4 targets take 2 x seconds of wall time instead of 4 x).
-fuzz_one() {
-  local t=$1 rc=0
-  mkdir -p "$scratch/$t"
-  (cd "$build_dir" && "tests/fuzz/roel_fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 \
-     -max_len=65536 "$scratch/$t" "$here/tests/fuzz/corpus/$t" >"$scratch/$t.log" 2>&1) || rc=$?
-  echo "$rc" >"$scratch/$t.rc"
-}
-for t in "${targets[@]}"; do
-  while (($(jobs -rp | wc -l) >= $(nproc))); do wait -n || true; done
-  fuzz_one "$t" &
-done
-wait
 status=0
-for t in "${targets[@]}"; do  # reported in the targets' order, whichever ended first
+for t in "${targets[@]}"; do
+  mkdir -p "$scratch/$t"
   log="$scratch/$t.log"
-  if [[ "$(cat "$scratch/$t.rc" 2>/dev/null)" == 0 ]]; then
+  if (cd "$build_dir" && "tests/fuzz/roel_fuzz_$t" -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=2048 \
+        -max_len=65536 "$scratch/$t" "$here/tests/fuzz/corpus/$t" >"$log" 2>&1); then
     execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$')
     echo "fuzz $t: ${execs:-?} executions in ${seconds} s, no crash"
   else
