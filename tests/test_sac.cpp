@@ -560,6 +560,8 @@ TEST_CASE("SAC load refuses a negative step count and numbers its fields cannot 
       {"/observation_dim", 1e20, "sac.safetensors: key 'observation_dim' = 1e+20: expected an integer"},
       {"/log_alpha", 1e300, "sac.safetensors: key 'log_alpha' = 1e+300: expected a finite float"},
       {"/alpha_second_moment", -1e40, "sac.safetensors: key 'alpha_second_moment' = -1e+40: expected a finite float"},
+      // Adam divides by the root of the second moment: a negative one is NaN at the next update.
+      {"/alpha_second_moment", -1, "sac.safetensors: key 'alpha_second_moment' = -1: expected a non-negative number"},
   };
   for (const Case& c : cases) {
     CAPTURE(c.pointer);
@@ -572,6 +574,17 @@ TEST_CASE("SAC load refuses a negative step count and numbers its fields cannot 
     CHECK_THROWS_WITH_AS(target.load(file, "", "sac.safetensors"), c.message, roel::Error);
     CHECK(target.actor().parameters() == actor);
     CHECK(target.updates() == 0);
+  }
+  {  // A negative entry in a network's second moment, likewise.
+    roel::io::TensorFile file = good;
+    for (auto& t : file.tensors)
+      if (t.name == "adam.critic1.second_moment") t.data[0] = -1.0f;
+    roel::rl::Sac<> target(3, 2, 1, small_config(), other_rng);
+    CHECK_THROWS_WITH_AS(
+        target.load(file, "", "sac.safetensors"),
+        "sac.safetensors: key 'adam.critic1.second_moment' = (a negative entry): expected non-negative "
+        "second moments",
+        roel::Error);
   }
   roel::rl::Sac<> target(3, 2, 1, small_config(), other_rng);
   target.load(good, "", "sac.safetensors");

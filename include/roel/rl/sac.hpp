@@ -557,15 +557,21 @@ class Sac {
         opt_copies.push_back(*opt);
         load_vector(file, p + "adam." + name + ".first_moment", opt_copies.back().first_moment(), where);
         load_vector(file, p + "adam." + name + ".second_moment", opt_copies.back().second_moment(), where);
+        // Adam divides by the root of the second moment: a negative one is NaN at the next update.
+        if (!(opt_copies.back().second_moment().array() >= 0.0f).all())
+          throw Error::invalid(where, p + "adam." + name + ".second_moment", "(a negative entry)",
+                               "non-negative second moments");
         opt_copies.back().set_steps(count(state.at("adam_steps").at(name), where, "adam_steps." + name));
       }
       nn::Adam<float> alpha_optimizer = alpha_optimizer_;
       alpha_optimizer.first_moment()[0] = real(state.at("alpha_first_moment"), where, "alpha_first_moment");
       alpha_optimizer.second_moment()[0] = real(state.at("alpha_second_moment"), where, "alpha_second_moment");
+      if (!(alpha_optimizer.second_moment()[0] >= 0.0f))
+        throw Error::invalid(where, "alpha_second_moment", alpha_optimizer.second_moment()[0], "a non-negative number");
       alpha_optimizer.set_steps(count(state.at("adam_steps").at("alpha"), where, "adam_steps.alpha"));
       const float log_alpha = real(state.at("log_alpha"), where, "log_alpha");
       const std::int64_t updates = count(state.at("updates"), where, "updates");
-      const Rng::State rs = rng_state_from_json(state.at("noise_rng"));
+      const Rng::State rs = rng_state_from_json(state.at("noise_rng"), where);
       // Everything parsed: commit.
       for (std::size_t i = 0; i < nets.size(); ++i) *nets[i].second = std::move(net_copies[i]);
       for (std::size_t i = 0; i < opts.size(); ++i) *opts[i].second = std::move(opt_copies[i]);
