@@ -146,6 +146,10 @@ std::vector<BadInput> bad_inputs() {
   region(c, region_json(R"(, "stair_fraction": "none")"), {"'stair_fraction'", "a number"});
   region(c, R"({"low": 1, "high": {}, "pit_fraction": 0, "stump_fraction": 0, "stair_fraction": 0})",
          {"'low'", "a terrain encoding"});
+  // A bad encoding inside the region names the file and which encoding (it said "TerrainEncoding").
+  region(c,
+         R"({"low": {"stump_width": [3, 1]}, "high": {}, "pit_fraction": 0, "stump_fraction": 0, "stair_fraction": 0})",
+         {"config.json (low): key 'stump_width' = [3, 1]"});
   // Tensor files (more in test_io.cpp: every truncation, corrupted headers, wrong shapes).
   tensors(c, "empty", "", {"truncated"});
   tensors(c, "huge header length", std::string("\xff\xff\xff\xff\xff\xff\xff\x7f", 8) + "{}",

@@ -321,11 +321,12 @@ struct TerrainEncoding {
 
   /// Parses and validates. Missing keys are [0, 0] (absent); `[]` is accepted as [0, 0], as in
   /// POET's saved configs; a "name" key is ignored (it is derived); any other key is an error.
-  static TerrainEncoding from_json_object(const nlohmann::json& j) {
-    if (!j.is_object()) throw Error::invalid(settings_name, "<root>", j.dump(), "a JSON object");
+  /// `where` names the source in errors (an encoding inside a file: "config.json (low)").
+  static TerrainEncoding from_json_object(const nlohmann::json& j, const std::string& where = settings_name) {
+    if (!j.is_object()) throw Error::invalid(where, "<root>", j.dump(), "a JSON object");
     nlohmann::json fields = j;
     fields.erase("name");
-    TerrainEncoding e = settings_from_json<TerrainEncoding>(fields, settings_name);
+    TerrainEncoding e = settings_from_json<TerrainEncoding>(fields, where);
     if (e.ground_roughness == 0.0) e.ground_roughness = 0.0;  // -0 and 0 are one encoding with one name
     return e;
   }
@@ -417,6 +418,6 @@ struct roel::SettingCodec<roel::envs::TerrainEncoding> {
   static nlohmann::json to_json(const envs::TerrainEncoding& e) { return e.to_json_object(); }
   static envs::TerrainEncoding from_json(const nlohmann::json& v, const std::string& where, const std::string& key) {
     if (!v.is_object()) throw Error::invalid(where, key, v.dump(), "a terrain encoding, a JSON object");
-    return envs::TerrainEncoding::from_json_object(v);
+    return envs::TerrainEncoding::from_json_object(v, where + " (" + key + ")");
   }
 };
