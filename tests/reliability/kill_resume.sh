@@ -12,8 +12,10 @@ crash_run=$1
 work=$2
 kills=${3:-25}
 seed=${4:-${ROEL_KILL_SEED:-777}}
-# Enough iterations that the kills, about 2.5 iterations apart, all land before the run ends.
-iterations=$(( kills * 12 / 5 > 60 ? kills * 12 / 5 : 60 ))
+# Enough iterations that the kills all land before the run ends: a life runs up to 6 iterations'
+# time, 3 on average, minus its startup; 2.4 iterations per kill left the last lives a finished
+# run on a quick machine (19 of 25 kills landed, fresh-clone CI of a2fa12b), so 4 per kill.
+iterations=$(( kills * 4 > 60 ? kills * 4 : 60 ))
 RANDOM=$seed
 rm -rf "$work"
 mkdir -p "$work"
