@@ -480,6 +480,13 @@ TEST_CASE("resume continues exactly: 4 iterations straight equal 2 + resume + 2"
   const auto mr = strip(roel::io::RunDirectory(split_dir).read_metrics());
   CHECK(ms.size() == 4);
   CHECK(ms == mr);
+  // What the loop writes, its readers take: the shape check beside the writer accepts each line.
+  int reproductions = 0;
+  for (const auto& line : ms) {
+    CHECK(roel::poet::is_iteration_metrics(line));
+    reproductions += line.contains("reproduction");
+  }
+  CHECK(reproductions > 0);
 }
 
 TEST_CASE("a new run refuses a directory that already holds a run") {

@@ -4,49 +4,14 @@
 // that admitted it, whether it is archived now). `roel summary` tabulates it; `roel report`
 // draws it.
 #include <cstdint>
-#include <limits>
 #include <map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-namespace roel::cli {
+#include <roel/poet/metrics.hpp>
 
-/// Whether `line` has the shape of a POET iteration's metrics line as far as the history and
-/// `roel report` read it: an object with an "iteration" count; "annecs" a count; "pairs" a list
-/// of {"id": count, "name": text, "encoding"}; "archive" a list of ids; a "reproduction" object's
-/// lists lists, its candidates and refusals objects, its admissions {"id", "name", "parent"}.
-inline bool is_poet_line(const nlohmann::json& line) {
-  const auto count = [](const nlohmann::json& v) {
-    return v.is_number_unsigned() && v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
-  };
-  const auto id = [](const nlohmann::json& v) { return v.is_number_unsigned(); };
-  const auto list_of = [](const nlohmann::json& object, const char* key, auto&& element) {
-    const auto it = object.find(key);
-    if (it == object.end()) return true;
-    if (!it->is_array()) return false;
-    for (const auto& e : *it)
-      if (!element(e)) return false;
-    return true;
-  };
-  const auto pair = [&](const nlohmann::json& p) {
-    return p.is_object() && p.contains("id") && id(p["id"]) && p.contains("name") && p["name"].is_string() &&
-           p.contains("encoding");
-  };
-  const auto admitted = [&](const nlohmann::json& a) {
-    return a.is_object() && a.contains("id") && id(a["id"]) && a.contains("name") && a["name"].is_string() &&
-           a.contains("parent");
-  };
-  const auto object = [](const nlohmann::json& c) { return c.is_object(); };
-  const auto any = [](const nlohmann::json&) { return true; };
-  if (!line.is_object() || !line.contains("iteration") || !count(line["iteration"])) return false;
-  if (line.contains("annecs") && !count(line["annecs"])) return false;
-  if (!list_of(line, "pairs", pair) || !list_of(line, "archive", id)) return false;
-  const auto repro = line.find("reproduction");
-  if (repro == line.end() || !repro->is_object()) return true;  // the history reads an object only
-  return list_of(*repro, "candidates", object) && list_of(*repro, "refused", object) &&
-         list_of(*repro, "admitted", admitted) && list_of(*repro, "retired", any);
-}
+namespace roel::cli {
 
 /// The POET iterations' lines of `lines`. read_metrics skips a line that does not parse (a
 /// damaged block); a line that parses but is not a POET iteration's (a damaged block that still
@@ -54,7 +19,7 @@ inline bool is_poet_line(const nlohmann::json& line) {
 inline std::vector<nlohmann::json> poet_lines(const std::vector<nlohmann::json>& lines) {
   std::vector<nlohmann::json> kept;
   for (const auto& line : lines)
-    if (is_poet_line(line)) kept.push_back(line);
+    if (poet::is_iteration_metrics(line)) kept.push_back(line);
   return kept;
 }
 

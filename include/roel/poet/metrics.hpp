@@ -9,6 +9,7 @@
 /// "score", "recent_best"}], "archive": [ids], "annecs", "timings_seconds": {"reproduce",
 /// "optimize", "transfer", "previous_checkpoint"}}.
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -162,6 +163,43 @@ nlohmann::json iteration_metrics(int iteration, const std::optional<Reproduction
                              {"transfer", timings.transfer},
                              {"previous_checkpoint", timings.previous_checkpoint}};
   return line;
+}
+
+/// Whether `line` has the shape of an iteration's metrics line as far as its readers rely on it
+/// (`roel summary`, `roel report`): an object with an "iteration" count; "annecs" a count;
+/// "pairs" a list of {"id": count, "name": text, "encoding"}; "archive" a list of ids; a
+/// "reproduction" object's lists lists, its candidates and refusals objects, its admissions
+/// {"id", "name", "parent"}. Keys a reader defaults may be absent. The check sits beside
+/// `iteration_metrics` so that the shape has one place: a line that parses but fails it is
+/// damage, skipped as `RunDirectory::read_metrics` skips a line that does not parse.
+inline bool is_iteration_metrics(const nlohmann::json& line) {
+  const auto count = [](const nlohmann::json& v) {
+    return v.is_number_unsigned() && v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
+  };
+  const auto id = [](const nlohmann::json& v) { return v.is_number_unsigned(); };
+  const auto list_of = [](const nlohmann::json& object, const char* key, auto&& element) {
+    const auto it = object.find(key);
+    if (it == object.end()) return true;
+    if (!it->is_array()) return false;
+    for (const auto& e : *it)
+      if (!element(e)) return false;
+    return true;
+  };
+  const auto named = [&](const nlohmann::json& e, const char* third) {
+    return e.is_object() && e.contains("id") && id(e["id"]) && e.contains("name") && e["name"].is_string() &&
+           e.contains(third);
+  };
+  const auto pair = [&](const nlohmann::json& p) { return named(p, "encoding"); };
+  const auto admitted = [&](const nlohmann::json& a) { return named(a, "parent"); };
+  const auto object = [](const nlohmann::json& c) { return c.is_object(); };
+  const auto any = [](const nlohmann::json&) { return true; };
+  if (!line.is_object() || !line.contains("iteration") || !count(line["iteration"])) return false;
+  if (line.contains("annecs") && !count(line["annecs"])) return false;
+  if (!list_of(line, "pairs", pair) || !list_of(line, "archive", id)) return false;
+  const auto repro = line.find("reproduction");
+  if (repro == line.end() || !repro->is_object()) return true;  // readers read an object only
+  return list_of(*repro, "candidates", object) && list_of(*repro, "refused", object) &&
+         list_of(*repro, "admitted", admitted) && list_of(*repro, "retired", any);
 }
 
 }  // namespace roel::poet
