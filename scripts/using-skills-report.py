@@ -212,8 +212,9 @@ def goal_table(runs):
     """Issue 19 item 1, one row per scratch run on gym's normal and hardcore terrains: its final
     return over 100 evaluation episodes, how many of them reached the goal, when its 10-episode
     evaluation first did, and its wall time; then how many finished seeds met the goal on normal
-    terrain (final mean return at or above it within goal_steps; hardcore has no goal but 2M steps,
-    "as far as it gets")."""
+    terrain (final mean return at or above it within goal_steps), and on hardcore, which has no
+    goal but 2M steps ("as far as it gets"), how far the finished seeds got: the best final return
+    and how far short of the goal's it is, and the mean over them."""
     rows = [f"| terrain | seed | environment steps | final return (100 episodes) ± SD over them | "
             f"those episodes at or above {goal_return} | first evaluation (10 episodes) at or above {goal_return} | "
             "wall time |", "|---|---|---|---|---|---|---|"]
@@ -235,10 +236,20 @@ def goal_table(runs):
         if terrain == "normal":
             met = [e for e in done.values()
                    if e["environment_steps"] <= goal_steps and e["final"]["mean_return"] >= goal_return]
-            verdict = (f"On normal terrain, {len(met)} of the {len(done)} finished seeds (of {len(seeds)}) have a "
-                       f"final return over 100 episodes at or above {goal_return} within {goal_steps // 1000}k "
-                       "environment steps.")
-    return "\n".join(rows) + "\n\n" + verdict
+            verdicts = [f"On normal terrain, {len(met)} of the {len(done)} finished seeds (of {len(seeds)}) have a "
+                        f"final return over 100 episodes at or above {goal_return} within {goal_steps // 1000}k "
+                        "environment steps."]
+        elif done:
+            # Hardcore has no budget to meet, only "as far as it gets": how far the finished runs got.
+            finals = [done[seed]["final"]["mean_return"] for seed in seeds if seed in done]
+            best = max(finals)
+            short = f", {goal_return - best:.1f} short of {goal_return}" if best < goal_return else ""
+            mean = f"; the mean over the {len(finals)} seeds is {sum(finals) / len(finals):.1f}" if len(finals) > 1 else ""
+            verdicts.append(
+                f"On hardcore terrain, {sum(f >= goal_return for f in finals)} of the {len(done)} finished seeds "
+                f"(of {len(seeds)}) have a final return over 100 episodes at or above {goal_return}; the best "
+                f"final return is {best:.1f}{short}{mean}.")
+    return "\n".join(rows) + "\n\n" + " ".join(verdicts)
 
 
 fine_tune_budget = 300032  # steps of a fine-tuning run (scripts/sac-comparison.sh); scratch runs go further
