@@ -76,7 +76,9 @@ flat = report.stratified_p(separated[:2] + [([5.0] * 3, [5.0] * 3)])
 assert flat[1:] == report.stratified_p(separated[:2])[1:] == (2, 400)
 
 # The goal's verdict counts a normal-terrain scratch seed only if its final mean return over its 100
-# episodes is at or above 300 and it took no more than the goal's 500k steps; hardcore has no goal.
+# episodes is at or above 300 and it took no more than the goal's 500k steps; hardcore has no goal,
+# so its verdict says how far the finished seeds got: the best final return, how far short of 300,
+# the mean over them.
 def run(steps, returns):
     mean = statistics.mean(returns)
     return {"environment_steps": steps, "thresholds": {"300": None},
@@ -86,10 +88,17 @@ def run(steps, returns):
 report.data = "/nonexistent"  # no logs: the wall-time cells stay empty
 made_up = {("scratch", "normal"): [(0, run(500032, [300.0, 301.0]), []), (1, run(500032, [299.0, 300.8]), []),
                                    (2, run(1000000, [330.0, 330.0]), [])],
-           ("scratch", "hardcore"): [(0, run(2000000, [310.0, 320.0]), [])]}
+           ("scratch", "hardcore"): [(0, run(2000000, [310.0, 320.0]), []), (2, run(2000000, [-80.0, -60.0]), [])]}
 table = report.goal_table(made_up)
 assert table.endswith("On normal terrain, 1 of the 3 finished seeds (of 3) have a final return over 100 episodes "
-                      "at or above 300 within 500k environment steps."), table
+                      "at or above 300 within 500k environment steps. On hardcore terrain, 1 of the 2 finished "
+                      "seeds (of 3) have a final return over 100 episodes at or above 300; the best final return "
+                      "is 315.0; the mean over the 2 seeds is 122.5."), table
+short = report.goal_table({("scratch", "hardcore"): [(1, run(2000000, [-80.0, -60.0]), [])]})
+assert short.endswith("On normal terrain, 0 of the 0 finished seeds (of 3) have a final return over 100 episodes "
+                      "at or above 300 within 500k environment steps. On hardcore terrain, 0 of the 1 finished "
+                      "seeds (of 3) have a final return over 100 episodes at or above 300; the best final return "
+                      "is -70.0, 370.0 short of 300."), short
 assert "| normal | 0 | 500k | 300.5 ± 0.7 | 2 of 2 | not reached |  |" in table, table
 assert "| normal | 1 | 500k | 299.9 ± 1.3 | 1 of 2 |" in table and "| hardcore | 1 | (not finished) |" in table, table
 
