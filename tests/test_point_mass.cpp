@@ -13,7 +13,9 @@
 #include <roel/envs/point_mass.hpp>
 
 #include "support/count_allocations.hpp"  // so a test can check that step() allocates nothing
+#include "support/error_message.hpp"
 using roel::testing::allocations;
+using roel::testing::error_message;
 
 namespace {
 
@@ -29,15 +31,6 @@ PointMass centred(const PointMassEncoding& encoding = {}, roel::envs::PointMassO
   roel::Rng rng(1);
   env.reset(rng);
   return env;
-}
-
-std::string error_message(auto&& call) {
-  try {
-    call();
-  } catch (const roel::Error& error) {
-    return error.what();
-  }
-  return "(no roel::Error thrown)";
 }
 
 PointMassWall vertical(double x, double from, double to) { return {PointMassWall::Orientation::vertical, x, from, to}; }

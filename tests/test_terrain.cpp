@@ -12,26 +12,18 @@
 #include <roel/envs/terrain_encoding.hpp>
 #include <roel/envs/terrain_generation.hpp>
 
+#include "support/error_message.hpp"
+
 using roel::Rng;
 using roel::envs::ObstacleKind;
 using roel::envs::Terrain;
 using roel::envs::TerrainEncoding;
 using roel::envs::TerrainMutation;
 using roel::envs::TerrainRange;
+using roel::testing::error_message;
 namespace walker = roel::envs::walker;
 
 namespace {
-
-/// The message of the roel::Error thrown by `f`, or "" if none is thrown.
-template <class F>
-std::string error_message(F&& f) {
-  try {
-    f();
-  } catch (const roel::Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

@@ -24,7 +24,9 @@ using roel::envs::TerrainEncoding;
 namespace walker = roel::envs::walker;
 
 #include "support/count_allocations.hpp"  // so a test can check that stepping allocates nothing
+#include "support/error_message.hpp"
 using roel::testing::allocations;
+using roel::testing::error_message;
 
 namespace {
 
@@ -69,16 +71,6 @@ std::vector<float> rollout(BipedalWalker& env, std::uint64_t reset_seed, std::ui
     if (r.terminated || r.truncated) break;
   }
   return trace;
-}
-
-template <class F>
-std::string error_message(F&& f) {
-  try {
-    f();
-  } catch (const roel::Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace
