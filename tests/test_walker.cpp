@@ -117,11 +117,10 @@ TEST_CASE("observation entries are the hull, joint, contact and lidar quantities
       CHECK(o[base + 1] == static_cast<float>(env.joint(2 * leg).GetJointSpeed() / 4.0));
       CHECK(o[base + 2] == static_cast<float>(env.joint(2 * leg + 1).GetJointAngle() + 1.0));
       CHECK(o[base + 3] == static_cast<float>(env.joint(2 * leg + 1).GetJointSpeed() / 6.0));
-      // Contact: from Box2D's contact list of the lower leg, not the walker's own flag.
-      const bool touches = touching(env.leg(2 * leg + 1));
-      CHECK((o[base + 4] == 0.0f || o[base + 4] == 1.0f));
-      if (o[base + 4] == 1.0f) CHECK(touches);
-      if (!touches) CHECK(o[base + 4] == 0.0f);
+      // Contact: the walker's flag, which Box2D's contact list of the lower leg must confirm
+      // (touching without the flag: the test below).
+      CHECK(o[base + 4] == (env.ground_contact(leg) ? 1.0f : 0.0f));
+      if (o[base + 4] == 1.0f) CHECK(touching(env.leg(2 * leg + 1)));
     }
     // Lidar: gym's ten rays cast here from the hull, not read back from the walker.
     for (int i = 0; i < 10; ++i) {
@@ -155,30 +154,35 @@ TEST_CASE("observations stay within Gymnasium's bounds under random actions") {
   CHECK(steps > 100);
 }
 
-TEST_CASE("a set contact flag means the lower leg touches, a free leg reads 0") {
+TEST_CASE("a set contact flag means the lower leg touches, and a touching leg's flag is mostly set") {
+  // The oracle is Box2D's contact list of each lower leg. The flag is gym's (set when a contact
+  // begins, cleared when any ends), so a leg that leaves one ground polygon while still on the next
+  // reads 0 until a contact begins again: "touching" implies the flag only mostly (gym's normal
+  // terrain is a chain of short ground polygons, so a foot often crosses from one to the next).
   BipedalWalker env(TerrainEncoding::normal(), 2);
   Rng rng(12);
-  int free_steps = 0, contact_steps = 0;
+  std::array<int, 2> touching_steps{}, flagged_touching_steps{}, free_steps{};
   for (int episode = 0; episode < 4; ++episode) {
     env.reset(rng);
     for (int t = 0; t < 300; ++t) {
       const StepResult r = env.step(random_action(rng));
       for (int leg = 0; leg < 2; ++leg) {
-        const b2Body& lower = env.leg(2 * leg + 1);
-        if (env.ground_contact(leg)) {
-          CHECK(touching(lower));
-          ++contact_steps;
-        }
-        if (!touching(lower)) {
-          CHECK_FALSE(env.ground_contact(leg));
-          ++free_steps;
-        }
+        const bool touches = touching(env.leg(2 * leg + 1));
+        if (env.ground_contact(leg)) CHECK(touches);
+        touching_steps[leg] += touches;
+        flagged_touching_steps[leg] += touches && env.ground_contact(leg);
+        free_steps[leg] += !touches;
       }
       if (r.terminated || r.truncated) break;
     }
   }
-  CHECK(free_steps > 0);
-  CHECK(contact_steps > 0);
+  for (int leg = 0; leg < 2; ++leg) {
+    MESSAGE("leg ", leg, ": touching ", touching_steps[leg], " steps, flag set in ", flagged_touching_steps[leg],
+            ", free ", free_steps[leg]);
+    CHECK(free_steps[leg] > 0);
+    REQUIRE(touching_steps[leg] > 0);
+    CHECK(flagged_touching_steps[leg] >= 0.75 * touching_steps[leg]);  // measured: 85% and 83%
+  }
 }
 
 TEST_CASE("lidar measures the distance to a stump placed at a known position") {
@@ -446,10 +450,11 @@ TEST_CASE("bad options and encodings are refused with roel::Error") {
         std::string::npos);
   BipedalWalker::Options off_course;
   off_course.start_x_meters = 500.0;
-  CHECK_THROWS_AS(BipedalWalker(TerrainEncoding::flat(), 0, off_course), roel::Error);
+  CHECK_THROWS_WITH_AS(BipedalWalker(TerrainEncoding::flat(), 0, off_course), doctest::Contains("start_x_meters"),
+                       roel::Error);
   TerrainEncoding bad;
   bad.ground_roughness = -1.0;
-  CHECK_THROWS_AS(BipedalWalker(bad, 0), roel::Error);
+  CHECK_THROWS_WITH_AS(BipedalWalker(bad, 0), doctest::Contains("ground_roughness"), roel::Error);
 }
 
 TEST_CASE("a moved walker keeps its contact listener and keeps working") {
