@@ -150,13 +150,15 @@ TEST_CASE("Skill resampling with a probability redraws at about that rate") {
 }
 
 TEST_CASE("Priors and resampling refuse invalid settings with roel::Error") {
-  CHECK_THROWS_AS(DiscreteUniformPrior(1), roel::Error);
-  CHECK_THROWS_AS(ContinuousUniformPrior(0), roel::Error);
-  CHECK_THROWS_AS(DiscreteUniformPrior(4, {1.5, 0}), roel::Error);
-  CHECK_THROWS_AS(ContinuousUniformPrior(2, {0.0, -1}), roel::Error);
+  CHECK_THROWS_WITH_AS(DiscreteUniformPrior(1), doctest::Contains("key 'skill_count' = 1"), roel::Error);
+  CHECK_THROWS_WITH_AS(ContinuousUniformPrior(0), doctest::Contains("key 'skill_dim' = 0"), roel::Error);
+  CHECK_THROWS_WITH_AS(DiscreteUniformPrior(4, {1.5, 0}), doctest::Contains("key 'probability' = 1.5"), roel::Error);
+  CHECK_THROWS_WITH_AS(ContinuousUniformPrior(2, {0.0, -1}), doctest::Contains("key 'interval_steps' = -1"),
+                       roel::Error);
   Rng rng(1);
   roel::Matrix wrong(3, 4);
-  CHECK_THROWS_AS(DiscreteUniformPrior(4).sample(rng, wrong), roel::Error);
+  CHECK_THROWS_WITH_AS(DiscreteUniformPrior(4).sample(rng, wrong), doctest::Contains("key 'skill rows' = 3"),
+                       roel::Error);
 }
 
 // ---------------------------------------------------------------------------------------------

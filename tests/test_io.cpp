@@ -174,7 +174,8 @@ TEST_CASE("an atomic write that fails leaves the previous file intact") {
   const fs::path path = dir / "state.json";
   roel::io::write_file_atomically(path, "old");
   // A target inside a missing directory cannot be written: error, and nothing else changes.
-  CHECK_THROWS_AS(roel::io::write_file_atomically(dir / "missing" / "x", "new"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::io::write_file_atomically(dir / "missing" / "x", "new"), doctest::Contains("missing/x"),
+                       roel::Error);
   CHECK(roel::io::read_file(path) == "old");
   roel::io::write_file_atomically(path, "new");
   CHECK(roel::io::read_file(path) == "new");

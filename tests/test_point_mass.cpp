@@ -353,8 +353,12 @@ TEST_CASE("from_json refuses missing keys, wrong types and malformed text") {
   json = nlohmann::json::parse(PointMassEncoding{}.to_json());
   json["walls"] = nlohmann::json::array({{{"orientation", "diagonal"}, {"position", 0}, {"from", 0}, {"to", 1}}});
   CHECK(error_message([&] { PointMassEncoding::from_json(json.dump()); }).find("orientation") != std::string::npos);
-  CHECK_THROWS_AS(PointMassEncoding::from_json("{\"box_size\": \"big\"}"), roel::Error);
-  CHECK_THROWS_AS(PointMassEncoding::from_json("{not json"), roel::Error);
+  // A wrong type in an otherwise whole encoding (the text {"box_size": "big"} alone was refused
+  // for its missing 'friction', so it never reached the type).
+  json = nlohmann::json::parse(PointMassEncoding{}.to_json());
+  json["box_size"] = "big";
+  CHECK_THROWS_WITH_AS(PointMassEncoding::from_json(json.dump()), doctest::Contains("'box_size'"), roel::Error);
+  CHECK_THROWS_WITH_AS(PointMassEncoding::from_json("{not json"), doctest::Contains("JSON"), roel::Error);
 }
 
 TEST_CASE("the constructor refuses an invalid encoding such as NaN") {
@@ -364,8 +368,10 @@ TEST_CASE("the constructor refuses an invalid encoding such as NaN") {
 }
 
 TEST_CASE("the constructor refuses invalid options") {
-  CHECK_THROWS_AS(PointMass(PointMassEncoding{}, 0, {.episode_steps = 0}), roel::Error);
-  CHECK_THROWS_AS(PointMass(PointMassEncoding{}, 0, {.max_step_distance = -1.0}), roel::Error);
+  CHECK_THROWS_WITH_AS(PointMass(PointMassEncoding{}, 0, {.episode_steps = 0}),
+                       doctest::Contains("key 'episode_steps' = 0"), roel::Error);
+  CHECK_THROWS_WITH_AS(PointMass(PointMassEncoding{}, 0, {.max_step_distance = -1.0}),
+                       doctest::Contains("key 'max_step_distance' = -1"), roel::Error);
 }
 
 TEST_CASE("name is stable for equal encodings and differs for different ones") {

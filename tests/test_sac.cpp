@@ -431,20 +431,22 @@ TEST_CASE("SacConfig defaults are the paper's and validate() refuses bad values"
   CHECK_NOTHROW(c.validate());
   auto bad = c;
   bad.discount = 1.5;
-  CHECK_THROWS_AS(bad.validate(), roel::Error);
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("key 'discount' = 1.5"), roel::Error);
   bad = c;
   bad.critic_hidden = {64, 0};
-  CHECK_THROWS_AS(bad.validate(), roel::Error);
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("key 'critic_hidden' = 0"), roel::Error);
   bad = c;
   bad.alpha = 0.0;
-  CHECK_THROWS_AS(bad.validate(), roel::Error);
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("key 'alpha' = 0"), roel::Error);
   bad = c;
   bad.target_update_rate = 0.0;
-  CHECK_THROWS_AS(bad.validate(), roel::Error);
+  CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("key 'target_update_rate' = 0"), roel::Error);
   const auto round = roel::rl::SacConfig::from_json(c.to_json(), "test");
   CHECK(round.to_json() == c.to_json());
-  CHECK_THROWS_AS(roel::rl::SacConfig::from_json({{"discount", -1.0}}, "test"), roel::Error);
-  CHECK_THROWS_AS(roel::rl::SacConfig::from_json({{"no_such_key", 1}}, "test"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::rl::SacConfig::from_json({{"discount", -1.0}}, "test"),
+                       doctest::Contains("key 'discount' = -1"), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::rl::SacConfig::from_json({{"no_such_key", 1}}, "test"), doctest::Contains("no_such_key"),
+                       roel::Error);
 }
 
 namespace {
@@ -535,7 +537,7 @@ TEST_CASE("SAC save/load restores networks, optimizers, alpha and noise stream e
   auto other = small_config();
   other.actor_hidden = {8, 8};
   roel::rl::Sac<> mismatched(3, 2, 1, other, other_rng);
-  CHECK_THROWS_AS(mismatched.load(dir), roel::Error);
+  CHECK_THROWS_WITH_AS(mismatched.load(dir), doctest::Contains("actor"), roel::Error);
   std::filesystem::remove_all(dir);
 }
 
@@ -773,9 +775,10 @@ TEST_CASE("SacLearner with environment copies stores no transition with a non-fi
 TEST_CASE("SacLearnerConfig refuses a replay smaller than a batch") {
   roel::rl::SacLearnerConfig config;
   config.replay_capacity = 100;
-  CHECK_THROWS_AS(config.validate(), roel::Error);
+  CHECK_THROWS_WITH_AS(config.validate(), doctest::Contains("key 'replay_capacity' = 100"), roel::Error);
   Rng init(1);
-  CHECK_THROWS_AS((roel::rl::SacLearner<Pendulum>(config, init)), roel::Error);
+  CHECK_THROWS_WITH_AS((roel::rl::SacLearner<Pendulum>(config, init)), doctest::Contains("'replay_capacity'"),
+                       roel::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -873,7 +876,8 @@ TEST_CASE("SacLearner is a POET Learner: save then load continues training exact
   CHECK(restored.sac().actor().parameters() == learner.sac().actor().parameters());
   roel::Rng sa(4), sb(4);
   CHECK(restored.score(env_a, sa) == learner.score(env_b, sb));
-  CHECK_THROWS_AS(restored.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair8"), roel::Error);
+  CHECK_THROWS_WITH_AS(restored.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair8"),
+                       doctest::Contains("pair8"), roel::Error);
   // The environment step count is the whole text, a count (std::stoll took "-1 junk" as -1).
   for (const std::string text : {"-1 junk", "-1", " 3", "3x", "99999999999999999999"}) {
     CAPTURE(text);

@@ -304,7 +304,8 @@ TEST_CASE("mutation is deterministic in the rng stream") {
 
 TEST_CASE("mutation with no category enabled is refused") {
   Rng rng(0);
-  CHECK_THROWS_AS(TerrainEncoding::flat().mutate(rng, {false, false, false, false}), roel::Error);
+  CHECK_THROWS_WITH_AS(TerrainEncoding::flat().mutate(rng, {false, false, false, false}),
+                       doctest::Contains("no mutation category enabled"), roel::Error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -490,7 +491,7 @@ TEST_CASE("the same seed gives the same terrain and different seeds differ") {
 }
 
 TEST_CASE("generation refuses an invalid encoding") {
-  CHECK_THROWS_AS(roel::envs::generate_terrain(pits_only(2.0, 1.0), 0), roel::Error);
+  CHECK_THROWS_WITH_AS(roel::envs::generate_terrain(pits_only(2.0, 1.0), 0), doctest::Contains("pit_gap"), roel::Error);
 }
 
 TEST_CASE("polygons too thin for Box2D are left out, the ground still follows them") {
