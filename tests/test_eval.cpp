@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -152,6 +153,27 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   CHECK(tuned.sac().actor().parameters() == source.actor().parameters());
 }
 
+namespace {
+
+/// One episode of `policy`'s deterministic skill `z` on `env`, reset from `reset`, stepped here
+/// rather than by the library's episode loops: the oracle of the walker's returns below.
+template <class Policy>
+double walker_return_by_hand(const Policy& policy, const roel::Vector& z, roel::envs::BipedalWalker& env,
+                             roel::Rng& reset) {
+  env.reset(reset);
+  roel::nn::Mlp<float>::Workspace ws;
+  roel::Matrix input, action;
+  double total = 0.0;
+  for (;;) {
+    policy.act_deterministic(env.observation(), z, ws, input, action);
+    const auto r = env.step(action.col(0));
+    total += r.reward;
+    if (r.terminated || r.truncated) return total;
+  }
+}
+
+}  // namespace
+
 TEST_CASE(
     "the walker's skill choice takes the skill with the best return, and fine-tuning reports the same skill before") {
   // An untrained walker agent (tiny networks): its skills differ only by chance, which is all
@@ -170,6 +192,19 @@ TEST_CASE(
   const auto serial = roel::eval::skill_with_best_return(sac, skills, encoding, 2, 9, one);
   CHECK(threaded.scores == alone);
   CHECK(serial.scores == alone);
+  // Each skill's return stepped by hand on the selection's first terrain (stream 0 of seed 9: the
+  // terrain seed from its terrain stream, the reset from the first draw of its evaluation
+  // stream). One episode: two run in lockstep, as one batch, whose products round apart from a
+  // single column's, and a walker's episode magnifies that.
+  for (int k = 0; k < skills; ++k) {
+    CAPTURE(k);
+    roel::Rng terrains = roel::Rng::stream(9, {0, std::uint64_t(k)}, roel::Purpose::terrain);
+    roel::Rng resets = roel::Rng::stream(9, {0, std::uint64_t(k)}, roel::Purpose::evaluation);
+    roel::envs::BipedalWalker env(encoding, terrains.next());
+    roel::Rng reset(resets.next());
+    const double by_hand = walker_return_by_hand(sac, roel::eval::one_hot_skill(k, skills), env, reset);
+    CHECK(roel::eval::mean_skill_return(sac, k, skills, encoding, 1, 9, 0) == doctest::Approx(by_hand).epsilon(1e-6));
+  }
   CHECK(threaded.skill == static_cast<int>(std::max_element(alone.begin(), alone.end()) - alone.begin()));
   CHECK(alone[0] != alone[1]);  // the skills do act differently: the choice is not vacuous
   CHECK_THROWS_WITH_AS(roel::eval::skill_with_best_return(sac, skills, encoding, 0, 9, one),
@@ -189,7 +224,15 @@ TEST_CASE(
   roel::envs::BipedalWalker env(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
   roel::Rng before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
   CHECK(tuned.return_before == untouched.evaluate(env, 1, before));
-  CHECK(std::isfinite(tuned.return_after));
+  // Both returns stepped by hand: the training terrain, reset from the evaluation stream; before
+  // with the source's actor, after with the tuned one.
+  const roel::Vector z = roel::eval::one_hot_skill(k, skills);
+  roel::envs::BipedalWalker hand(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
+  roel::Rng hand_before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
+  CHECK(tuned.return_before == doctest::Approx(walker_return_by_hand(sac, z, hand, hand_before)).epsilon(1e-6));
+  roel::Rng hand_after = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
+  CHECK(tuned.return_after ==
+        doctest::Approx(walker_return_by_hand(tuned.learner.sac(), z, hand, hand_after)).epsilon(1e-6));
 }
 
 TEST_CASE("the skill dynamics predicts a skill's own episodes better than another skill's") {
