@@ -1,9 +1,10 @@
 // "Allocates nothing" claims made where the hot-path types are declared, each checked with a
 // counter that sees every malloc of the program (tests/support/count_allocations.hpp): the
 // MLP's forward and backward on a reused workspace, the normalizer's training and inference,
-// the mixture head's log-density, the skill dynamics' log-probability and training step, a SAC
-// update, a replay-buffer sample into a made batch, and the last-good snapshot's refresh. Each
-// is warmed up once at its batch size first (the buffers are sized then), as in training.
+// the mixture head's log-density, the skill dynamics' log-probability and training step, the
+// DADS reward (eq. 3, both ways: all skills enumerated, alternatives sampled), a SAC update, a replay-buffer sample
+// into a made batch, and the last-good snapshot's refresh. Each is warmed up once at its batch size first (the buffers
+// are sized then), as in training.
 //
 // Sizes are small on purpose: Eigen's GEMM packs its blocks on the stack up to
 // EIGEN_STACK_ALLOCATION_LIMIT and on the heap above (sac.hpp says so); these stay below it, so
@@ -11,7 +12,9 @@
 #include <doctest/doctest.h>
 
 #include <roel/core/numerical_fault.hpp>
+#include <roel/dads/dads_reward.hpp>
 #include <roel/dads/skill_dynamics.hpp>
+#include <roel/dads/skill_prior.hpp>
 #include <roel/nn/mixture_gaussian.hpp>
 #include <roel/nn/mlp.hpp>
 #include <roel/nn/normalizer.hpp>
@@ -19,6 +22,10 @@
 #include <roel/rl/sac.hpp>
 
 #include "support/count_allocations.hpp"
+
+#ifdef EIGEN_USE_BLAS
+extern "C" void openblas_set_num_threads(int);
+#endif
 
 using roel::Matrix;
 using roel::Rng;
@@ -119,6 +126,33 @@ TEST_CASE("the skill dynamics' log-probability on a workspace, and its training 
     CHECK(allocations_after_warm_up([&] { dynamics.log_prob(s, s_next, z, out, ws); }) == 0);
     CHECK(allocations_after_warm_up([&] { dynamics.train_step(s, s_next, z); }) == 0);
   }
+}
+
+TEST_CASE("the DADS reward on a reused workspace allocates nothing, skills enumerated or sampled") {
+  Rng rng(8);
+  roel::dads::SkillDynamicsConfig config;
+  config.observation_dim = 6;
+  config.skill_dim = 4;
+  config.hidden = {32, 32};
+  config.batch_size = 16;
+  const roel::dads::SkillDynamics<float> dynamics(config, rng);
+  // 11 alternatives × 24 transitions make GEMMs large enough for OpenBLAS to thread, and its
+  // threaded GEMM mallocs its own buffers at every call. roel's executors run it on one thread
+  // (exec::ThreadExecutor, exec::MpiExecutor), as here.
+#ifdef EIGEN_USE_BLAS
+  openblas_set_num_threads(1);
+#endif
+  const Matrix s = uniform(6, 24, rng), s_next = uniform(6, 24, rng);
+  Matrix z = Matrix::Zero(4, 24);
+  for (Eigen::Index i = 0; i < z.cols(); ++i) z(i % 4, i) = 1.0f;  // one-hot skills
+  const roel::dads::DiscreteUniformPrior prior(4);
+  roel::dads::DadsRewardWorkspace<float> ws;
+  Vector r(24);
+  CHECK(allocations_after_warm_up([&] { roel::dads::dads_reward(dynamics, s, s_next, z, r, ws); }) == 0);
+  CHECK(allocations_after_warm_up([&] {
+          roel::dads::dads_reward(dynamics, prior, s, s_next, z, /*alternative_count=*/10, rng, r, ws);
+        }) == 0);
+  CHECK(r.allFinite());
 }
 
 TEST_CASE("a SAC update at a fixed batch size, on a batch sampled from the replay buffer, allocates nothing") {
