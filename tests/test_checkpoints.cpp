@@ -381,7 +381,8 @@ TEST_CASE("a single-learner run stopped in the middle of a step resumes to the u
     env.steps_left = after;
     try {
       run.run(env);
-    } catch (const std::runtime_error&) {
+    } catch (const std::runtime_error& e) {
+      REQUIRE(std::string(e.what()) == "stopped");  // the scripted stop, not an error of the run's own
       ++stops;
       // Every step finished before the stop was checkpointed (a session's budget also pays for
       // rebuilding the episode in progress, at most 100 steps, and the first step collects 30

@@ -226,6 +226,10 @@ TEST_CASE("dads.dynamics_precision sets the skill dynamics' products apart from 
     const auto other = roel::cli::DadsSettings::from_json({{"dynamics_precision", "bf16"}}, "config.json");
     CHECK(other.learner_config().agent.sac.precision == Precision::fp32);
     CHECK(other.learner_config().dynamics.precision == Precision::bf16);
+    // Unset, the dynamics follow a `precision` that is not the default.
+    const auto follows = roel::cli::DadsSettings::from_json({{"precision", "bf16"}}, "config.json");
+    CHECK(follows.learner_config().agent.sac.precision == Precision::bf16);
+    CHECK(follows.learner_config().dynamics.precision == Precision::bf16);
   }
 }
 

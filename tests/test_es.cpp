@@ -91,7 +91,8 @@ TEST_CASE("EsLearner save then load restores the learner exactly") {
   es.train_step(env, a);
   back.train_step(env, b);
   CHECK(back.policy().parameters() == es.policy().parameters());
-  CHECK_THROWS_AS(back.load(roel::io::parse_safetensors(bytes, "mem"), "pair4"), roel::Error);
+  CHECK_THROWS_WITH_AS(back.load(roel::io::parse_safetensors(bytes, "mem"), "pair4"), doctest::Contains("pair4"),
+                       roel::Error);
   // Damaged metadata is refused naming the key, and the refused load changes nothing (the policy
   // was loaded into the learner before the metadata was read; std::stod and std::stoll took
   // prefixes such as "-1 junk").
@@ -158,28 +159,34 @@ TEST_CASE("original POET (ES, encoding distance) runs through the same loop unch
     if (score > config.mc_upper) return "mc_upper";
     return nullptr;
   };
-  int admitted_in_all = 0;
+  int admitted_in_all = 0, candidates_checked = 0, refused_checked = 0;
   for (const auto& line : lines) {
     if (!line.contains("reproduction")) continue;
     const auto& r = line["reproduction"];
-    for (const auto& c : r.value("candidates", nlohmann::json::array())) {
+    for (const auto& c : r.at("candidates")) {
       const double score = c["parent_score"].get<double>();
       CHECK(c["passed_minimal_criterion"].get<bool>() == in_mc(score));
       CHECK(c["refused_by"] == bound(score));
+      ++candidates_checked;
     }
-    const auto admitted = r.value("admitted", nlohmann::json::array());
+    const auto admitted = r.at("admitted");
     CHECK(admitted.size() <= static_cast<std::size_t>(config.max_admitted));
     for (std::size_t i = 0; i < admitted.size(); ++i) {
       CHECK(in_mc(admitted[i]["score"].get<double>()));
       CHECK(admitted[i]["novelty"].get<double>() > 0.0);  // a new encoding, away from every one there is
       if (i > 0) CHECK(admitted[i]["novelty"].get<double>() <= admitted[i - 1]["novelty"].get<double>());
     }
-    for (const auto& refused : r.value("refused", nlohmann::json::array())) {
+    for (const auto& refused : r.at("refused")) {
       CHECK_FALSE(in_mc(refused["score"].get<double>()));
       CHECK(refused["refused_by"] == bound(refused["score"].get<double>()));
+      ++refused_checked;
     }
     admitted_in_all += static_cast<int>(admitted.size());
   }
   CHECK(admitted_in_all == static_cast<int>(poet.active().size() + poet.archive().size()) - 1);
-  REQUIRE(admitted_in_all >= 1);  // the checks above saw real decisions
+  MESSAGE("candidates ", candidates_checked, ", admitted ", admitted_in_all, ", refused ", refused_checked);
+  // The checks above saw real decisions. Here every candidate passes (3 of 3): both bounds
+  // binding is test_poet's case, with the same rules.
+  REQUIRE(admitted_in_all >= 1);
+  REQUIRE(candidates_checked >= admitted_in_all);
 }

@@ -545,6 +545,10 @@ TEST_CASE("a user-defined environment and learner run through POET<Env, Learner>
       if (pair.id != 0) CHECK(pair.created_iteration >= 1);
       CHECK(pair.passed_minimal_criterion == (pair.id != 0));
     }
-  const auto root = std::find_if(poet.active().begin(), poet.active().end(), [](const auto& p) { return p.id == 0; });
-  if (root != poet.active().end()) CHECK(root->agent.theta.norm() > 0.0f);
+  // The root, active or archived, was trained.
+  const auto is_root = [](const auto& p) { return p.id == 0; };
+  auto root = std::find_if(poet.active().begin(), poet.active().end(), is_root);
+  if (root == poet.active().end()) root = std::find_if(poet.archive().begin(), poet.archive().end(), is_root);
+  REQUIRE(root != poet.archive().end());
+  CHECK(root->agent.theta.norm() > 0.0f);
 }

@@ -23,9 +23,9 @@ def test_json_round_trip_and_dict():
 
 def test_mutation_is_deterministic_per_seed_and_always_changes_something():
     parent = roel.Encoding.flat()
-    a, b, c = parent.mutate(1), parent.mutate(1), parent.mutate(2)
+    a, b = parent.mutate(1), parent.mutate(1)
     assert a == b and a != parent
-    assert a != c or a.to_json() == c.to_json()
+    assert any(parent.mutate(s) != a for s in range(2, 8))  # the seed matters
     bounded = [parent.mutate(s, {"max_ground_roughness": 0.5}).to_dict()["ground_roughness"] for s in range(20)]
     assert max(bounded) <= 0.5
 
