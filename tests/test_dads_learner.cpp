@@ -173,14 +173,18 @@ TEST_CASE("DADS discovers distinguishable skills on PointMass (learned σ), on e
 
 TEST_CASE("DADS discovery's bars fail for a learner that does not learn (learning rates 1e-12)") {
   // The bars' own check: with (almost) zero learning rates for SAC and the skill dynamics the
-  // same 150 steps must fail them. One seed: the bars are per seed. Measured: score 0.029
-  // (bar 1.456) and 5 distinct end points (bar 6).
+  // same 150 steps must fail them, each bar alone. One seed: the bars are per seed. Measured:
+  // score 0.029 (bar 1.456) and 5 distinct end points (bar 6).
   roel::dads::DadsLearnerConfig config = small_config();
   config.agent.sac.actor_learning_rate = config.agent.sac.critic_learning_rate = 1e-12;
   config.dynamics.learning_rate = 1e-12;
   const Discovery d = discover(config, 7);
-  CHECK_FALSE((d.after > discovery_min_score && d.distinct >= discovery_min_distinct));
   CHECK(d.after <= discovery_min_score);
+  CHECK(d.distinct < discovery_min_distinct);
+  // And the fixed-σ test's bars (below), with the same learner that does not learn.
+  config.dynamics.variance = roel::nn::MixtureVariance::fixed_unit;
+  const Discovery fixed = discover(config, 7);
+  CHECK_FALSE((fixed.after > 0.5 && fixed.after > fixed.before + 0.4));
 }
 
 TEST_CASE("DADS in bf16 discovers distinguishable skills on PointMass (learned σ), on every seed") {
@@ -208,12 +212,11 @@ TEST_CASE("DADS with the reference's fixed unit variance discovers distinguishab
   for (const std::uint64_t seed : discovery_seeds()) {
     CAPTURE(seed);
     const Discovery d = discover(config, seed);
-    // Measured on seeds 7, 17, 27: 0.74–0.92 nats from ≈ 0, and 4–5 distinct end points (the
-    // skills run to the box's corners, two to a corner, so the learned-σ test's nearest-pair
-    // measure is 0 here).
+    // Measured on seeds 7, 17, 27: 0.74–0.92 nats from ≈ 0. The end points are no bar here: the
+    // skills run to the box's corners, two to a corner (4–5 distinct end points), about as many
+    // as the 5 of a learner that does not learn (the test above).
     CHECK(d.after > 0.5);
     CHECK(d.after > d.before + 0.4);
-    CHECK(d.distinct >= 4);
   }
 }
 
@@ -250,7 +253,8 @@ TEST_CASE("DadsLearner save then load continues exactly, and copies keep their o
   roel::Rng w(6);
   Learner mismatched(wider, roel::dads::DiscreteUniformPrior(4), w);
   const roel::Vector before = mismatched.skill_dynamics().network().parameters();
-  CHECK_THROWS_AS(mismatched.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair1"), roel::Error);
+  CHECK_THROWS_WITH_AS(mismatched.load(roel::io::parse_safetensors(bytes, "checkpoint"), "pair1"),
+                       doctest::Contains("pair1"), roel::Error);
   CHECK(mismatched.skill_dynamics().network().parameters() == before);
 }
 
