@@ -113,8 +113,15 @@ while [ "$(lines killed/metrics.jsonl)" -lt 5 ] && [ "$kills" -lt 12 ]; do
   pid=$!
   sleep "0.$((RANDOM % 9 + 1))$((RANDOM % 10))"
   sleep "$((RANDOM % 3))"
-  kill -9 "$pid" 2>/dev/null && kills=$((kills + 1))
-  wait "$pid" 2>/dev/null || true
+  kill -9 "$pid" 2>/dev/null || true
+  # 137: killed; 0: the life finished first; anything else is an error the kill must not hide.
+  status=0
+  wait "$pid" 2>/dev/null || status=$?
+  case $status in
+    0) ;;
+    137) kills=$((kills + 1)) ;;
+    *) fail "train: a life exited with status $status before its kill" ;;
+  esac
 done
 "$roel" train --resume --threads 1 --run-dir killed > /dev/null 2>&1 || fail "resume after $kills kills failed"
 [ "$(wc -l < killed/metrics.jsonl)" -eq 5 ] || fail "the killed run does not have 5 metrics lines"
@@ -208,8 +215,13 @@ cmp -s finals_only/summary/final/summary.md exp_once/summary/final/summary.md ||
 expect_bad "missing" summary --run-dir nowhere
 kills=0
 for delay in 1.5 4; do
-  timeout -s KILL "$delay" "$roel" experiment --config exp.toml --run-dir exp_parts --threads 2 > /dev/null 2>&1 && continue
-  kills=$((kills + 1))
+  status=0
+  timeout -s KILL "$delay" "$roel" experiment --config exp.toml --run-dir exp_parts --threads 2 > /dev/null 2>&1 || status=$?
+  case $status in
+    0) ;;
+    137) kills=$((kills + 1)) ;;  # killed; any other status is an error, not a kill
+    *) fail "experiment: a life exited with status $status before its kill" ;;
+  esac
 done
 [ "$kills" -ge 1 ] || fail "experiment: no kill happened (the pipeline finished too soon to test resuming)"
 "$roel" experiment --config exp.toml --run-dir exp_parts --threads 1 > exp_parts.log

@@ -20,8 +20,10 @@ for l in open(sys.argv[1]):
 same_run() {  # same_run <dir a> <dir b>
   local a=$1 b=$2 latest
   latest=$(cat "$a/checkpoints/latest")
-  [[ "$latest" == "$(cat "$b/checkpoints/latest")" ]] &&
-    cmp -s <(strip "$a/metrics.jsonl") <(strip "$b/metrics.jsonl") &&
+  # Into files, not <(...): a strip that failed on both runs would compare empty with empty.
+  strip "$a/metrics.jsonl" >"$a.metrics" && strip "$b/metrics.jsonl" >"$b.metrics" && [[ -s "$a.metrics" ]] &&
+    [[ "$latest" == "$(cat "$b/checkpoints/latest")" ]] &&
+    cmp -s "$a.metrics" "$b.metrics" &&
     cmp -s "$a/checkpoints/$latest/agents.safetensors" "$b/checkpoints/$latest/agents.safetensors" &&
     cmp -s "$a/checkpoints/$latest/state.json" "$b/checkpoints/$latest/state.json"
 }
