@@ -40,6 +40,17 @@ Matrix uniform(Eigen::Index rows, Eigen::Index cols, Rng& rng) {
   return m;
 }
 
+/// A small skill dynamics: 6-dimensional observations, 4 skills, hidden (32, 32), batches of 16.
+roel::dads::SkillDynamicsConfig small_dynamics_config(roel::nn::MixtureVariance variance) {
+  roel::dads::SkillDynamicsConfig config;
+  config.observation_dim = 6;
+  config.skill_dim = 4;
+  config.hidden = {32, 32};
+  config.batch_size = 16;
+  config.variance = variance;
+  return config;
+}
+
 /// Allocations made by `f`, called once after a warm-up call.
 template <class F>
 long allocations_after_warm_up(F&& f) {
@@ -113,13 +124,7 @@ TEST_CASE("the skill dynamics' log-probability on a workspace, and its training 
   for (auto variance : {roel::nn::MixtureVariance::fixed_unit, roel::nn::MixtureVariance::learned}) {
     CAPTURE(static_cast<int>(variance));
     Rng rng(4);
-    roel::dads::SkillDynamicsConfig config;
-    config.observation_dim = 6;
-    config.skill_dim = 4;
-    config.hidden = {32, 32};
-    config.batch_size = 16;
-    config.variance = variance;
-    roel::dads::SkillDynamics<float> dynamics(config, rng);
+    roel::dads::SkillDynamics<float> dynamics(small_dynamics_config(variance), rng);
     const Matrix s = uniform(6, 16, rng), s_next = uniform(6, 16, rng), z = uniform(4, 16, rng);
     roel::dads::SkillDynamics<float>::Workspace ws;
     Vector out(16);
@@ -130,12 +135,7 @@ TEST_CASE("the skill dynamics' log-probability on a workspace, and its training 
 
 TEST_CASE("the DADS reward on a reused workspace allocates nothing, skills enumerated or sampled") {
   Rng rng(8);
-  roel::dads::SkillDynamicsConfig config;
-  config.observation_dim = 6;
-  config.skill_dim = 4;
-  config.hidden = {32, 32};
-  config.batch_size = 16;
-  const roel::dads::SkillDynamics<float> dynamics(config, rng);
+  const roel::dads::SkillDynamics<float> dynamics(small_dynamics_config(roel::nn::MixtureVariance::learned), rng);
   // 11 alternatives × 24 transitions make GEMMs large enough for OpenBLAS to thread, and its
   // threaded GEMM mallocs its own buffers at every call. roel's executors run it on one thread
   // (exec::ThreadExecutor, exec::MpiExecutor), as here.
