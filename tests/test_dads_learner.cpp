@@ -464,11 +464,13 @@ TEST_CASE("ROEL on BipedalWalker: a short run of the generic loop with DADS agen
   CHECK(above >= 1);
   // Only candidates that passed can have been admitted, and the admitted child's own score
   // (its best initial agent's) is inside the bounds too.
-  for (const auto& child : bounded_lines[1]["reproduction"]["admitted"]) {
+  const auto& admitted = bounded_lines[1]["reproduction"]["admitted"];
+  REQUIRE(admitted.size() >= 1);  // the loop below sees a child
+  for (const auto& child : admitted) {
     CHECK(child["score"].get<double>() >= bounded.mc_lower);
     CHECK(child["score"].get<double>() <= bounded.mc_upper);
   }
-  CHECK(bounded_lines[1]["reproduction"]["admitted"].size() <= static_cast<std::size_t>(passed));
+  CHECK(admitted.size() <= static_cast<std::size_t>(passed));
 }
 
 TEST_CASE("the POET score: reward per step (paper reading) or episode return, the same rewards") {
