@@ -83,13 +83,22 @@ def test_an_agent_drives_the_walker(dads_run):
     run_dir, _ = dads_run
     agent = roel.load(run_dir)
     assert agent.label == "DADS" and agent.pair is None
-    env = roel.BipedalWalker(episode_steps=20)
-    obs, _ = env.reset(seed=0)
-    for _ in range(20):
-        obs, reward, terminated, truncated, _ = env.step(agent.action(obs, 1))
-        if terminated or truncated:
-            break
-    assert truncated or terminated
+
+    def drive(skill):
+        env = roel.BipedalWalker(episode_steps=20)
+        obs, _ = env.reset(seed=0)
+        seen = [obs]
+        for _ in range(20):
+            obs, reward, terminated, truncated, _ = env.step(agent.action(obs, skill))
+            seen.append(obs)
+            if terminated or truncated:
+                break
+        assert truncated or terminated  # the 20-step limit ends an episode at the latest
+        return np.stack(seen)
+
+    one = drive(1)
+    np.testing.assert_array_equal(one, drive(1))  # the same skill from the same reset: the same episode
+    assert not np.array_equal(one, drive(2))  # another skill drives the walker another way
 
 
 def test_loading_refuses_what_is_not_a_run(tmp_path, roel_run):
