@@ -105,6 +105,15 @@ grep -q "intrinsic_reward" dads_report/index.html || fail "report of a DADS run 
 # checkpoint, and the finished run's agents equal an uninterrupted run's, byte for byte.
 "$roel" train --config "$src/configs/quick.toml" "${tiny[@]}" --poet.iterations 5 --threads 1 --run-dir straight > /dev/null 2>&1
 lines() { if [ -f "$1" ]; then wc -l < "$1"; else echo 0; fi; }
+# How a life under kill -9 ended: 137 killed (counted), 0 finished first; any other status is an
+# error the kill must not hide.  life_ended STATUS COMMAND
+life_ended() {
+  case $1 in
+    0) ;;
+    137) kills=$((kills + 1)) ;;
+    *) fail "$2: a life exited with status $1 before its kill" ;;
+  esac
+}
 RANDOM=${ROEL_KILL_SEED:-4242}  # the kill moments, reproducible (printed below)
 kills=0
 while [ "$(lines killed/metrics.jsonl)" -lt 5 ] && [ "$kills" -lt 12 ]; do
@@ -114,14 +123,9 @@ while [ "$(lines killed/metrics.jsonl)" -lt 5 ] && [ "$kills" -lt 12 ]; do
   sleep "0.$((RANDOM % 9 + 1))$((RANDOM % 10))"
   sleep "$((RANDOM % 3))"
   kill -9 "$pid" 2>/dev/null || true
-  # 137: killed; 0: the life finished first; anything else is an error the kill must not hide.
   status=0
   wait "$pid" 2>/dev/null || status=$?
-  case $status in
-    0) ;;
-    137) kills=$((kills + 1)) ;;
-    *) fail "train: a life exited with status $status before its kill" ;;
-  esac
+  life_ended "$status" train
 done
 "$roel" train --resume --threads 1 --run-dir killed > /dev/null 2>&1 || fail "resume after $kills kills failed"
 [ "$(wc -l < killed/metrics.jsonl)" -eq 5 ] || fail "the killed run does not have 5 metrics lines"
@@ -217,11 +221,7 @@ kills=0
 for delay in 1.5 4; do
   status=0
   timeout -s KILL "$delay" "$roel" experiment --config exp.toml --run-dir exp_parts --threads 2 > /dev/null 2>&1 || status=$?
-  case $status in
-    0) ;;
-    137) kills=$((kills + 1)) ;;  # killed; any other status is an error, not a kill
-    *) fail "experiment: a life exited with status $status before its kill" ;;
-  esac
+  life_ended "$status" experiment
 done
 [ "$kills" -ge 1 ] || fail "experiment: no kill happened (the pipeline finished too soon to test resuming)"
 "$roel" experiment --config exp.toml --run-dir exp_parts --threads 1 > exp_parts.log
