@@ -113,6 +113,26 @@ TEST_CASE("the skill that explains a demonstration best is the skill that made i
   CHECK(recovered >= 7);
 }
 
+namespace {
+
+/// One episode of `policy`'s deterministic skill `z` on `env`, reset from `reset`, stepped here
+/// rather than by the library's episode loops: the oracle of the returns of the cases below.
+template <class Policy, class Env>
+double return_by_hand(const Policy& policy, const roel::Vector& z, Env& env, roel::Rng& reset) {
+  env.reset(reset);
+  roel::nn::Mlp<float>::Workspace ws;
+  roel::Matrix input, action;
+  double total = 0.0;
+  for (;;) {
+    policy.act_deterministic(env.observation(), z, ws, input, action);
+    const auto r = env.step(action.col(0));
+    total += r.reward;
+    if (r.terminated || r.truncated) return total;
+  }
+}
+
+}  // namespace
+
 TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same returns, fresh critics") {
   // Any skill-conditioned actor will do (an untrained one: this case also runs under the
   // sanitizers, which the trained learner would take minutes to make).
@@ -136,43 +156,12 @@ TEST_CASE("a fine-tuning learner starts as the chosen skill: same actions, same 
   const double tuned_return = tuned.evaluate(env, 1, a);
   roel::Rng c(5);  // evaluate resets from its stream: the same reset
   roel::envs::PointMass replay(wide_box(), 0);
-  replay.reset(c);
-  roel::nn::Mlp<float>::Workspace ws;
-  roel::Matrix input, action;
-  const roel::Vector z = roel::eval::one_hot_skill(k, 8);
-  double skill_return = 0.0;
-  for (;;) {
-    source.act_deterministic(replay.observation(), z, ws, input, action);
-    const auto r = replay.step(action.col(0));
-    skill_return += r.reward;
-    if (r.terminated || r.truncated) break;
-  }
+  const double skill_return = return_by_hand(source, roel::eval::one_hot_skill(k, 8), replay, c);
   CHECK(tuned_return == doctest::Approx(skill_return).epsilon(1e-6));
   // The critics estimate the new (extrinsic) return from scratch: not the source's intrinsic ones.
   CHECK_FALSE(tuned.sac().critic1().parameters().isApprox(source.critic1().parameters()));
   CHECK(tuned.sac().actor().parameters() == source.actor().parameters());
 }
-
-namespace {
-
-/// One episode of `policy`'s deterministic skill `z` on `env`, reset from `reset`, stepped here
-/// rather than by the library's episode loops: the oracle of the walker's returns below.
-template <class Policy>
-double walker_return_by_hand(const Policy& policy, const roel::Vector& z, roel::envs::BipedalWalker& env,
-                             roel::Rng& reset) {
-  env.reset(reset);
-  roel::nn::Mlp<float>::Workspace ws;
-  roel::Matrix input, action;
-  double total = 0.0;
-  for (;;) {
-    policy.act_deterministic(env.observation(), z, ws, input, action);
-    const auto r = env.step(action.col(0));
-    total += r.reward;
-    if (r.terminated || r.truncated) return total;
-  }
-}
-
-}  // namespace
 
 TEST_CASE(
     "the walker's skill choice takes the skill with the best return, and fine-tuning reports the same skill before") {
@@ -202,7 +191,7 @@ TEST_CASE(
     roel::Rng resets = roel::Rng::stream(9, {0, std::uint64_t(k)}, roel::Purpose::evaluation);
     roel::envs::BipedalWalker env(encoding, terrains.next());
     roel::Rng reset(resets.next());
-    const double by_hand = walker_return_by_hand(sac, roel::eval::one_hot_skill(k, skills), env, reset);
+    const double by_hand = return_by_hand(sac, roel::eval::one_hot_skill(k, skills), env, reset);
     CHECK(roel::eval::mean_skill_return(sac, k, skills, encoding, 1, 9, 0) == doctest::Approx(by_hand).epsilon(1e-6));
   }
   CHECK(threaded.skill == static_cast<int>(std::max_element(alone.begin(), alone.end()) - alone.begin()));
@@ -229,10 +218,9 @@ TEST_CASE(
   const roel::Vector z = roel::eval::one_hot_skill(k, skills);
   roel::envs::BipedalWalker hand(encoding, roel::Rng::stream(5, {2}, roel::Purpose::terrain).next());
   roel::Rng hand_before = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
-  CHECK(tuned.return_before == doctest::Approx(walker_return_by_hand(sac, z, hand, hand_before)).epsilon(1e-6));
+  CHECK(tuned.return_before == doctest::Approx(return_by_hand(sac, z, hand, hand_before)).epsilon(1e-6));
   roel::Rng hand_after = roel::Rng::stream(5, {3}, roel::Purpose::evaluation);
-  CHECK(tuned.return_after ==
-        doctest::Approx(walker_return_by_hand(tuned.learner.sac(), z, hand, hand_after)).epsilon(1e-6));
+  CHECK(tuned.return_after == doctest::Approx(return_by_hand(tuned.learner.sac(), z, hand, hand_after)).epsilon(1e-6));
 }
 
 TEST_CASE("the skill dynamics predicts a skill's own episodes better than another skill's") {
